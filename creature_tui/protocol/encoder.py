@@ -1,0 +1,184 @@
+"""Host -> board encoding: `BODY\\tCS <sum>\\n`, refusing every line the board would mangle."""
+
+from __future__ import annotations
+
+from creature_tui.errors import LocalProtocolError
+from creature_tui.protocol import limits
+from creature_tui.protocol.messages import (
+    Bell,
+    BoardMessage,
+    BoardSensors,
+    Config,
+    DynamixelConfig,
+    DynamixelSensors,
+    Estop,
+    HostMessage,
+    Init,
+    Log,
+    MotorSensors,
+    Ping,
+    Pong,
+    Pos,
+    Ready,
+    ServoConfig,
+    Stats,
+    Unknown,
+)
+
+
+def checksum(body: str | bytes) -> int:
+    """The firmware's checksum: the byte sum of the body, modulo 65536."""
+    data = body.encode("ascii") if isinstance(body, str) else body
+    return sum(data) % limits.CHECKSUM_MODULUS
+
+
+def _check_int(name: str, value: int, lo: int, hi: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise LocalProtocolError(f"{name} must be a whole number, not {value!r}")
+    if not lo <= value <= hi:
+        raise LocalProtocolError(f"{name} {value} is outside {lo}-{hi}")
+
+
+def _servo_field(m: ServoConfig) -> str:
+    lo, hi = limits.PWM_US_RANGE
+    _check_int("servo pin", m.pin, limits.PWM_PINS.start, limits.PWM_PINS.stop - 1)
+    _check_int(f"servo {m.pin} min_us", m.min_us, lo, hi)
+    _check_int(f"servo {m.pin} max_us", m.max_us, lo, hi)
+    return f"SERVO {m.pin} {m.min_us} {m.max_us}"
+
+
+def _dynamixel_field(m: DynamixelConfig) -> str:
+    pos = limits.DYNAMIXEL_POSITIONS
+    _check_int("dynamixel id", m.id, limits.DYNAMIXEL_IDS.start, limits.DYNAMIXEL_IDS.stop - 1)
+    _check_int(f"dynamixel {m.id} min_pos", m.min_pos, pos.start, pos.stop - 1)
+    _check_int(f"dynamixel {m.id} max_pos", m.max_pos, pos.start, pos.stop - 1)
+    if m.min_pos > m.max_pos:
+        raise LocalProtocolError(f"dynamixel {m.id}: min_pos {m.min_pos} > max_pos {m.max_pos}")
+    _check_int(
+        f"dynamixel {m.id} profile_velocity",
+        m.profile_velocity,
+        0,
+        limits.DYNAMIXEL_MAX_PROFILE_VELOCITY,
+    )
+    return f"DYNAMIXEL {m.id} {m.min_pos} {m.max_pos} {m.profile_velocity}"
+
+
+def _pos_field(pin: str, value: int) -> str:
+    if pin[:1] == "D":
+        digits = pin[1:]
+        if not digits.isdigit() or int(digits) not in limits.DYNAMIXEL_IDS:
+            raise LocalProtocolError(f"POS: {pin!r} is not a Dynamixel id D1-D253")
+        pos = limits.DYNAMIXEL_POSITIONS
+        _check_int(f"POS {pin} position", value, pos.start, pos.stop - 1)
+    else:
+        if not pin.isdigit() or int(pin) not in limits.PWM_PINS:
+            raise LocalProtocolError(f"POS: {pin!r} is not a PWM pin 0-7")
+        lo, hi = limits.PWM_US_RANGE
+        _check_int(f"POS {pin} pulse", value, lo, hi)
+    return f"{pin} {value}"
+
+
+def body_of(msg: HostMessage) -> str:
+    """The line body (everything before the checksum field). Raises LocalProtocolError."""
+    if isinstance(msg, Pos):
+        if not msg.positions:
+            raise LocalProtocolError("POS needs at least one motor")
+        return "POS\t" + "\t".join(_pos_field(pin, value) for pin, value in msg.positions)
+    if isinstance(msg, Config):
+        if not msg.motors:
+            raise LocalProtocolError("CONFIG needs at least one motor")
+        fields = [
+            _servo_field(m) if isinstance(m, ServoConfig) else _dynamixel_field(m)
+            for m in msg.motors
+        ]
+        return "CONFIG\t" + "\t".join(fields)
+    if isinstance(msg, Ping):
+        _check_int("PING epoch seconds", msg.epoch_seconds, 0, 10**12)
+        return f"PING\t{msg.epoch_seconds}"
+    if isinstance(msg, Estop):
+        return "ESTOP\t1"
+    raise LocalProtocolError(f"{type(msg).__name__} has no line body")
+
+
+def frame(body: str) -> bytes:
+    """`body` + `\\tCS <sum>\\n`, after checking every board limit. Raises LocalProtocolError."""
+    fields = body.split("\t")
+    kind = fields[0]
+    if not kind or len(kind) > limits.TYPE_MAX_CHARS:
+        raise LocalProtocolError(f"message type {kind!r} must be 1-{limits.TYPE_MAX_CHARS} chars")
+    if len(fields) - 1 > limits.MAX_DATA_FIELDS:
+        raise LocalProtocolError(
+            f"{kind}: {len(fields) - 1} data fields, the board reads at most "
+            f"{limits.MAX_DATA_FIELDS}"
+        )
+    for f in fields:
+        if len(f) > limits.FIELD_MAX_CHARS:
+            raise LocalProtocolError(
+                f"{kind}: field {f!r} is {len(f)} chars, the board cuts fields at "
+                f"{limits.FIELD_MAX_CHARS}"
+            )
+        if not f:
+            raise LocalProtocolError(f"{kind}: empty field (the board would merge the tabs)")
+    try:
+        raw = body.encode("ascii")
+    except UnicodeEncodeError as err:
+        raise LocalProtocolError(f"{kind}: line is not ASCII") from err
+    if b"\n" in raw or b"\r" in raw or b"\x07" in raw:
+        raise LocalProtocolError(f"{kind}: control character inside the line")
+    line = raw + b"\tCS " + str(sum(raw) % limits.CHECKSUM_MODULUS).encode("ascii")
+    if len(line) > limits.LINE_MAX_CHARS:
+        raise LocalProtocolError(
+            f"{kind}: line is {len(line)} chars, the board discards lines over "
+            f"{limits.LINE_MAX_CHARS}"
+        )
+    return line + b"\n"
+
+
+def encode(msg: HostMessage) -> bytes:
+    """Wire bytes for one host message, exactly as the firmware expects them.
+
+    Raises LocalProtocolError, naming the limit, for anything the board would mangle.
+    """
+    if isinstance(msg, Bell):
+        return limits.BELL
+    return frame(body_of(msg))
+
+
+def _num(value: float) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def encode_board(msg: BoardMessage) -> bytes:
+    """Wire bytes for a board message, as the current firmware sends it (no checksum).
+
+    Used by the simulator and by round-trip tests.
+    """
+    if isinstance(msg, Init):
+        return f"INIT\t{msg.version}\n".encode("ascii")
+    if isinstance(msg, Ready):
+        return b"READY\t1\n"
+    if isinstance(msg, Pong):
+        return b"PONG\n" if msg.board_ms is None else f"PONG\t{msg.board_ms}\n".encode("ascii")
+    if isinstance(msg, Log):
+        return f"LOG\t{msg.board_ms}\t[{msg.level.letter}]\t{msg.message}\n".encode("ascii")
+    if isinstance(msg, BoardSensors):
+        parts = [f"TEMP {_num(msg.temperature)}"]
+        parts += [f"{name} {' '.join(map(_num, vals))}" for name, vals in msg.rails.items()]
+        return ("BSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
+    if isinstance(msg, MotorSensors):
+        parts = [f"{name} {' '.join(map(_num, vals))}" for name, vals in msg.motors.items()]
+        return ("MSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
+    if isinstance(msg, DynamixelSensors):
+        parts = []
+        for name, r in msg.servos.items():
+            vals = [_num(r.temperature_f), str(r.load), str(r.voltage_mv)]
+            if r.position is not None:
+                vals.append(str(r.position))
+                if r.online is not None:
+                    vals.append("1" if r.online else "0")
+            parts.append(f"{name} {' '.join(vals)}")
+        return ("DSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
+    if isinstance(msg, Stats):
+        parts = [f"{name} {_num(v)}" for name, v in msg.values.items()]
+        return ("STATS\t" + "\t".join(parts) + "\n").encode("ascii")
+    return ("\t".join((msg.name, *msg.fields)) + "\n").encode("ascii")

@@ -1,0 +1,66 @@
+"""The per-module handshake: its states, the events that move it, and its one transition table."""
+
+from __future__ import annotations
+
+import enum
+
+from creature_tui.errors import HandshakeError
+
+
+class LinkState(enum.Enum):
+    """Where one module's link stands."""
+
+    DISCONNECTED = "disconnected"
+    WAITING_INIT = "waiting for INIT"
+    CONFIGURING = "configuring"
+    READY = "READY"
+    ESTOPPED = "ESTOP"
+
+
+class LinkEvent(enum.Enum):
+    """What can happen to a link."""
+
+    OPENED = "port opened"
+    INIT = "INIT received"  # a supported version; we send CONFIG
+    REFUSED = "board refused"  # unknown version, or motors this board cannot drive
+    CONFIG_TIMEOUT = "no READY in time"  # CONFIG is resent
+    READY = "READY received"
+    ESTOP = "ESTOP sent"
+    CLOSED = "port closed"
+
+
+S, E = LinkState, LinkEvent
+
+# (state, event) -> next state. Anything absent is illegal; a few events are ignored in place.
+TRANSITIONS: dict[tuple[LinkState, LinkEvent], LinkState] = {
+    (S.DISCONNECTED, E.OPENED): S.WAITING_INIT,
+    (S.WAITING_INIT, E.INIT): S.CONFIGURING,
+    (S.WAITING_INIT, E.REFUSED): S.WAITING_INIT,  # nothing is sent; we keep listening
+    (S.CONFIGURING, E.INIT): S.CONFIGURING,  # INIT again: the CONFIG was refused, resend
+    (S.CONFIGURING, E.CONFIG_TIMEOUT): S.CONFIGURING,
+    (S.CONFIGURING, E.REFUSED): S.WAITING_INIT,
+    (S.CONFIGURING, E.READY): S.READY,
+    (S.READY, E.INIT): S.CONFIGURING,  # the board reset: handshake again
+    (S.READY, E.REFUSED): S.WAITING_INIT,
+    (S.READY, E.READY): S.READY,
+    (S.WAITING_INIT, E.ESTOP): S.ESTOPPED,
+    (S.CONFIGURING, E.ESTOP): S.ESTOPPED,
+    (S.READY, E.ESTOP): S.ESTOPPED,
+    (S.ESTOPPED, E.ESTOP): S.ESTOPPED,
+    # once stopped the board ignores everything until the port is reopened
+    (S.ESTOPPED, E.INIT): S.ESTOPPED,
+    (S.ESTOPPED, E.READY): S.ESTOPPED,
+    (S.WAITING_INIT, E.CLOSED): S.DISCONNECTED,
+    (S.CONFIGURING, E.CLOSED): S.DISCONNECTED,
+    (S.READY, E.CLOSED): S.DISCONNECTED,
+    (S.ESTOPPED, E.CLOSED): S.DISCONNECTED,
+    (S.DISCONNECTED, E.CLOSED): S.DISCONNECTED,
+}
+
+
+def next_state(state: LinkState, event: LinkEvent) -> LinkState:
+    """The state after `event`. Raises HandshakeError for a transition the table lacks."""
+    try:
+        return TRANSITIONS[(state, event)]
+    except KeyError:
+        raise HandshakeError(f"illegal transition: {event.value} while {state.value}") from None
