@@ -3,6 +3,7 @@
 from creature_tui.protocol import limits
 from creature_tui.protocol.decoder import Decoder, decode_line
 from creature_tui.protocol.encoder import body_of, checksum, encode, encode_board, frame
+from creature_tui.protocol.host_decoder import parse_host_line
 from creature_tui.protocol.messages import (
     BadLine,
     BadLineReason,
@@ -68,4 +69,5 @@ __all__ = [
     "frame",
     "limits",
     "next_state",
+    "parse_host_line",
 ]

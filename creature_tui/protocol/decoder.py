@@ -30,7 +30,7 @@ _LEVELS = {f"[{lvl.letter}]": lvl for lvl in LogLevel} | {lvl.letter: lvl for lv
 _TYPE_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")
 
 
-class _Malformed(Exception):
+class _MalformedError(Exception):
     """Internal: a field did not parse; the text says which."""
 
 
@@ -47,7 +47,7 @@ def _number(text: str) -> int | float:
 
 def _parse_init(fields: list[str], text: str) -> BoardMessage:
     if len(fields) != 2:
-        raise _Malformed("INIT needs exactly one version field")
+        raise _MalformedError("INIT needs exactly one version field")
     return Init(int(fields[1]))
 
 
@@ -62,10 +62,10 @@ def _parse_pong(fields: list[str], text: str) -> BoardMessage:
 def _parse_log(fields: list[str], text: str) -> BoardMessage:
     parts = text.split("\t", 3)
     if len(parts) < 4:
-        raise _Malformed("LOG needs a time, a level and a message")
+        raise _MalformedError("LOG needs a time, a level and a message")
     level = _LEVELS.get(parts[2])
     if level is None:
-        raise _Malformed(f"unknown log level {parts[2]!r}")
+        raise _MalformedError(f"unknown log level {parts[2]!r}")
     return Log(int(parts[1]), level, parts[3])
 
 
@@ -80,7 +80,7 @@ def _parse_bsense(fields: list[str], text: str) -> BoardMessage:
         v, a, w = rest.split(" ")
         rails[name] = (float(v), float(a), float(w))
     if temperature is None:
-        raise _Malformed("BSENSE without TEMP")
+        raise _MalformedError("BSENSE without TEMP")
     return BoardSensors(temperature, rails)
 
 
@@ -89,7 +89,7 @@ def _parse_msense(fields: list[str], text: str) -> BoardMessage:
     for f in fields[1:]:
         name, pos, v, a, w = f.split(" ")
         if name[:1] != "M":
-            raise _Malformed(f"MSENSE field {name!r} is not M<n>")
+            raise _MalformedError(f"MSENSE field {name!r} is not M<n>")
         motors[name] = (_number(pos), float(v), float(a), float(w))
     return MotorSensors(motors)
 
@@ -101,14 +101,16 @@ def _parse_dsense(fields: list[str], text: str) -> BoardMessage:
         name = vals[0]
         n = len(vals)
         if name[:1] != "D" or not 4 <= n <= 6:
-            raise _Malformed(f"DSENSE field {f!r} is not D<id> with 3 to 5 values")
+            raise _MalformedError(f"DSENSE field {f!r} is not D<id> with 3 to 5 values")
         position = int(vals[4]) if n > 4 else None
         online: bool | None = None
         if n > 5:
             if vals[5] not in ("0", "1"):
-                raise _Malformed(f"DSENSE online flag {vals[5]!r} is not 0 or 1")
+                raise _MalformedError(f"DSENSE online flag {vals[5]!r} is not 0 or 1")
             online = vals[5] == "1"
-        servos[name] = DynamixelReading(float(vals[1]), int(vals[2]), int(vals[3]), position, online)
+        servos[name] = DynamixelReading(
+            float(vals[1]), int(vals[2]), int(vals[3]), position, online
+        )
     return DynamixelSensors(servos)
 
 
@@ -165,7 +167,7 @@ def decode_line(raw: bytes) -> Decoded | None:
         return Unknown(kind, tuple(fields[1:]))
     try:
         return parser(fields, text)
-    except _Malformed as err:
+    except _MalformedError as err:
         return BadLine(raw, _MALFORMED, str(err))
     except (ValueError, IndexError):
         return BadLine(raw, _MALFORMED, f"{kind}: a field is missing or not a number")
@@ -213,7 +215,9 @@ class Decoder:
         if self._discarding:
             return
         if len(partial) > self._max:
-            out.append(BadLine(partial[: self._max], BadLineReason.TOO_LONG, f"over {self._max} bytes"))
+            out.append(
+                BadLine(partial[: self._max], BadLineReason.TOO_LONG, f"over {self._max} bytes")
+            )
             self._discarding = True
             self._partial = b""
         else:

@@ -22,7 +22,6 @@ from creature_tui.protocol.messages import (
     Ready,
     ServoConfig,
     Stats,
-    Unknown,
 )
 
 

@@ -40,7 +40,7 @@ class Config:
 
 @dataclass(frozen=True, slots=True)
 class Pos:
-    """`POS\\t<pin> <value>…`: one frame of positions; pin is `"0"`–`"7"` or `"D<id>"`."""
+    """`POS\\t<pin> <value>…`: one frame of positions; pin is `"0"`-`"7"` or `"D<id>"`."""
 
     positions: tuple[tuple[str, int], ...]
 
@@ -177,7 +177,9 @@ class Unknown:
     fields: tuple[str, ...] = ()
 
 
-BoardMessage = Init | Ready | Pong | Log | BoardSensors | MotorSensors | DynamixelSensors | Stats | Unknown
+BoardMessage = (
+    Init | Ready | Pong | Log | BoardSensors | MotorSensors | DynamixelSensors | Stats | Unknown
+)
 
 
 class BadLineReason(enum.Enum):
