@@ -1,0 +1,123 @@
+"""Reading a creature file from disk: pick the format by extension, parse, validate."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Hashable, Mapping
+from pathlib import Path
+from typing import Literal
+
+import yaml
+
+from creature_tui.config._fields import show
+from creature_tui.config._formats import parse_json_creature, parse_yaml_creature
+from creature_tui.config.model import Creature
+from creature_tui.errors import ConfigError
+
+Format = Literal["yaml", "json"]
+_SUFFIXES: dict[str, Format] = {".yaml": "yaml", ".yml": "yaml", ".json": "json"}
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice (PyYAML would keep the last silently)."""
+
+
+def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode) -> object:
+    loader.flatten_mapping(node)
+    seen: dict[object, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if isinstance(key, Hashable):
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"{key!s} is given twice (first on line {seen[key]})",
+                    key_node.start_mark,
+                )
+            seen[key] = key_node.start_mark.line + 1
+    return loader.construct_mapping(node, deep=True)
+
+
+_StrictLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+    _mapping_without_duplicates,
+)
+
+
+def _read_text(path: Path, source: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError([f"{source}: no such file"]) from None
+    except IsADirectoryError:
+        raise ConfigError([f"{source}: is a directory, not a creature file"]) from None
+    except PermissionError:
+        raise ConfigError([f"{source}: permission denied"]) from None
+    except UnicodeDecodeError as err:
+        raise ConfigError([f"{source}: not UTF-8 text (bad byte at offset {err.start})"]) from None
+    except OSError as err:
+        raise ConfigError([f"{source}: cannot read: {err.strerror or err}"]) from None
+
+
+def _parse_json(text: str, source: str) -> object:
+    # Duplicate keys are allowed here: real reference-host files have them (last wins).
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        where = f"line {err.lineno}, column {err.colno}"
+        raise ConfigError([f"{source}: {where}: not valid JSON: {err.msg}"]) from None
+
+
+def _parse_yaml(text: str, source: str) -> object:
+    try:
+        return yaml.load(
+            text, Loader=_StrictLoader
+        )  # a SafeLoader subclass: builds no Python objects
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        what = err.problem or err.context or "syntax error"
+        raise ConfigError([f"{source}: {where}not valid YAML: {what}"]) from None
+    except yaml.YAMLError as err:
+        raise ConfigError([f"{source}: not valid YAML: {err}"]) from None
+
+
+def format_of(path: str | Path) -> Format | None:
+    """ "json" or "yaml" by file extension, or None for any other extension."""
+    return _SUFFIXES.get(Path(path).suffix.lower())
+
+
+def load_creature(path: str | Path) -> Creature:
+    """Read, parse and validate one creature file (.yaml/.yml ours, .json the reference's).
+
+    Raises ConfigError listing every problem, one message each, naming the file (as
+    given), the motor and the field.
+    """
+    source = str(path)
+    fmt = format_of(path)
+    if fmt is None:
+        raise ConfigError(
+            [f"{source}: unknown file type: creature files end in .yaml, .yml or .json"]
+        )
+    text = _read_text(Path(path), source)
+    data = _parse_json(text, source) if fmt == "json" else _parse_yaml(text, source)
+    return parse_creature(data, source, fmt)
+
+
+def parse_creature(data: object, source: str, fmt: Format | None = None) -> Creature:
+    """Validate already-parsed data (a dict, as json.load or yaml.safe_load give it).
+
+    `fmt` defaults to the format `source`'s extension names, else our YAML shape.
+    Raises ConfigError listing every problem.
+    """
+    shape = fmt or format_of(source) or "yaml"
+    if data is None:
+        raise ConfigError([f"{source}: the file is empty"])
+    if not isinstance(data, Mapping):
+        raise ConfigError(
+            [f"{source}: the top level must be a mapping of fields, not {show(data)}"]
+        )
+    if shape == "json":
+        return parse_json_creature(data, source)
+    return parse_yaml_creature(data, source)
