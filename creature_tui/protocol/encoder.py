@@ -43,6 +43,8 @@ def _servo_field(m: ServoConfig) -> str:
     _check_int("servo pin", m.pin, limits.PWM_PINS.start, limits.PWM_PINS.stop - 1)
     _check_int(f"servo {m.pin} min_us", m.min_us, lo, hi)
     _check_int(f"servo {m.pin} max_us", m.max_us, lo, hi)
+    if m.min_us > m.max_us:  # the board would then refuse every POS for this pin
+        raise LocalProtocolError(f"servo {m.pin}: min_us {m.min_us} > max_us {m.max_us}")
     return f"SERVO {m.pin} {m.min_us} {m.max_us}"
 
 
@@ -122,7 +124,8 @@ def frame(body: str) -> bytes:
         raw = body.encode("ascii")
     except UnicodeEncodeError as err:
         raise LocalProtocolError(f"{kind}: line is not ASCII") from err
-    if b"\n" in raw or b"\r" in raw or b"\x07" in raw:
+    if any(b < 0x20 or b == 0x7F for b in raw.replace(b"\t", b"")):
+        # newline/CR end the line early, bell resets the parser, NUL ends the C string
         raise LocalProtocolError(f"{kind}: control character inside the line")
     line = raw + b"\tCS " + str(sum(raw) % limits.CHECKSUM_MODULUS).encode("ascii")
     if len(line) > limits.LINE_MAX_CHARS:
@@ -173,8 +176,10 @@ def encode_board(msg: BoardMessage) -> bytes:
             vals = [_num(r.temperature_f), str(r.load), str(r.voltage_mv)]
             if r.position is not None:
                 vals.append(str(r.position))
-                if r.online is not None:
-                    vals.append("1" if r.online else "0")
+            if r.online is not None:
+                if r.position is None:
+                    raise LocalProtocolError(f"DSENSE {name}: an online flag needs a position")
+                vals.append("1" if r.online else "0")
             parts.append(f"{name} {' '.join(vals)}")
         return ("DSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
     if isinstance(msg, Stats):

@@ -39,6 +39,8 @@ def _servo(vals: list[str]) -> ServoConfig:
     pin = _uint("servo pin", vals[1], 0, _PIN_MAX)
     lo = _uint(f"servo {pin} min_us", vals[2], _US_MIN, _US_MAX)
     hi = _uint(f"servo {pin} max_us", vals[3], _US_MIN, _US_MAX)
+    if lo > hi:
+        raise RemoteProtocolError(f"servo {pin}: min_us {lo} > max_us {hi}")
     return ServoConfig(pin, lo, hi)
 
 

@@ -36,6 +36,8 @@ TRANSITIONS: dict[tuple[LinkState, LinkEvent], LinkState] = {
     (S.DISCONNECTED, E.OPENED): S.WAITING_INIT,
     (S.WAITING_INIT, E.INIT): S.CONFIGURING,
     (S.WAITING_INIT, E.REFUSED): S.WAITING_INIT,  # nothing is sent; we keep listening
+    # a READY before any CONFIG is stale (left in the port from the last session): ignore it
+    (S.WAITING_INIT, E.READY): S.WAITING_INIT,
     (S.CONFIGURING, E.INIT): S.CONFIGURING,  # INIT again: the CONFIG was refused, resend
     (S.CONFIGURING, E.CONFIG_TIMEOUT): S.CONFIGURING,
     (S.CONFIGURING, E.REFUSED): S.WAITING_INIT,
