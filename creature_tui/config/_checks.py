@@ -55,7 +55,7 @@ def check_modules(creature: Creature, problems: list[str]) -> None:
         dxl = next((m for m in motors if m.kind is MotorKind.DYNAMIXEL), None)
         if dxl is not None and version is not None and version < limits.DYNAMIXEL_MIN_BOARD_VERSION:
             problems.append(
-                f"{src}: motor {dxl.id!r}: is a Dynamixel, which needs version "
+                f"{src}: motor {dxl.id!r}: type dynamixel needs version "
                 f"{limits.DYNAMIXEL_MIN_BOARD_VERSION} hardware, but board_version for "
                 f"module {module} is {version}"
             )

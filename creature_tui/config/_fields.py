@@ -44,20 +44,24 @@ class Reader:
         self.data = data
         self.where = where
         self.problems = problems
+        # Required keys not to report as missing, because a misplaced key already
+        # explains their absence (dxl_id on a servo says "use pin").
+        self.quiet: set[str] = set()
 
     def problem(self, text: str) -> None:
         self.problems.append(f"{self.where}: {text}")
 
     def reject_unknown(
-        self, known: Collection[str], hints: Mapping[str, str] | None = None
+        self, known: Collection[str], hints: Mapping[str, tuple[str, str]] | None = None
     ) -> None:
-        """One message per key that is not in `known`; `hints` explain misplaced keys."""
+        """One message per key not in `known`; `hints` map misplaced keys to (why, instead)."""
         for key in self.data:
             name = str(key)
             if name in known:
                 continue
             if hints and name in hints:
-                self.problem(f"{name} {hints[name]}")
+                self.problem(f"{name} {hints[name][0]}")
+                self.quiet.add(hints[name][1])
             else:
                 self.problem(f"unknown field {name!r}{did_you_mean(name, known)}")
 
@@ -66,7 +70,7 @@ class Reader:
 
     def _get(self, key: str, required: bool) -> object:
         if key not in self.data:
-            if required:
+            if required and key not in self.quiet:
                 self.problem(f"{key} is missing")
             return None
         return self.data[key]

@@ -39,7 +39,7 @@ class MotorKeys:
             return self.common() | {self.default, self.dxl_id, self.dxl_min, self.dxl_max}
         return self.common() | {self.default, self.pin, self.servo_min, self.servo_max}
 
-    def misplaced(self, kind: MotorKind) -> dict[str, str]:
+    def misplaced(self, kind: MotorKind) -> dict[str, tuple[str, str]]:
         """Keys that belong to the other motor type, with what to write instead."""
         if kind is MotorKind.DYNAMIXEL:
             pairs = {self.pin: self.dxl_id, self.servo_min: self.dxl_min}
@@ -50,7 +50,7 @@ class MotorKeys:
             pairs[self.dxl_max] = self.servo_max
             other = "Dynamixels"
         return {
-            k: f"is only for {other}; this motor is a {kind.value}, it uses {v}"
+            k: (f"is only for {other}; this motor is a {kind.value}, it uses {v}", v)
             for k, v in pairs.items()
             if k != v
         }

@@ -1,0 +1,1 @@
+"""Example creature files that ship inside the package (read them via creature_tui.config)."""
