@@ -1,0 +1,270 @@
+"""The session: one core that the console and headless mode both drive, knowing no UI."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from creature_tui.errors import (
+    CreatureError,
+    PortBusyError,
+    PortNotFoundError,
+    PortPermissionError,
+    TransportError,
+)
+from creature_tui.protocol import encode, limits
+from creature_tui.session.events import (
+    ArmedChanged,
+    Event,
+    Level,
+    Listener,
+    Notice,
+    SessionError,
+)
+from creature_tui.session.ingest import Ingest
+from creature_tui.session.plan import EngineOptions, ModulePlan, MotorPlan
+from creature_tui.session.runner import EngineHandle, Mode
+from creature_tui.session.telemetry import TelemetryStore
+
+if TYPE_CHECKING:
+    from creature_tui.config.model import Creature
+
+_ERRORS: dict[str, type[TransportError]] = {
+    "PortNotFoundError": PortNotFoundError,
+    "PortPermissionError": PortPermissionError,
+    "PortBusyError": PortBusyError,
+}
+
+
+@dataclass(frozen=True, slots=True)
+class SessionOptions:
+    """How a session runs: engine timings, where the engine lives, which versions to accept."""
+
+    engine: EngineOptions = field(default_factory=EngineOptions)
+    mode: Mode = "thread"
+    accepted_versions: tuple[int, ...] = tuple(limits.SUPPORTED_BOARD_VERSIONS)
+    open_timeout: float = 5.0
+
+
+def build_plans(
+    creature: Creature | None, ports: Mapping[str, str], accepted: tuple[int, ...]
+) -> list[ModulePlan]:
+    """One plan per module that has a port. Raises CreatureError for a module without one."""
+    plans = []
+    modules = set(ports) | (set(creature.modules()) if creature else set())
+    for module in sorted(modules):
+        if module not in ports:
+            raise CreatureError(f"module {module} has motors but no port (--port {module}=PATH)")
+        motors: tuple[MotorPlan, ...] = ()
+        config_line = b""
+        needs_dxl = False
+        if creature is not None and creature.motors_for(module):
+            motors = tuple(
+                MotorPlan(m.wire_pin, m.min, m.max, m.smoothing, m.default_value, m.inverted)
+                for m in creature.motors_for(module)
+            )
+            config_line = encode(creature.config_for(module))
+            needs_dxl = creature.needs_dynamixel(module)
+        plans.append(ModulePlan(module, ports[module], motors, config_line, needs_dxl, accepted))
+    return plans
+
+
+class Session:
+    """Connects to every module of a creature, keeps telemetry, sends frames, ESTOPs.
+
+    Listeners subscribe before `start()`; they are called on the dispatch thread.
+    """
+
+    def __init__(
+        self,
+        creature: Creature | None,
+        ports: Mapping[str, str],
+        options: SessionOptions | None = None,
+    ) -> None:
+        self.options = options or SessionOptions()
+        self.creature = creature
+        self.plans = build_plans(creature, ports, self.options.accepted_versions)
+        self.motors: dict[tuple[str, str], MotorPlan] = {
+            (p.module, m.wire_pin): m for p in self.plans for m in p.motors
+        }
+        self.telemetry = TelemetryStore()
+        self._listeners: list[Listener] = [self.telemetry]
+        self._ingest = {p.module: Ingest(p.module) for p in self.plans}
+        self._targets: dict[tuple[str, str], int] = {k: m.default for k, m in self.motors.items()}
+        self._handle: EngineHandle | None = None
+        self._thread: threading.Thread | None = None
+        self._opened: dict[str, str | None] = {}
+        self._open_done = threading.Event()
+        self.armed = False
+        self.running = False
+
+    @property
+    def modules(self) -> list[str]:
+        return [p.module for p in self.plans]
+
+    def subscribe(self, listener: Listener) -> None:
+        """Add a listener; every event from now on reaches it."""
+        self._listeners.append(listener)
+
+    # ------------------------------------------------------------------ life
+    def start(self, wait_open: bool = True) -> None:
+        """Start the engine and, by default, wait until every port opened once.
+
+        Raises PortNotFoundError, PortPermissionError, PortBusyError or TransportError
+        when a port cannot be opened at first (the session is stopped again).
+        """
+        self._handle = EngineHandle(self.plans, self.options.engine, self.options.mode)
+        self.running = True
+        self._thread = threading.Thread(target=self._dispatch, name="creature-session", daemon=True)
+        self._thread.start()
+        if not wait_open:
+            return
+        if not self._open_done.wait(self.options.open_timeout):
+            self.stop()
+            raise TransportError("the ports did not open in time")
+        failures = [text for text in self._opened.values() if text]
+        if failures:
+            kind = self._first_failure_kind
+            self.stop()
+            raise _ERRORS.get(kind, TransportError)(failures[0])
+
+    def stop(self) -> None:
+        """Stop frames, close every port, join the engine and the dispatch thread."""
+        if self._handle is None:
+            return
+        handle, self._handle = self._handle, None
+        handle.send("stop")
+        if self._thread is not None:
+            self._thread.join(5.0)
+        handle.join(5.0)
+        handle.close()
+        self.running = False
+
+    def __enter__(self) -> Session:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # ------------------------------------------------------------------ intents
+    def estop(self, reason: str = "operator") -> None:
+        """ESTOP to every module at once, ahead of anything queued. Never blocks on a frame."""
+        if self._handle is not None:
+            self._handle.estop(reason)
+
+    def set_target(self, module: str, wire_pin: str, value: float) -> int:
+        """Target in the motor's own units (µs or ticks); returns the clamped value sent."""
+        motor = self.motors[(module, wire_pin)]
+        v = motor.clamp(value)
+        self._targets[(module, wire_pin)] = v
+        self._send("target", module, wire_pin, v)
+        return v
+
+    def set_fraction(self, module: str, wire_pin: str, fraction: float) -> int:
+        """Target as 0..1 of the motor's range (`inverted` applied); returns the value sent."""
+        return self.set_target(
+            module, wire_pin, self.motors[(module, wire_pin)].from_fraction(fraction)
+        )
+
+    def go_default(self, module: str, wire_pin: str) -> int:
+        return self.set_target(module, wire_pin, self.motors[(module, wire_pin)].default)
+
+    def target(self, module: str, wire_pin: str) -> int:
+        return self._targets[(module, wire_pin)]
+
+    def arm(self, reason: str = "operator") -> None:
+        """Allow frames (once a module is READY)."""
+        self._send("arm", True, reason)
+
+    def disarm(self, reason: str = "operator") -> None:
+        """Stop frames and hold the last positions."""
+        self._send("arm", False, reason)
+
+    def rearm(self, module: str | None = None) -> None:
+        """After ESTOP: reconnect and run the handshake again (the board needs a reopen)."""
+        self._send("rearm", module)
+
+    def connect(self, module: str | None = None) -> None:
+        self._send("connect", module)
+
+    def disconnect(self, module: str | None = None) -> None:
+        self._send("disconnect", module)
+
+    def flush(self, module: str | None = None) -> None:
+        """Send the bell: the board drops its partial input line."""
+        self._send("flush", module)
+
+    def _send(self, *cmd: Any) -> None:
+        if self._handle is not None:
+            self._handle.send(*cmd)
+
+    # ------------------------------------------------------------------ dispatch
+    def emit(self, event: Event) -> None:
+        """Hand an event to every listener; a listener's exception becomes a SessionError."""
+        for listener in self._listeners:
+            try:
+                listener.on_event(event)
+            except Exception as err:
+                if isinstance(event, SessionError):
+                    continue
+                self.emit(
+                    SessionError(None, time.monotonic(), f"listener failed: {err}", repr(err))
+                )
+
+    def _dispatch(self) -> None:
+        assert self._handle is not None
+        conn = self._handle.events
+        try:
+            while True:
+                try:
+                    batch = conn.recv()
+                except (EOFError, OSError):
+                    break
+                if batch is None:
+                    break
+                self._handle_batch(batch)
+        except Exception as err:  # reported, never swallowed
+            self.emit(SessionError(None, time.monotonic(), f"session failed: {err}", repr(err)))
+        finally:
+            self._open_done.set()
+
+    def _handle_batch(self, batch: Iterable[Any]) -> None:
+        emit = self.emit
+        for item in batch:
+            if not isinstance(item, tuple):
+                if isinstance(item, ArmedChanged):
+                    self.armed = item.armed
+                emit(item)
+                continue
+            kind = item[0]
+            if kind == "rx":
+                for event in self._ingest[item[1]].received(item[2], item[3]):
+                    emit(event)
+            elif kind == "tx":
+                for event in self._ingest[item[1]].sent(item[2], item[3]):
+                    emit(event)
+            elif kind == "armed":
+                self.armed = item[2]
+                emit(ArmedChanged(item[1], item[2], item[3]))
+            elif kind in ("opened", "open-failed"):
+                self._on_open_result(item)
+
+    def _on_open_result(self, item: tuple[Any, ...]) -> None:
+        kind, module, t, text = item[:4]
+        first = module not in self._opened
+        if kind == "opened":
+            self._opened[module] = None
+            self.emit(Notice(module, t, Level.INFO, f"module {module}: {text} open", "opened"))
+        else:
+            if first:
+                self._opened[module] = text
+                self._first_failure_kind = item[4]
+            self.emit(Notice(module, t, Level.ERROR, text, "open-failed"))
+        if len(self._opened) == len(self.plans):
+            self._open_done.set()
+
+    _first_failure_kind = ""

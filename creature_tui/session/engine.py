@@ -1,0 +1,275 @@
+"""The link engine: owns the ports, reads in chunks, keeps the 50 Hz deadlines, sends ESTOP first.
+
+It runs in one thread of its own (headless, tests) or in a child process (the console), so
+a busy UI can never delay a frame. It talks to the session only through connections:
+`ctrl` (commands in), `estop` (a priority channel in) and `out` (batches of events out).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import select
+import time
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+import serial
+
+from creature_tui.errors import CreatureError
+from creature_tui.protocol import BadLine, LinkState, decode_line, limits
+from creature_tui.session.events import EstopSent, Level, Notice, SessionError
+from creature_tui.session.link import ModuleLink
+from creature_tui.session.plan import EngineOptions, ModulePlan
+from creature_tui.transport.ports import device_with_serial, open_port
+
+READ_MAX = 16384  # bytes per read: bounds how long one read can delay a frame
+_HANDSHAKE = (b"INIT", b"READY", b"PONG")
+
+
+@dataclass(slots=True)
+class _Module:
+    link: ModuleLink
+    partial: bytes = b""
+    port: Any = None
+    fd: int | None = None
+    retry_at: float = 0.0
+    attempts: int = 0
+    wanted: bool = True  # the operator wants it connected
+    ever_opened: bool = False
+
+
+class Engine:
+    """The single-threaded I/O loop for every module of a creature."""
+
+    def __init__(
+        self,
+        plans: list[ModulePlan],
+        options: EngineOptions,
+        ctrl: Connection,
+        estop: Connection,
+        out: Connection,
+    ) -> None:
+        self.options = options
+        self.modules = {p.module: _Module(ModuleLink(p, options)) for p in plans}
+        self.ctrl, self.estop_conn, self.out = ctrl, estop, out
+        self.armed = False
+        self.running = True
+        self.outbox: list[Any] = []
+        self._last_flush = 0.0
+        self.overruns = 0
+
+    # ------------------------------------------------------------------ plumbing
+    def _emit(self, item: Any) -> None:
+        self.outbox.append(item)
+
+    def _flush(self, now: float, force: bool = False) -> None:
+        for m in self.modules.values():
+            if m.link.events:
+                self.outbox.extend(m.link.events)
+                m.link.events.clear()
+                force = True
+        if self.outbox and (force or now - self._last_flush >= self.options.flush_every):
+            batch, self.outbox = self.outbox, []
+            self._last_flush = now
+            self.out.send(batch)
+
+    def _write(self, m: _Module, data: bytes, now: float) -> bool:
+        if not data or m.port is None:
+            return False
+        try:
+            m.port.write(data)
+        except (serial.SerialException, OSError) as err:
+            self._lose(m, now, f"write failed: {err}")
+            return False
+        self._emit(("tx", m.link.plan.module, now, data))
+        return True
+
+    # ------------------------------------------------------------------ ports
+    def _open(self, m: _Module, now: float) -> None:
+        plan = m.link.plan
+        url = plan.port
+        if m.ever_opened and plan.prefer_serial:
+            url = device_with_serial(plan.prefer_serial) or url
+        try:
+            m.port = open_port(url)
+        except CreatureError as err:
+            m.port = None
+            self._emit(("open-failed", plan.module, now, str(err), type(err).__name__))
+            self._schedule_retry(m, now)
+            return
+        try:
+            m.fd = m.port.fileno()
+        except (AttributeError, NotImplementedError, OSError, serial.SerialException):
+            m.fd = None  # a URL without a descriptor: polled
+        m.partial = b""
+        m.attempts = 0
+        m.ever_opened = True
+        self._emit(("opened", plan.module, now, url))
+        self._write(m, m.link.opened(now), now)
+
+    def _schedule_retry(self, m: _Module, now: float) -> None:
+        backoff = self.options.reconnect_backoff
+        m.retry_at = now + backoff[min(m.attempts, len(backoff) - 1)]
+        m.attempts += 1
+        if not self.options.reconnect:
+            m.wanted = False
+
+    def _close(self, m: _Module, now: float, detail: str) -> None:
+        if m.port is not None:
+            with contextlib.suppress(serial.SerialException, OSError):
+                m.port.close()
+        m.port, m.fd = None, None
+        m.link.closed(now, detail)
+
+    def _lose(self, m: _Module, now: float, detail: str) -> None:
+        self._close(m, now, f"link lost: {detail}")
+        self._schedule_retry(m, now)
+        self._set_armed(False, now, f"module {m.link.plan.module} link lost")
+
+    def _set_armed(self, armed: bool, now: float, reason: str) -> None:
+        if armed != self.armed:
+            self.armed = armed
+            self._emit(("armed", now, armed, reason))
+
+    # ------------------------------------------------------------------ commands
+    def estop_all(self, now: float, reason: str) -> None:
+        """ESTOP to every open module, before anything else; disarms."""
+        sent = []
+        for m in self.modules.values():
+            if m.port is not None and self._write(m, m.link.estop(now, reason), now):
+                sent.append(m.link.plan.module)
+        self._set_armed(False, now, "ESTOP")
+        self._emit(EstopSent(now, tuple(sent), reason))
+        self._flush(now, force=True)
+
+    def _command(self, cmd: tuple[Any, ...], now: float) -> None:
+        op = cmd[0]
+        if op == "target":
+            _, module, pin, value = cmd
+            if module in self.modules:
+                self.modules[module].link.set_target(pin, value)
+        elif op == "arm":
+            self._arm(bool(cmd[1]), now, str(cmd[2]))
+        elif op == "rearm":
+            for m in self._selected(cmd[1]):
+                self._close(m, now, "re-arm: reconnecting for a fresh handshake")
+                m.wanted, m.retry_at, m.attempts = True, now, 0
+        elif op == "connect":
+            for m in self._selected(cmd[1]):
+                m.wanted, m.retry_at, m.attempts = True, now, 0
+        elif op == "disconnect":
+            for m in self._selected(cmd[1]):
+                m.wanted = False
+                self._close(m, now, "disconnected by the operator")
+            self._set_armed(False, now, "disconnected")
+        elif op == "flush":
+            for m in self._selected(cmd[1]):
+                self._write(m, limits.BELL, now)
+        elif op == "stop":
+            self.running = False
+
+    def _arm(self, armed: bool, now: float, reason: str) -> None:
+        if armed and not any(m.link.state is LinkState.READY for m in self.modules.values()):
+            self._emit(Notice(None, now, Level.WARNING, "cannot arm: no module is READY", "arm"))
+            return
+        self._set_armed(armed, now, reason)
+
+    def _selected(self, module: str | None) -> list[_Module]:
+        return [m for k, m in self.modules.items() if module in (None, k)]
+
+    # ------------------------------------------------------------------ reading
+    def _read(self, m: _Module, now: float) -> None:
+        try:
+            data = m.port.read(m.port.in_waiting or 1) if m.fd is None else os.read(m.fd, READ_MAX)
+        except (serial.SerialException, OSError) as err:
+            self._lose(m, now, str(err))
+            return
+        if not data:
+            if m.fd is not None:
+                self._lose(m, now, "the port closed")
+            return
+        self._emit(("rx", m.link.plan.module, now, data))
+        lines = (m.partial + data).split(b"\n")
+        m.partial = lines.pop()
+        if len(m.partial) > limits.BOARD_LINE_MAX_BYTES:
+            m.partial = b""  # an over-long line: the session reports it; we only need handshakes
+        for line in lines:
+            # Only the handshake concerns the engine; the session decodes everything else.
+            if line.startswith(_HANDSHAKE):
+                msg = decode_line(line)
+                if msg is None or isinstance(msg, BadLine):
+                    continue
+                before = m.link.state
+                self._write(m, m.link.on_message(msg, now), now)
+                if before is LinkState.READY and m.link.state is not LinkState.READY:
+                    self._set_armed(False, now, f"module {m.link.plan.module} reset")
+
+    # ------------------------------------------------------------------ the loop
+    def run(self) -> None:
+        """Serve until told to stop; every exception reaches the session as an event."""
+        try:
+            self._loop()
+        except Exception as err:  # reported, never swallowed
+            self._emit(SessionError(None, time.monotonic(), f"engine failed: {err}", repr(err)))
+        finally:
+            now = time.monotonic()
+            for m in self.modules.values():
+                self._close(m, now, "session stopped")
+            self._flush(now, force=True)
+            self.out.send(None)  # end of stream
+
+    def _loop(self) -> None:
+        period = self.options.frame_period
+        start = time.monotonic()
+        tick = 1
+        while self.running:
+            now = time.monotonic()
+            for m in self.modules.values():
+                if m.port is None and m.wanted and now >= m.retry_at:
+                    self._open(m, now)
+            deadline = start + tick * period
+            fds: list[Any] = [self.estop_conn, self.ctrl]
+            fds += [m.fd for m in self.modules.values() if m.fd is not None]
+            polled = any(m.port is not None and m.fd is None for m in self.modules.values())
+            timeout = max(0.0, deadline - time.monotonic())
+            if polled:
+                timeout = min(timeout, 0.002)
+            ready, _, _ = select.select(fds, [], [], timeout)
+            now = time.monotonic()
+            if self.estop_conn in ready:
+                self._estop_channel(now)
+            if self.ctrl in ready:
+                try:
+                    while self.running and self.ctrl.poll():
+                        self._command(self.ctrl.recv(), now)
+                except (EOFError, OSError):
+                    self.running = False  # the session is gone: stop frames, close ports
+            for m in self.modules.values():
+                if m.port is not None and (m.fd is None or m.fd in ready):
+                    self._read(m, now)
+            now = time.monotonic()
+            if now >= deadline:
+                self._tick(now)
+                missed = int((now - deadline) / period)
+                self.overruns += missed
+                tick += 1 + missed
+            self._flush(now)
+
+    def _estop_channel(self, now: float) -> None:
+        try:
+            reason = self.estop_conn.recv()
+        except (EOFError, OSError):
+            self.running = False
+            reason = "session gone"
+        self.estop_all(now, str(reason))
+
+    def _tick(self, now: float) -> None:
+        epoch = time.time()
+        for m in self.modules.values():
+            if m.port is None:
+                continue
+            if self.armed:
+                self._write(m, m.link.frame(), now)
+            self._write(m, m.link.due(now, epoch), now)

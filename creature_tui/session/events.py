@@ -1,0 +1,168 @@
+"""The events every consumer of a session subscribes to (console, recorder, headless printer)."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from creature_tui.protocol import BadLine, BoardMessage, LinkState
+
+
+class Direction(enum.Enum):
+    """Which way a line went."""
+
+    IN = "in"  # board -> host
+    OUT = "out"  # host -> board
+
+
+@dataclass(frozen=True, slots=True)
+class LinkStateChanged:
+    """A module's link moved to `state`; `detail` says why in words a user understands."""
+
+    module: str
+    t: float
+    state: LinkState
+    detail: str = ""
+    version: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class LineIO:
+    """One raw line in either direction, exactly as it crossed the wire (newline stripped)."""
+
+    module: str
+    t: float
+    direction: Direction
+    raw: bytes
+
+
+@dataclass(frozen=True, slots=True)
+class MessageReceived:
+    """A decoded board message."""
+
+    module: str
+    t: float
+    message: BoardMessage
+
+
+@dataclass(frozen=True, slots=True)
+class BadLineReceived:
+    """A line from the board that could not be used; counted and shown, never fatal."""
+
+    module: str
+    t: float
+    bad: BadLine
+
+
+@dataclass(frozen=True, slots=True)
+class PingMeasured:
+    """A PONG came back: `rtt` seconds after its PING."""
+
+    module: str
+    t: float
+    rtt: float
+
+
+@dataclass(frozen=True, slots=True)
+class ModuleLost:
+    """A READY module answered no PING for `silent_for` seconds (lost=True), or spoke again."""
+
+    module: str
+    t: float
+    lost: bool
+    silent_for: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class ArmedChanged:
+    """Motion was armed or disarmed (frames flow only while armed and READY)."""
+
+    t: float
+    armed: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class EstopSent:
+    """ESTOP went out to these modules; `reason` says who or what pressed it."""
+
+    t: float
+    modules: tuple[str, ...]
+    reason: str
+
+
+class Level(enum.IntEnum):
+    """Severity of the console's own notices (same order as the board's log levels)."""
+
+    DEBUG = 1
+    INFO = 2
+    WARNING = 3
+    ERROR = 4
+    FATAL = 5
+
+
+@dataclass(frozen=True, slots=True)
+class Notice:
+    """Something the host itself wants the user to know (CONFIG resent, version refused, …)."""
+
+    module: str | None
+    t: float
+    level: Level
+    text: str
+    kind: str = "info"  # a short machine-readable tag, e.g. "config-resent", "refused"
+
+
+@dataclass(frozen=True, slots=True)
+class SafetyAlert:
+    """A watchdog reading crossed its warning level or held its limit (then ESTOP follows)."""
+
+    t: float
+    reading: str
+    value: float
+    threshold: float
+    severity: str  # "warning" | "limit" | "clear"
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class StaleChanged:
+    """A periodic message type went overdue (stale=True) or arrived again."""
+
+    module: str
+    t: float
+    kind: str
+    stale: bool
+    age: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class SessionError:
+    """An exception inside the core; it reaches subscribers, it is never swallowed."""
+
+    module: str | None
+    t: float
+    text: str
+    exception: str = field(default="")
+
+
+Event = (
+    LinkStateChanged
+    | LineIO
+    | MessageReceived
+    | BadLineReceived
+    | PingMeasured
+    | ModuleLost
+    | ArmedChanged
+    | EstopSent
+    | Notice
+    | SafetyAlert
+    | StaleChanged
+    | SessionError
+)
+
+
+class Listener(Protocol):
+    """A consumer of session events. Called on the session's dispatch thread: keep it cheap."""
+
+    def on_event(self, event: Event) -> None: ...

@@ -1,0 +1,205 @@
+"""One module's link, sans-IO: handshake, heartbeat, frames and ESTOP as bytes to write."""
+
+from __future__ import annotations
+
+from collections import deque
+
+from creature_tui.protocol import (
+    TRANSITIONS,
+    BoardMessage,
+    Estop,
+    Init,
+    LinkEvent,
+    LinkState,
+    Ping,
+    Pong,
+    Pos,
+    Ready,
+    encode,
+    limits,
+)
+from creature_tui.session.events import (
+    Event,
+    Level,
+    LinkStateChanged,
+    ModuleLost,
+    Notice,
+    PingMeasured,
+)
+from creature_tui.session.plan import EngineOptions, ModulePlan
+
+ESTOP_LINE = encode(Estop())
+
+
+class ModuleLink:
+    """Drives one board through INIT -> CONFIG -> READY and builds its frames.
+
+    Every method takes the time (`now`, monotonic seconds) and returns the bytes to write;
+    what happened is appended to `events` for the engine to forward.
+    """
+
+    def __init__(self, plan: ModulePlan, options: EngineOptions) -> None:
+        self.plan = plan
+        self.options = options
+        self.state = LinkState.DISCONNECTED
+        self.version: int | None = None
+        self.events: list[Event] = []
+        self.targets: dict[str, int] = {m.wire_pin: m.default for m in plan.motors}
+        self._current: dict[str, float] = {m.wire_pin: float(m.default) for m in plan.motors}
+        self._pings: deque[float] = deque()
+        self._next_ping = 0.0
+        self._config_sent_at = 0.0
+        self._refused: int | None = None
+        self._lost = False
+        self.frames_sent = 0
+
+    # ------------------------------------------------------------------ state
+    def _move(self, event: LinkEvent, now: float, detail: str = "") -> bool:
+        new = TRANSITIONS.get((self.state, event))
+        if new is None:
+            return False
+        if new is not self.state:
+            self.state = new
+            self.events.append(
+                LinkStateChanged(self.plan.module, now, new, detail or event.value, self.version)
+            )
+        return True
+
+    def _notice(self, now: float, level: Level, text: str, kind: str) -> None:
+        self.events.append(Notice(self.plan.module, now, level, text, kind))
+
+    # ------------------------------------------------------------------ port
+    def opened(self, now: float) -> bytes:
+        """The port is open: flush the board's parser with the bell and wait for INIT."""
+        self.version = None
+        self._refused = None
+        self._pings.clear()
+        self._lost = False
+        self._move(LinkEvent.OPENED, now, f"port {self.plan.port} open")
+        return limits.BELL if self.options.send_bell_on_open else b""
+
+    def closed(self, now: float, detail: str) -> None:
+        """The port closed or vanished; the board forgets its configuration."""
+        self._move(LinkEvent.CLOSED, now, detail)
+
+    # ------------------------------------------------------------------ board -> host
+    def on_message(self, msg: BoardMessage, now: float) -> bytes:
+        """React to one board message; returns what to write (maybe nothing)."""
+        if isinstance(msg, Init):
+            return self._on_init(msg.version, now)
+        if isinstance(msg, Ready):
+            if self.state is LinkState.CONFIGURING:
+                self._move(LinkEvent.READY, now, "READY: the board loaded our CONFIG")
+                self._next_ping = now
+            return b""
+        if isinstance(msg, Pong) and self._pings:
+            sent = self._pings.popleft()
+            self._pings.clear()  # one answer shows the board is alive
+            self.events.append(PingMeasured(self.plan.module, now, now - sent))
+            if self._lost:
+                self._lost = False
+                self.events.append(ModuleLost(self.plan.module, now, False))
+        return b""
+
+    def _on_init(self, version: int, now: float) -> bytes:
+        if self.state is LinkState.ESTOPPED:
+            return b""
+        self.version = version
+        refusal = self._refusal(version)
+        if refusal:
+            if self._refused != version:
+                self._refused = version
+                self._notice(now, Level.ERROR, refusal, "refused")
+            self._move(LinkEvent.REFUSED, now, refusal)
+            return b""
+        if not self.plan.config_line:
+            if self._refused != -1:
+                self._refused = -1
+                self._notice(
+                    now,
+                    Level.WARNING,
+                    f"board version {version} is waiting for a CONFIG; the motors need a "
+                    "creature file (--config FILE)",
+                    "no-creature",
+                )
+            return b""
+        if self.state is LinkState.READY:
+            self._notice(now, Level.WARNING, "INIT while READY: the board reset", "board-reset")
+        elif self.state is LinkState.CONFIGURING:
+            self._notice(now, Level.INFO, "INIT again: resending CONFIG", "config-resent")
+        self._move(LinkEvent.INIT, now, f"INIT version {version}: sending CONFIG")
+        self._config_sent_at = now
+        return self.plan.config_line
+
+    def _refusal(self, version: int) -> str:
+        accepted = self.plan.accepted_versions
+        if version not in accepted:
+            span = "-".join(str(v) for v in (min(accepted), max(accepted)))
+            return (
+                f"module {self.plan.module}: board version {version} is not supported "
+                f"(this host speaks versions {span}); nothing sent"
+            )
+        if self.plan.needs_dynamixel and version < limits.DYNAMIXEL_MIN_BOARD_VERSION:
+            return (
+                f"module {self.plan.module}: this creature needs version 4 hardware "
+                f"(Dynamixel motors), the board reports version {version}; nothing sent"
+            )
+        return ""
+
+    # ------------------------------------------------------------------ timers
+    def due(self, now: float, epoch: float) -> bytes:
+        """Heartbeat, CONFIG resend and lost detection: what is due by `now`."""
+        if self.state is LinkState.CONFIGURING:
+            if now - self._config_sent_at >= self.options.ready_timeout:
+                self._notice(
+                    now, Level.WARNING, "no READY in time: resending CONFIG", "config-resent"
+                )
+                self._move(LinkEvent.CONFIG_TIMEOUT, now)
+                self._config_sent_at = now
+                return self.plan.config_line
+            return b""
+        if self.state is not LinkState.READY:
+            return b""
+        if self._pings and not self._lost and now - self._pings[0] >= self.options.lost_after:
+            self._lost = True
+            silent = now - self._pings[0]
+            self.events.append(ModuleLost(self.plan.module, now, True, silent))
+        if now >= self._next_ping:
+            self._next_ping = now + self.options.ping_period
+            self._pings.append(now)
+            return encode(Ping(int(epoch)))
+        return b""
+
+    @property
+    def lost(self) -> bool:
+        return self._lost
+
+    # ------------------------------------------------------------------ motion
+    def set_target(self, wire_pin: str, value: int) -> None:
+        """The desired position (already clamped by the caller; clamped again at each frame)."""
+        if wire_pin in self.targets:
+            self.targets[wire_pin] = value
+
+    def frame(self) -> bytes:
+        """One POS carrying every motor of this module, smoothed and clamped; b"" if none."""
+        if self.state is not LinkState.READY or not self.plan.motors:
+            return b""
+        positions = []
+        current = self._current
+        targets = self.targets
+        for m in self.plan.motors:
+            s = m.smoothing
+            cur = current[m.wire_pin] * s + targets[m.wire_pin] * (1.0 - s)
+            current[m.wire_pin] = cur
+            positions.append((m.wire_pin, m.clamp(cur)))
+        self.frames_sent += 1
+        return encode(Pos(tuple(positions)))
+
+    def positions(self) -> dict[str, int]:
+        """The last smoothed positions, clamped, as they would go on the wire."""
+        return {m.wire_pin: m.clamp(self._current[m.wire_pin]) for m in self.plan.motors}
+
+    def estop(self, now: float, reason: str) -> bytes:
+        """ESTOP: the board latches until the port is reopened; no POS after it."""
+        self._move(LinkEvent.ESTOP, now, f"ESTOP: {reason}")
+        return ESTOP_LINE

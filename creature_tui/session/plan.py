@@ -1,0 +1,65 @@
+"""What the engine needs to drive one module: plain, picklable data derived from the creature."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, slots=True)
+class MotorPlan:
+    """One motor as the frame sender sees it: wire pin, range, smoothing and default."""
+
+    wire_pin: str
+    min: int
+    max: int
+    smoothing: float
+    default: int
+    inverted: bool = False
+
+    def clamp(self, value: float) -> int:
+        """Round into [min, max]; a value that is not a number holds the default."""
+        if not math.isfinite(value):
+            return self.default if math.isnan(value) else (self.max if value > 0 else self.min)
+        v = round(value)
+        if v < self.min:
+            return self.min
+        if v > self.max:
+            return self.max
+        return v
+
+    def from_fraction(self, fraction: float) -> int:
+        """0..1 of the range, `inverted` applied; clamped, never outside [min, max]."""
+        if math.isnan(fraction):
+            return self.default
+        f = min(1.0, max(0.0, fraction))
+        if self.inverted:
+            f = 1.0 - f
+        return self.clamp(self.min + f * (self.max - self.min))
+
+
+@dataclass(frozen=True, slots=True)
+class ModulePlan:
+    """One module: its motors (in CONFIG order), its CONFIG line, what it needs of the board."""
+
+    module: str
+    port: str
+    motors: tuple[MotorPlan, ...] = ()
+    config_line: bytes = b""  # the encoded CONFIG, b"" when the creature has no motors here
+    needs_dynamixel: bool = False
+    accepted_versions: tuple[int, ...] = (3, 4)
+    prefer_serial: str | None = field(default=None)  # USB serial number to prefer on reconnect
+
+
+@dataclass(frozen=True, slots=True)
+class EngineOptions:
+    """Timings of the handshake, heartbeat and frames (seconds)."""
+
+    frame_period: float = 0.02
+    ping_period: float = 1.0
+    lost_after: float = 3.0
+    ready_timeout: float = 2.0  # resend CONFIG if READY does not follow
+    reconnect: bool = True
+    reconnect_backoff: tuple[float, ...] = (0.1, 0.25, 0.5, 1.0, 2.0)
+    flush_every: float = 0.01  # batch events to the session this often
+    send_bell_on_open: bool = True
