@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -98,6 +98,7 @@ class Session:
         self._thread: threading.Thread | None = None
         self._opened: dict[str, str | None] = {}
         self._open_done = threading.Event()
+        self._timers: list[list[Any]] = []  # [period, next due, callback]
         self.armed = False
         self.running = False
 
@@ -108,6 +109,23 @@ class Session:
     def subscribe(self, listener: Listener) -> None:
         """Add a listener; every event from now on reaches it."""
         self._listeners.append(listener)
+
+    def every(self, period: float, callback: Callable[[float], None]) -> None:
+        """Call `callback(now)` about every `period` seconds on the dispatch thread.
+
+        For listeners that must notice what does *not* arrive (stale data, lost links).
+        """
+        self._timers.append([period, time.monotonic() + period, callback])
+
+    def _run_timers(self) -> None:
+        now = time.monotonic()
+        for timer in self._timers:
+            if now >= timer[1]:
+                timer[1] = now + timer[0]
+                try:
+                    timer[2](now)
+                except Exception as err:
+                    self.emit(SessionError(None, now, f"timer failed: {err}", repr(err)))
 
     # ------------------------------------------------------------------ life
     def start(self, wait_open: bool = True) -> None:
@@ -221,15 +239,20 @@ class Session:
         try:
             while True:
                 try:
+                    if not conn.poll(0.1):
+                        self._run_timers()
+                        continue
                     batch = conn.recv()
                 except (EOFError, OSError):
                     break
                 if batch is None:
                     break
                 self._handle_batch(batch)
+                self._run_timers()
         except Exception as err:  # reported, never swallowed
             self.emit(SessionError(None, time.monotonic(), f"session failed: {err}", repr(err)))
         finally:
+            self.running = False
             self._open_done.set()
 
     def _handle_batch(self, batch: Iterable[Any]) -> None:

@@ -52,11 +52,13 @@ class Engine:
         out: Connection,
     ) -> None:
         self.options = options
+        self.outbox: list[Any] = []
         self.modules = {p.module: _Module(ModuleLink(p, options)) for p in plans}
+        for m in self.modules.values():
+            m.link.events = self.outbox  # one ordered stream for every module
         self.ctrl, self.estop_conn, self.out = ctrl, estop, out
         self.armed = False
         self.running = True
-        self.outbox: list[Any] = []
         self._last_flush = 0.0
         self.overruns = 0
 
@@ -65,13 +67,9 @@ class Engine:
         self.outbox.append(item)
 
     def _flush(self, now: float, force: bool = False) -> None:
-        for m in self.modules.values():
-            if m.link.events:
-                self.outbox.extend(m.link.events)
-                m.link.events.clear()
-                force = True
         if self.outbox and (force or now - self._last_flush >= self.options.flush_every):
-            batch, self.outbox = self.outbox, []
+            batch = list(self.outbox)
+            self.outbox.clear()
             self._last_flush = now
             self.out.send(batch)
 

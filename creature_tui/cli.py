@@ -1,0 +1,160 @@
+"""`creature-tui`: parse the command line, build the session, hand it to the console or headless."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from creature_tui import __version__
+from creature_tui.errors import CreatureError
+
+DEMO_PORT = "sim://?board-version=4&seed=1"
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="creature-tui",
+        description="A terminal console for animatronic creatures (creature controller boards).",
+    )
+    p.add_argument("port", nargs="?", help="device path or URL of module A (or the only module)")
+    p.add_argument(
+        "--port",
+        dest="ports",
+        action="append",
+        default=[],
+        metavar="M=PATH",
+        help="the port of module M (A-D); repeat for several boards",
+    )
+    p.add_argument("--config", "-c", metavar="FILE", help="creature file (.yaml or .json)")
+    p.add_argument("--check", action="store_true", help="validate --config, print its CONFIG lines")
+    p.add_argument("--demo", action="store_true", help="run against the built-in simulator")
+    p.add_argument("--headless", action="store_true", help="no UI: one JSON object per event")
+    p.add_argument("--duration", type=float, metavar="SECONDS", help="headless: stop after this")
+    p.add_argument("--disarmed", action="store_true", help="headless: do not arm on READY")
+    p.add_argument("--raw-lines", action="store_true", help="headless: print every raw line too")
+    p.add_argument("--theme", help="console theme (dark, light, high-contrast, ...)")
+    p.add_argument("--record", metavar="FILE", help="record every line, both ways, as JSON Lines")
+    p.add_argument("--replay", metavar="FILE", help="play a recording back (never opens a port)")
+    p.add_argument("--speed", type=float, default=1.0, help="replay speed: 1 real time, 0 fastest")
+    p.add_argument("--export", metavar="FILE", help="a recording to export (with --csv)")
+    p.add_argument("--csv", metavar="OUT", help="where --export writes its CSV")
+    p.add_argument(
+        "--board-version",
+        dest="versions",
+        action="append",
+        type=int,
+        default=[],
+        help="accept this board version (default 3 and 4); repeatable",
+    )
+    p.add_argument("--version", action="version", version=f"creature-tui {__version__}")
+    return p  # fmt: skip
+
+
+def _ports(args: argparse.Namespace, creature: Any) -> dict[str, str]:
+    ports: dict[str, str] = dict(creature.ports) if creature is not None else {}
+    for item in args.ports:
+        module, sep, path = item.partition("=")
+        module = module.strip().upper()
+        if not sep or module not in ("A", "B", "C", "D") or not path:
+            raise CreatureError(f"--port {item!r}: expected M=PATH with M one of A-D")
+        ports[module] = path
+    if args.port:
+        modules = creature.modules() if creature is not None else ()
+        only = modules[0] if len(modules) == 1 else "A"
+        ports[only] = args.port
+    if args.demo and not ports:
+        ports["A"] = DEMO_PORT
+    if not ports:
+        from creature_tui.transport.ports import find_board
+
+        ports["A"] = find_board()
+    return ports
+
+
+def _load_creature(args: argparse.Namespace) -> Any:
+    from creature_tui.config import demo_creature_path, load_creature
+
+    if args.config:
+        return load_creature(args.config)
+    if args.demo:
+        return load_creature(demo_creature_path())
+    return None
+
+
+def _session(args: argparse.Namespace, creature: Any, mode: str) -> Any:
+    from creature_tui.session import Session, SessionOptions
+
+    options = SessionOptions(mode=mode)  # type: ignore[arg-type]
+    if args.versions:
+        options = SessionOptions(mode=mode, accepted_versions=tuple(args.versions))  # type: ignore[arg-type]
+    return Session(creature, _ports(args, creature), options)
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.check:
+        if not args.config:
+            raise CreatureError("--check needs --config FILE")
+        from creature_tui.config.check import run_check
+
+        return run_check(args.config, sys.stdout, sys.stderr)
+    if args.export:
+        if not args.csv:
+            raise CreatureError("--export needs --csv OUT")
+        from creature_tui.record import export_csv
+
+        rows = export_csv(args.export, args.csv)
+        print(f"{args.csv}: {rows} rows", file=sys.stderr)
+        return 0
+    creature = _load_creature(args)
+    if args.replay:
+        from creature_tui.record import ReplaySession
+
+        session: Any = ReplaySession(args.replay, speed=args.speed, creature=creature)
+    else:
+        session = _session(args, creature, "thread" if args.headless else "process")
+    recorder = None
+    if args.record and not args.replay:
+        from creature_tui.record import open_recorder
+
+        recorder = open_recorder(
+            args.record,
+            creature_name=creature.name if creature else None,
+            ports=_plan_ports(session),
+        )
+        session.subscribe(recorder)
+    try:
+        if args.headless:
+            from creature_tui.headless import run_headless
+
+            return run_headless(
+                session, duration=args.duration, arm=not args.disarmed, raw_lines=args.raw_lines
+            )
+        from creature_tui.ui import run_console
+
+        return int(run_console(session, creature=creature, theme=args.theme, recorder=recorder))
+    finally:
+        if recorder is not None:
+            recorder.close()
+
+
+def _plan_ports(session: Any) -> dict[str, str]:
+    return {p.module: p.port for p in getattr(session, "plans", [])}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The console script. Every expected failure is one line on stderr and a non-zero exit."""
+    args = _parser().parse_args(argv)
+    try:
+        return _run(args)
+    except CreatureError as err:
+        text = str(err).strip() or type(err).__name__
+        print(f"creature-tui: {text}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
