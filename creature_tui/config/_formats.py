@@ -26,21 +26,25 @@ _JSON_OTHER = ("id", "version", "type", "channel_offset", "audio_channel", "univ
 _SERVO_HZ = 50  # the firmware runs every PWM servo at 50 Hz; it takes no frequency
 
 
-def _motors(top: Reader, source: str, keys: MotorKeys) -> tuple[Motor, ...]:
+def _motors(top: Reader, source: str, keys: MotorKeys) -> tuple[tuple[Motor, ...], bool]:
+    """The motors that parsed, and whether every entry did (cross-checks need all)."""
     value = top.data.get("motors")
     if "motors" not in top.data:
         top.problem("motors is missing")
-        return ()
-    if not isinstance(value, list) or not value:
-        top.problem(f"motors must be a non-empty list of motors, not {show(value)}")
-        return ()
+        return (), False
+    if isinstance(value, list) and not value:
+        top.problem("motors is empty: a creature needs at least one motor")
+        return (), False
+    if not isinstance(value, list):
+        top.problem(f"motors must be a list of motors, not {show(value)}")
+        return (), False
     parsed: list[tuple[int, Motor]] = []
     for index, entry in enumerate(value):
         motor = parse_motor(entry, index, source, keys, top.problems)
         if motor is not None:
             parsed.append((index, motor))
     check_duplicates(parsed, source, keys, top.problems)
-    return tuple(m for _, m in parsed)
+    return tuple(m for _, m in parsed), len(parsed) == len(value)
 
 
 def _per_module(top: Reader, key: str) -> Mapping[str, object]:
@@ -92,7 +96,8 @@ def _threshold(r: Reader, default: Threshold, keys: tuple[str, str, str]) -> Thr
         default.hold_s if hold is None or hold < 0 else hold,
     )
     if t.warning >= t.limit:
-        r.problem(f"{warn_key} {t.warning:g} is not below {limit_key} {t.limit:g}")
+        which = " (the default)" if limit is None else ""
+        r.problem(f"{warn_key} {t.warning:g} is not below {limit_key} {t.limit:g}{which}")
     return t
 
 
@@ -117,9 +122,11 @@ def _safety(top: Reader) -> Safety:
     return Safety(**values, dynamixel_full_scale_load=scale or base.dynamixel_full_scale_load)
 
 
-def _finish(top: Reader, creature: Creature, ports_key: str, version_key: str) -> Creature:
-    if not top.problems:
-        check_unused_modules(creature, top.problems, ports_key, version_key)
+def _finish(top: Reader, creature: Creature, all_motors: bool) -> Creature:
+    # Module-wide checks only make sense once every motor is known: a motor that
+    # failed to parse would make a module look empty or short.
+    if all_motors:
+        check_unused_modules(creature, top.problems, "ports", "board_version")
         check_modules(creature, top.problems)
     if top.problems:
         raise ConfigError(top.problems)
@@ -131,16 +138,17 @@ def parse_yaml_creature(data: Mapping[str, object], source: str) -> Creature:
     top = Reader(data, source, [])
     top.reject_unknown(_YAML_TOP)
     name = top.text("name")
+    motors, all_motors = _motors(top, source, YAML_KEYS)
     creature = Creature(
         name=name if name is not None else Path(source).stem,
         description=top.text("description", empty=True) or "",
-        motors=_motors(top, source, YAML_KEYS),
+        motors=motors,
         ports=MappingProxyType(_ports(top)),
         safety=_safety(top),
         board_versions=MappingProxyType(_board_versions(top)),
         source=source,
     )
-    return _finish(top, creature, "ports", "board_version")
+    return _finish(top, creature, all_motors)
 
 
 def parse_json_creature(data: Mapping[str, object], source: str) -> Creature:
@@ -159,11 +167,12 @@ def parse_json_creature(data: Mapping[str, object], source: str) -> Creature:
     default = Safety().motor_power_w
     power = _threshold(top, default, ("power_draw_warning_watts", "power_draw_limit_watts",
                                       "power_draw_response_seconds"))  # fmt: skip
+    motors, all_motors = _motors(top, source, JSON_KEYS)
     creature = Creature(
         name=name or Path(source).stem,
         description=top.text("description", empty=True) or "",
-        motors=_motors(top, source, JSON_KEYS),
+        motors=motors,
         safety=Safety(motor_power_w=power),
         source=source,
     )
-    return _finish(top, creature, "ports", "board_version")
+    return _finish(top, creature, all_motors)

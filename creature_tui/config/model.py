@@ -34,8 +34,8 @@ class Motor:
     """One motor of a creature, named on the wire by (module, wire_pin).
 
     `min`/`max` are µs for servos and ticks (0-4095) for Dynamixels; `pin` is the PWM
-    header (0-7) or the Dynamixel id (1-253). The loader guarantees min < max; a Motor
-    built by hand with min >= max still never leaves [min, max] here.
+    header (0-7) or the Dynamixel id (1-253). The loader guarantees min < max; from a
+    Motor built by hand with min > max every method returns min.
     """
 
     id: str

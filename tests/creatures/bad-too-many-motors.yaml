@@ -1,0 +1,30 @@
+name: Crowded
+motors:
+  - {id: m0, dxl_id: 1, min: 0, max: 4095}
+  - {id: m1, dxl_id: 2, min: 0, max: 4095}
+  - {id: m2, dxl_id: 3, min: 0, max: 4095}
+  - {id: m3, dxl_id: 4, min: 0, max: 4095}
+  - {id: m4, dxl_id: 5, min: 0, max: 4095}
+  - {id: m5, dxl_id: 6, min: 0, max: 4095}
+  - {id: m6, dxl_id: 7, min: 0, max: 4095}
+  - {id: m7, dxl_id: 8, min: 0, max: 4095}
+  - {id: m8, dxl_id: 9, min: 0, max: 4095}
+  - {id: m9, dxl_id: 10, min: 0, max: 4095}
+  - {id: m10, dxl_id: 11, min: 0, max: 4095}
+  - {id: m11, dxl_id: 12, min: 0, max: 4095}
+  - {id: m12, dxl_id: 13, min: 0, max: 4095}
+  - {id: m13, dxl_id: 14, min: 0, max: 4095}
+  - {id: m14, dxl_id: 15, min: 0, max: 4095}
+  - {id: m15, dxl_id: 16, min: 0, max: 4095}
+  - {id: m16, dxl_id: 17, min: 0, max: 4095}
+  - {id: m17, dxl_id: 18, min: 0, max: 4095}
+  - {id: m18, dxl_id: 19, min: 0, max: 4095}
+  - {id: m19, dxl_id: 20, min: 0, max: 4095}
+  - {id: m20, dxl_id: 21, min: 0, max: 4095}
+  - {id: m21, dxl_id: 22, min: 0, max: 4095}
+  - {id: m22, dxl_id: 23, min: 0, max: 4095}
+  - {id: m23, dxl_id: 24, min: 0, max: 4095}
+  - {id: m24, dxl_id: 25, min: 0, max: 4095}
+  - {id: m25, dxl_id: 26, min: 0, max: 4095}
+  - {id: m26, dxl_id: 27, min: 0, max: 4095}
+  - {id: m27, dxl_id: 28, min: 0, max: 4095}
