@@ -280,3 +280,13 @@ def test_directory_is_one_message(tmp_path: Path) -> None:
     folder = tmp_path / "creature.yaml"
     folder.mkdir()
     assert problems_of(folder) == [f"{folder}: is a directory, not a creature file"]
+
+
+def test_the_documented_example_loads(tmp_path: Path) -> None:
+    doc = (Path(__file__).parents[1] / "docs" / "creature-files.md").read_text()
+    example = doc.split("```yaml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "doc.yaml"
+    path.write_text(example)
+    c = load_creature(path)
+    assert c.modules() == ("A", "B")
+    assert c.motor("B", "D1").smoothing == 0.4

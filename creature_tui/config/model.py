@@ -183,6 +183,14 @@ class Creature:
     board_versions: Mapping[str, int] = field(default_factory=lambda: MappingProxyType({}))
     source: str = ""
 
+    def __hash__(self) -> int:
+        # The generated hash would fail on the mappings; hash their items instead, so a
+        # Creature can be a cache key or a set member like its motors.
+        return hash(
+            (self.name, self.description, self.motors, tuple(sorted(self.ports.items())),
+             self.safety, tuple(sorted(self.board_versions.items())), self.source)
+        )  # fmt: skip
+
     def modules(self) -> tuple[str, ...]:
         """Module letters, sorted, that have motors or a port."""
         return tuple(sorted({m.module for m in self.motors} | set(self.ports)))
