@@ -1,0 +1,111 @@
+"""The simulator's options: one frozen dataclass, shared by the CLI flags and `sim://` URLs."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+from urllib.parse import parse_qsl, urlsplit
+
+
+def _opt(default: Any, parse: Callable[[str], Any], help_text: str) -> Any:
+    # One place per option for its default, its parser and its help, so that the CLI,
+    # the URL handler and the docs can never disagree on names or meanings.
+    return field(default=default, metadata={"parse": parse, "help": help_text})
+
+
+def _maybe_float(text: str) -> float | None:
+    return None if text.lower() in ("", "none", "off") else float(text)
+
+
+def _maybe_str(text: str) -> str | None:
+    return text or None
+
+
+@dataclass(frozen=True, slots=True)
+class SimOptions:
+    """Everything that makes one simulated board behave as it does. Raises ValueError."""
+
+    board_version: int = _opt(4, int, "hardware/protocol version the board reports (3 or 4)")
+    seed: int = _opt(0, int, "random seed: the same seed gives the same telemetry and faults")
+    init_period: float = _opt(1.0, float, "seconds between INIT lines until a valid CONFIG")
+    bsense_period: float = _opt(1.0, float, "seconds between BSENSE (board sensor) lines")
+    msense_period: float = _opt(0.2, float, "seconds between MSENSE (PWM motor) lines")
+    dsense_period: float = _opt(0.2, float, "seconds between DSENSE (Dynamixel) lines")
+    stats_period: float = _opt(20.0, float, "seconds between STATS lines")
+    estop_warn_period: float = _opt(5.0, float, "seconds between emergency-stop reminders")
+    garble_rate: float = _opt(0.0, float, "fraction (0-1) of sent lines garbled with junk bytes")
+    drop_rate: float = _opt(0.0, float, "fraction (0-1) of sent characters dropped")
+    overlong_after: float | None = _opt(
+        None, _maybe_float, "seconds after boot to send one over-long (5000 char) line"
+    )
+    reset_after: float | None = _opt(
+        None, _maybe_float, "seconds after boot to reset the board (INIT again, config lost)"
+    )
+    silent_after: float | None = _opt(
+        None, _maybe_float, "seconds after boot for the link to go silent (board stops sending)"
+    )
+    hangup_after: float | None = _opt(
+        None, _maybe_float, "seconds after boot for the board side to hang up the port"
+    )
+    dxl_offline_after: float | None = _opt(
+        None, _maybe_float, "seconds after boot for the first Dynamixel to go offline"
+    )
+    overpower_after: float | None = _opt(
+        None, _maybe_float, "seconds after boot for motor power (MP_IN) to exceed 30 W"
+    )
+    overheat_after: float | None = _opt(
+        None, _maybe_float, "seconds after boot for the board temperature to exceed 200 F"
+    )
+    flood: float = _opt(0.0, float, "extra mixed lines per second, spread evenly (benchmarks)")
+    timing_log: str | None = _opt(
+        None, _maybe_str, "append '<monotonic_ns>\\t<type>' per host line received to FILE"
+    )
+
+    def __post_init__(self) -> None:
+        if self.board_version not in (3, 4):
+            raise ValueError(f"board-version must be 3 or 4, not {self.board_version}")
+        for name in ("init_period", "bsense_period", "msense_period", "dsense_period"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{option_name(name)} must be above 0 seconds")
+        if not (self.stats_period > 0 and self.estop_warn_period > 0):
+            raise ValueError("stats-period and estop-warn-period must be above 0 seconds")
+        for name in ("garble_rate", "drop_rate"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{option_name(name)} must be between 0 and 1")
+        if self.flood < 0:
+            raise ValueError("flood must be 0 or more lines per second")
+
+
+def option_name(field_name: str) -> str:
+    """The public (CLI and URL) spelling of a field: `stats_period` -> `stats-period`."""
+    return field_name.replace("_", "-")
+
+
+def option_fields() -> list[dataclasses.Field[Any]]:
+    """The option fields, in declaration order, each with `parse` and `help` metadata."""
+    return list(dataclasses.fields(SimOptions))
+
+
+def options_from_query(query: str) -> SimOptions:
+    """SimOptions from `a-b=1&c=2`, `?a-b=1` or a whole `sim://…?a-b=1` URL.
+
+    Raises ValueError naming an unknown option or a bad value.
+    """
+    if "://" in query:
+        query = urlsplit(query).query
+    query = query.lstrip("?")
+    known = {option_name(f.name): f for f in option_fields()}
+    values: dict[str, Any] = {}
+    for key, text in parse_qsl(query, keep_blank_values=True, strict_parsing=bool(query)):
+        spec = known.get(key.replace("_", "-"))
+        if spec is None:
+            raise ValueError(
+                f"unknown sim:// option {key!r}; known options: {', '.join(sorted(known))}"
+            )
+        try:
+            values[spec.name] = spec.metadata["parse"](text)
+        except ValueError as err:
+            raise ValueError(f"sim:// option {key!r}: bad value {text!r} ({err})") from err
+    return SimOptions(**values)
