@@ -103,7 +103,7 @@ def test_creature_module_queries() -> None:
 
 
 ranges = st.tuples(st.integers(1, 20000), st.integers(1, 20000)).map(sorted)
-any_float = st.floats(allow_nan=True, allow_infinity=True)
+any_float = st.floats(allow_nan=True, allow_infinity=True) | st.integers(-(10**400), 10**400)
 
 
 @given(ranges, any_float, st.booleans(), st.sampled_from(DefaultPosition))

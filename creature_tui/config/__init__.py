@@ -16,6 +16,7 @@ from creature_tui.config.model import (
     Safety,
     Threshold,
 )
+from creature_tui.errors import ConfigError
 
 DEMO_CREATURE = "demo-creature.yaml"
 
@@ -42,6 +43,7 @@ def demo_creature_path() -> Path:
 __all__ = [
     "DEMO_CREATURE",
     "MODULES",
+    "ConfigError",
     "Creature",
     "DefaultPosition",
     "Motor",

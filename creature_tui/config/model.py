@@ -98,6 +98,8 @@ class Motor:
         NaN means "no meaningful target", so it gives the motor's default value;
         +inf gives max and -inf gives min. Never raises.
         """
+        if isinstance(value, int):  # exact, and math.isnan() overflows on huge ints
+            return self._bound(value)
         if math.isnan(value):
             return self.default_value
         if math.isinf(value):
@@ -110,9 +112,9 @@ class Motor:
         Not inverted: 0 -> min, 1 -> max. Inverted: 0 -> max, 1 -> min. NaN gives the
         default value. Always in [min, max].
         """
-        if math.isnan(fraction):
+        if isinstance(fraction, float) and math.isnan(fraction):
             return self.default_value
-        f = min(max(fraction, 0.0), 1.0)
+        f = float(min(max(fraction, 0), 1))
         if self.inverted:
             f = 1.0 - f
         return self.clamp(self.min + f * (self.max - self.min))
@@ -125,8 +127,10 @@ class Motor:
         span = self.max - self.min
         if span <= 0:
             return 0.0
-        raw = self.default_value if math.isnan(value) else value
-        f = min(max((raw - self.min) / span, 0.0), 1.0)
+        if isinstance(value, float) and math.isnan(value):
+            value = self.default_value
+        # Clamp before dividing: a huge int would overflow the division.
+        f = (min(max(value, self.min), self.max) - self.min) / span
         return 1.0 - f if self.inverted else f
 
 
