@@ -290,3 +290,13 @@ def test_the_documented_example_loads(tmp_path: Path) -> None:
     c = load_creature(path)
     assert c.modules() == ("A", "B")
     assert c.motor("B", "D1").smoothing == 0.4
+
+
+def test_sections_with_every_entry_commented_out_are_absent(tmp_path: Path) -> None:
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "ports:\n#  A: /dev/ttyACM0\nsafety:\nboard_version:\n"
+        "motors:\n  - {id: jaw, pin: 0, min: 1100, max: 1900}\n"
+    )
+    c = load_creature(path)
+    assert (c.ports, c.board_versions, c.safety) == ({}, {}, Safety())

@@ -135,9 +135,9 @@ class Reader:
         return value
 
     def mapping(self, key: str) -> Mapping[str, object] | None:
-        """A nested mapping (absent is None, silently)."""
+        """A nested mapping; absent or empty (`ports:` with every entry commented out) is None."""
         value = self._get(key, False)
-        if value is None and key not in self.data:
+        if value is None:
             return None
         if not isinstance(value, Mapping):
             self.problem(f"{key} must be a mapping, not {show(value)}")
