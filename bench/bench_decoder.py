@@ -1,0 +1,158 @@
+"""Issue 8, figure 1: decoder throughput on mixed board traffic against a naive str.split one."""
+
+from __future__ import annotations
+
+import random
+import statistics
+import time
+from collections.abc import Callable
+
+from creature_tui.protocol import Decoder
+
+CHUNK = 4096
+TARGET = 500_000.0
+
+_LOGS = [
+    "We've received our first frame from the controller!",
+    "dropping position message because we haven't been told it's safe",
+    "Invalid position requested for 3: 2600 (valid is: 1000 - 2000)",
+    "checksum mismatch: 1186 != 1185",
+]
+
+
+def _line(kind: str, rnd: random.Random, ms: int) -> str:
+    if kind == "LOG":
+        return f"LOG\t{ms}\t[{rnd.choice('DIWE')}]\t{rnd.choice(_LOGS)}"
+    if kind == "DSENSE":
+        servos = [
+            f"D{i} {rnd.uniform(80, 120):.1f} {rnd.randint(-300, 300)} "
+            f"{rnd.randint(7200, 7500)} {rnd.randint(0, 4095)} 1"
+            for i in range(1, 7)
+        ]
+        return "DSENSE\t" + "\t".join(servos)
+    if kind == "BSENSE":
+        rails = [
+            f"{n} {rnd.uniform(3, 8):.3f} {rnd.random():.3f} {rnd.uniform(0, 9):.3f}"
+            for n in ("VBUS", "MP_IN", "3V3")
+        ]
+        return f"BSENSE\tTEMP {rnd.uniform(80, 100):.2f}\t" + "\t".join(rails)
+    if kind == "MSENSE":
+        motors = [
+            f"M{i} {rnd.randint(0, 1023)} {rnd.uniform(4.9, 5.1):.2f} "
+            f"{rnd.random():.2f} {rnd.random():.2f}"
+            for i in range(8)
+        ]
+        return "MSENSE\t" + "\t".join(motors)
+    if kind == "STATS":
+        names = [
+            "HEAP_FREE",
+            "USB_CRECV",
+            "USB_MRECV",
+            "USB_SENT",
+            "MP_RECV",
+            "MP_SENT",
+            "S_PARSE",
+            "F_PARSE",
+            "CHKFAIL",
+            "OUT_DROP",
+            "IN_DROP",
+            "POS_PROC",
+            "PWM_WRAPS",
+        ]
+        vals = [f"{n} {rnd.randint(0, 10**6)}" for n in names]
+        return "STATS\t" + "\t".join(vals) + f"\tTEMP {rnd.uniform(80, 100):.2f}"
+    return f"PONG\t{ms}"
+
+
+MIX = {"LOG": 40, "DSENSE": 20, "BSENSE": 15, "MSENSE": 15, "STATS": 5, "PONG": 5}
+
+
+def traffic(lines: int, seed: int = 8) -> bytes:
+    """`lines` board lines in the MIX proportions, shuffled, as the wire carries them."""
+    rnd = random.Random(seed)
+    kinds = [k for k, share in MIX.items() for _ in range(share)]
+    return "".join(_line(rnd.choice(kinds), rnd, 1000 + i * 7) + "\n" for i in range(lines)).encode(
+        "ascii"
+    )
+
+
+def naive_decode(data: bytes) -> list[dict[str, object]]:
+    """The baseline: split, split, float() every value into dicts, no validation."""
+    out: list[dict[str, object]] = []
+    for line in data.decode().split("\n"):
+        if not line:
+            continue
+        fields = line.split("\t")
+        kind = fields[0]
+        if kind == "LOG":
+            out.append(
+                {
+                    "type": kind,
+                    "ms": float(fields[1]),
+                    "level": fields[2],
+                    "message": "\t".join(fields[3:]),
+                }
+            )
+            continue
+        values: dict[str, object] = {"type": kind}
+        for f in fields[1:]:
+            parts = f.split(" ")
+            if len(parts) == 1:
+                values["value"] = float(parts[0])
+            else:
+                values[parts[0]] = [float(p) for p in parts[1:]]
+        out.append(values)
+    return out
+
+
+def _ours(chunks: list[bytes]) -> int:
+    dec = Decoder()
+    n = 0
+    for chunk in chunks:
+        n += len(dec.feed(chunk))
+    return n
+
+
+def _naive(chunks: list[bytes]) -> int:
+    # a reader would have to rejoin lines split across chunks: give the baseline that for free
+    return len(naive_decode(b"".join(chunks)))
+
+
+def _median_rate(fn: Callable[[list[bytes]], int], chunks: list[bytes], n: int, runs: int) -> float:
+    rates = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        got = fn(chunks)
+        elapsed = time.perf_counter() - start
+        assert got == n, (got, n)
+        rates.append(n / elapsed)
+    return statistics.median(rates)
+
+
+def run(quick: bool = False) -> list[dict[str, object]]:
+    """Measure figure 1; `quick` is a smaller, shorter run for CI smoke checks."""
+    n, runs = (20_000, 3) if quick else (200_000, 7)
+    data = traffic(n)
+    chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
+    ours = _median_rate(_ours, chunks, n, runs)
+    base = _median_rate(_naive, chunks, n, runs)
+    return [
+        {
+            "figure": "decoder throughput, mixed board traffic, 4 KiB chunks, one core",
+            "value": ours,
+            "unit": "lines/s",
+            "baseline": "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
+            "float() of every value into dicts, no validation",
+            "baseline_value": base,
+            "ratio": ours / base,
+            "target": f">= {TARGET:,.0f} lines/s",
+            "met": ours >= TARGET,
+        }
+    ]
+
+
+if __name__ == "__main__":
+    for row in run():
+        for key, value in row.items():
+            shown = f"{value:,.2f}" if isinstance(value, float) else value
+            print(f"{key:>15}: {shown}")
