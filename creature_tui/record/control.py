@@ -1,0 +1,137 @@
+"""Starting and stopping a recording while a session runs (`--record` and the console's key)."""
+
+from __future__ import annotations
+
+import datetime as dt
+import threading
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from creature_tui.protocol import LinkState
+from creature_tui.record.recorder import Recorder
+from creature_tui.session.events import ArmedChanged, Event, LinkStateChanged
+
+_AT_START = "state when the recording started"
+
+
+def default_path(directory: Path, creature_name: str | None) -> Path:
+    """`<creature>-YYYYmmdd-HHMMSS.jsonl` in `directory`, never an existing file."""
+    stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    base = f"{creature_name or 'session'}-{stamp}"
+    path = directory / f"{base}.jsonl"
+    n = 1
+    while path.exists():
+        n += 1
+        path = directory / f"{base}-{n}.jsonl"
+    return path
+
+
+class RecordingControl:
+    """A listener subscribed once to a session; recordings start and stop under it at will.
+
+    The session has no unsubscribe, so this stays subscribed and forwards events to the
+    current Recorder, if any. A recording started mid-session opens with the links' and
+    the arming's current state, so its replay shows what the console showed at that point.
+    """
+
+    def __init__(
+        self,
+        session: Any,
+        *,
+        creature_name: str | None = None,
+        ports: Mapping[str, str] | None = None,
+        directory: Path | str = ".",
+    ) -> None:
+        self.session = session
+        creature = getattr(session, "creature", None)
+        self.creature_name = creature_name or getattr(creature, "name", None)
+        self.ports = dict(ports) if ports is not None else _session_ports(session)
+        self.directory = Path(directory)
+        self._lock = threading.Lock()
+        self._recorder: Recorder | None = None
+        session.subscribe(self)
+
+    @property
+    def active(self) -> bool:
+        """True while a recording is being written."""
+        rec = self._recorder
+        return rec is not None and rec.active
+
+    @property
+    def path(self) -> Path | None:
+        """The file being written, or None."""
+        rec = self._recorder
+        return rec.path if rec is not None else None
+
+    @property
+    def recorder(self) -> Recorder | None:
+        return self._recorder
+
+    def on_event(self, event: Event) -> None:
+        rec = self._recorder
+        if rec is not None:
+            rec.on_event(event)
+
+    def start(self, path: Path | str | None = None) -> Path:
+        """Start recording (to `path`, or a new file in `directory`); returns the file.
+
+        A recording already running is stopped first. Raises RecordingError when the
+        file cannot be created.
+        """
+        with self._lock:
+            self._stop_locked()
+            target = (
+                Path(path) if path is not None else default_path(self.directory, self.creature_name)
+            )
+            rec = Recorder(target, creature_name=self.creature_name, ports=self.ports)
+            for event in self._current_state():
+                rec.on_event(event)
+            self._recorder = rec
+            return target
+
+    def stop(self) -> Path | None:
+        """Stop recording; returns the file that was written, or None if none was."""
+        with self._lock:
+            return self._stop_locked()
+
+    def toggle(self) -> Path | None:
+        """Start if stopped (returns the new file), stop if recording (returns None)."""
+        if self.active:
+            self.stop()
+            return None
+        return self.start()
+
+    def close(self) -> None:
+        self.stop()
+
+    def _stop_locked(self) -> Path | None:
+        rec, self._recorder = self._recorder, None
+        if rec is None:
+            return None
+        rec.close()
+        return rec.path
+
+    def _current_state(self) -> list[Event]:
+        now = time.monotonic()
+        events: list[Event] = []
+        telemetry = getattr(self.session, "telemetry", None)
+        for module in getattr(self.session, "modules", []):
+            if telemetry is None:
+                break
+            snap = telemetry.snapshot(module)
+            if snap.state != LinkState.DISCONNECTED.value:
+                events.append(
+                    LinkStateChanged(module, now, LinkState(snap.state), _AT_START, snap.version)
+                )
+        if getattr(self.session, "armed", False):
+            events.append(ArmedChanged(now, True, _AT_START))
+        return events
+
+
+def _session_ports(session: Any) -> dict[str, str]:
+    plans = getattr(session, "plans", None)
+    if plans:
+        return {p.module: p.port for p in plans}
+    return dict(getattr(session, "ports", {}) or {})

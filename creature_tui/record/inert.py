@@ -1,0 +1,40 @@
+"""The session's intent methods for a replay: accepted and ignored, since a replay sends nothing."""
+
+from __future__ import annotations
+
+
+class InertIntents:
+    """Same names and signatures as Session's intents; none opens a port or sends a byte."""
+
+    def estop(self, reason: str = "operator") -> None:
+        """Nothing to stop: a replay drives no motor."""
+
+    def set_target(self, module: str, wire_pin: str, value: float) -> int:
+        return round(value)
+
+    def set_fraction(self, module: str, wire_pin: str, fraction: float) -> int:
+        return 0
+
+    def go_default(self, module: str, wire_pin: str) -> int:
+        return 0
+
+    def target(self, module: str, wire_pin: str) -> int:
+        return 0
+
+    def arm(self, reason: str = "operator") -> None:
+        """Arming state in a replay follows the recording, never the user."""
+
+    def disarm(self, reason: str = "operator") -> None:
+        """See arm()."""
+
+    def rearm(self, module: str | None = None) -> None:
+        """A replay has no link to reopen."""
+
+    def connect(self, module: str | None = None) -> None:
+        """A replay never opens a port."""
+
+    def disconnect(self, module: str | None = None) -> None:
+        """A replay never opens a port."""
+
+    def flush(self, module: str | None = None) -> None:
+        """A replay sends no bell."""

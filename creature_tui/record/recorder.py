@@ -1,0 +1,151 @@
+"""The recorder: a session listener that writes every line and event to JSON Lines off-thread."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import IO
+
+from creature_tui.errors import RecordingError
+from creature_tui.record import format as fmt
+from creature_tui.session.events import Event, LineIO
+
+FLUSH_INTERVAL = 0.05  # the issue allows 100 ms; half of it leaves room for a slow write
+
+
+class Recorder:
+    """Writes a recording. `on_event` only appends to a queue; a writer thread does the rest.
+
+    Every FLUSH_INTERVAL the writer turns queued events into rows, writes and flushes them,
+    so a crash loses at most that much. The queue is unbounded: no line is ever dropped.
+    If writing fails, the next `on_event` raises RecordingError once (the session turns it
+    into a SessionError the user sees) and recording stops.
+    """
+
+    def __init__(
+        self,
+        path: Path | str,
+        *,
+        creature_name: str | None = None,
+        ports: Mapping[str, str] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        flush_interval: float = FLUSH_INTERVAL,
+    ) -> None:
+        self.path = Path(path)
+        self._clock = clock
+        self.t0 = clock()
+        self._interval = flush_interval
+        try:
+            self._file: IO[bytes] = self.path.open("wb")
+            head = fmt.dumps(fmt.header(creature_name, ports or {}, self.t0)) + "\n"
+            self._file.write(head.encode("utf-8"))
+            self._file.flush()
+        except OSError as err:
+            raise RecordingError(f"cannot record to {self.path}: {err.strerror or err}") from err
+        self._queue: deque[Event] = deque()
+        self._closing = threading.Event()
+        self._closed = False
+        self.error: RecordingError | None = None
+        self._error_reported = False
+        self.rows = 1  # the header
+        self.bytes_written = 0
+        self.flushes = 0
+        self.max_flush_gap = 0.0  # seconds between two flushes, worst seen
+        self._thread = threading.Thread(target=self._write_loop, name="recorder", daemon=True)
+        self._thread.start()
+
+    @property
+    def active(self) -> bool:
+        return not self._closed and self.error is None
+
+    def on_event(self, event: Event) -> None:
+        """Queue a line or a kept event; never blocks. Raises RecordingError once on failure."""
+        if self.error is not None:
+            if not self._error_reported:
+                self._error_reported = True
+                raise self.error
+            return
+        if isinstance(event, fmt.RECORDED) and not self._closed:
+            self._queue.append(event)
+
+    def close(self) -> None:
+        """Write everything still queued, an end row, and close the file. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        self._closing.set()
+        self._thread.join()
+        if self.error is None:
+            try:
+                end = fmt.end_row(self._clock(), self.t0, self.rows + 1) + "\n"
+                self._file.write(end.encode("utf-8"))
+                self.rows += 1
+                self._file.flush()
+            except OSError as err:
+                self._fail(err)
+        self._file.close()
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ writer thread
+    def _write_loop(self) -> None:
+        last = time.monotonic()
+        try:
+            while not self._closing.wait(self._interval):
+                if not self._drain():
+                    return
+                now = time.monotonic()
+                self.max_flush_gap = max(self.max_flush_gap, now - last)
+                last = now
+            self._drain()
+        except Exception as err:  # a bug in a row encoder: reported, never swallowed
+            self._fail(err)
+
+    def _drain(self) -> bool:
+        """Write and flush everything queued; False once writing has failed."""
+        queue, t0 = self._queue, self.t0
+        parts: list[str] = []
+        try:
+            while True:
+                event = queue.popleft()
+                if isinstance(event, LineIO):
+                    parts.append(fmt.line_row(event, t0))
+                else:
+                    parts.append(fmt.event_row(event, t0))
+        except IndexError:
+            pass  # the queue is empty (for now)
+        if not parts:
+            return True
+        data = ("\n".join(parts) + "\n").encode("utf-8")
+        try:
+            self._file.write(data)
+            self._file.flush()
+        except OSError as err:
+            self._fail(err)
+            return False
+        self.rows += len(parts)
+        self.bytes_written += len(data)
+        self.flushes += 1
+        return True
+
+    def _fail(self, err: Exception) -> None:
+        text = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        self.error = RecordingError(f"recording to {self.path} failed: {text}")
+        self._queue.clear()
+
+
+def open_recorder(
+    path: Path | str, *, creature_name: str | None, ports: Mapping[str, str]
+) -> Recorder:
+    """A Recorder writing to `path` (subscribe it, `close()` it after the session stops).
+
+    Raises RecordingError when the file cannot be created.
+    """
+    return Recorder(path, creature_name=creature_name, ports=ports)
