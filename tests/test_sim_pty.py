@@ -26,6 +26,7 @@ from creature_tui.protocol.messages import (
 )
 from creature_tui.sim import BoardState, PtyBoardServer
 
+pytestmark = pytest.mark.usefixtures("no_leaks")
 connect = simfixtures.connect  # fixtures, shared with the other sim test modules
 make_server = simfixtures.make_server
 

@@ -1,0 +1,76 @@
+"""`creature-sim`: serve a simulated board on a pty and print its path first."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+from collections.abc import Sequence
+from types import FrameType
+
+from creature_tui.sim.board import FAULTS
+from creature_tui.sim.options import SimOptions, option_fields, option_name
+from creature_tui.sim.pty_server import PtyBoardServer
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="creature-sim",
+        description=(
+            "Simulate a creature controller board on a pseudo-terminal. The first line of "
+            "output is the port path; connect any serial program (tio, minicom, creature-tui) "
+            "to it. Runs until SIGINT or SIGTERM. Times are seconds; *-after faults count "
+            "from the first time a client opens the port. The same options work as "
+            "sim://?name=value URLs."
+        ),
+        epilog=f"faults a test can also inject at will: {', '.join(FAULTS)}",
+    )
+    for f in option_fields():
+        flag = "--" + option_name(f.name)
+        parse = f.metadata["parse"]
+        metavar = "FILE" if f.name == "timing_log" else option_name(f.name).split("-")[-1].upper()
+        parser.add_argument(
+            flag,
+            dest=f.name,
+            type=parse,
+            default=f.default,
+            metavar=metavar,
+            help=f"{f.metadata['help']} (default: {f.default})",
+        )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the simulator; returns the exit status (0 after SIGINT/SIGTERM, 2 on bad flags)."""
+    args = build_parser().parse_args(argv)
+    try:
+        options = SimOptions(**vars(args))
+    except ValueError as err:
+        print(f"creature-sim: {err}", file=sys.stderr)
+        return 2
+    done = threading.Event()
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        done.set()
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    server = PtyBoardServer(options).start()
+    try:
+        print(server.path, flush=True)
+        # A short wait in a loop: signal handlers run between waits, and a dead board ends us.
+        while not done.wait(0.2):
+            if not server.running:
+                break
+    finally:
+        server.stop()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if server.error is not None:
+        print(f"creature-sim: the board stopped: {server.error!r}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
