@@ -1,0 +1,151 @@
+"""The console's actions: each turns a key, button or palette entry into a session intent."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from textual import work
+
+from creature_tui.errors import CreatureError
+from creature_tui.ui.estop import ESTOP_TEXT, ArmedIndicator, Banner
+from creature_tui.ui.help import HelpScreen
+from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.slider import MotorSlider
+from creature_tui.ui.sliders import SlidersPanel
+
+if TYPE_CHECKING:
+    from creature_tui.ui.app import CreatureApp
+
+    _Base = CreatureApp
+else:
+    _Base = object
+
+
+class ConsoleActions(_Base):
+    """Mixed into CreatureApp; keeps app.py to composition and refreshing."""
+
+    # (title, help, action name): the command palette lists each of these.
+    PALETTE = [
+        ("ESTOP", "Emergency stop every module now (space)", "estop"),
+        ("Arm", "Allow motion once a module is READY (a)", "arm"),
+        ("Disarm", "Stop sending motion, hold positions (z)", "disarm"),
+        ("Re-arm after ESTOP", "Reconnect every module for a fresh handshake (r)", "rearm"),
+        ("Connect", "Open every module's port (c)", "connect"),
+        ("Disconnect", "Close every module's port (x)", "disconnect"),
+        ("Flush", "Send the bell: the board drops its partial input line (b)", "flush"),
+        ("Follow or pause the log", "Toggle log auto-scroll (p)", "toggle_follow"),
+        ("Toggle recording", "Start or stop recording the session (ctrl+r)", "toggle_recording"),
+        ("Save screenshot", "Write an SVG of the screen to the current folder", "screenshot"),
+        ("Help", "Keys and panels (?)", "help"),
+    ]
+
+    # ------------------------------------------------------------------ safety
+    def action_estop(self) -> None:
+        # Lock the UI first: the banner shows even before the engine confirms.
+        self.session.estop("operator (console)")
+        self.view.estopped = True
+        self.view.estop_reason = "operator (console)"
+        self.show_safety()
+
+    def action_arm(self) -> None:
+        if self.view.estopped:
+            self.notify("ESTOP is active: re-arm (r) first", severity="warning")
+            return
+        self.session.arm("operator (console)")
+
+    def action_disarm(self) -> None:
+        self.session.disarm("operator (console)")
+
+    def action_rearm(self) -> None:
+        self.session.rearm()
+        self.view.rearmed()
+        self.show_safety()
+
+    def show_safety(self) -> None:
+        """Banner, ARMED word and slider locks from the view state."""
+        view = self.view
+        self.main.query_one(ArmedIndicator).armed = view.armed
+        banner = self.main.query_one("#estop-banner", Banner)
+        if view.estopped:
+            banner.show(f"{ESTOP_TEXT}  ({view.estop_reason})", "estop")
+        else:
+            banner.hide()
+        alert = self.main.query_one("#alert-banner", Banner)
+        if view.alert is not None:
+            alert.show(f"SAFETY: {view.alert.text}", view.alert.severity)
+        else:
+            alert.hide()
+        self.main.query_one(SlidersPanel).update_locks(view.ready, view.estopped)
+        title = self.main.query_one("#safety-title")
+        title.update(view.last_notice)  # type: ignore[attr-defined]
+
+    # ------------------------------------------------------------------ links
+    def action_connect(self) -> None:
+        self.session.connect()
+
+    def action_disconnect(self) -> None:
+        self.session.disconnect()
+
+    def action_flush(self) -> None:
+        self.session.flush()
+
+    def on_motor_slider_changed(self, event: MotorSlider.Changed) -> None:
+        # The session keeps only the latest target; its engine sends the frames.
+        module, pin = event.key
+        if (module, pin) in self.session.motors:
+            event.slider.set_value(self.session.set_target(module, pin, event.value))
+
+    @work(thread=True, exclusive=True, group="port")
+    def switch_port(self, module: str, url: str) -> None:
+        """Put `module` on another port: a new session with the new port map.
+
+        A session's ports are fixed when it is built, so the old one is stopped (frames
+        stop, ports close) and a new one started on the same creature and options.
+        """
+        old = self.session
+        ports = {p.module: p.port for p in old.plans} | {module: url}
+        old.stop()
+        new = type(old)(old.creature, ports, old.options)
+        new.subscribe(self.bridge)
+        if self.recorder is not None and hasattr(self.recorder, "on_event"):
+            new.subscribe(self.recorder)
+        try:
+            new.start(wait_open=False)  # a port that fails keeps retrying and says why in the log
+        except CreatureError as err:
+            self.call_from_thread(self.notify, str(err), severity="error")
+            return
+        self.session = new
+        self.call_from_thread(self.notify, f"module {module} now on {url}")
+
+    # ------------------------------------------------------------------ the rest
+    def action_toggle_follow(self) -> None:
+        pane = self.main.query_one(LogPane)
+        pane.set_follow(not pane.follow)
+
+    def action_help(self) -> None:
+        if not isinstance(self.screen, HelpScreen):
+            self.push_screen(HelpScreen())
+
+    def action_toggle_recording(self) -> None:
+        """Start or stop the lead's recorder (a RecordingControl: `toggle()`, `active`)."""
+        recorder: Any = self.recorder
+        if recorder is None:
+            self.notify("recording is not available in this session", severity="warning")
+            return
+        try:
+            path = recorder.toggle()
+        except CreatureError as err:
+            self.notify(f"recording failed: {err}", severity="error")
+            return
+        on = bool(getattr(recorder, "active", path is not None))
+        self.notify(f"recording to {path}" if on else "recording stopped")
+        self.main.query_one("#safety-title").update("● REC" if on else "")  # type: ignore[attr-defined]
+
+    def action_screenshot(self) -> None:
+        path = self.save_screenshot(path=str(self.screenshot_dir))
+        self.notify(f"screenshot saved: {path}")
+
+    async def action_quit(self) -> None:
+        """Stop frames and close the ports, then leave."""
+        self.session.stop()
+        self.exit(0)

@@ -1,0 +1,191 @@
+"""The console app: composes the panels and wires them to one session through the bridge."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from textual.app import App, ComposeResult, SystemCommand
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.screen import Screen
+from textual.widgets import Footer, Input
+
+from creature_tui.config.model import Safety
+from creature_tui.ui.actions import ConsoleActions
+from creature_tui.ui.bridge import Bridge
+from creature_tui.ui.connection import ConnectionPanel
+from creature_tui.ui.dashboard import Dashboard
+from creature_tui.ui.estop import Banner, SafetyBar
+from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.sliders import SlidersPanel, motor_specs
+from creature_tui.ui.stats import StatsTable
+from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes
+from creature_tui.ui.view_state import ViewState
+
+if TYPE_CHECKING:
+    from creature_tui.config.model import Creature
+    from creature_tui.session import Session
+
+LOG_HZ = 15  # log pane and control events
+TABLE_HZ = 4  # telemetry, tables and graphs
+
+CSS = """
+#main { height: 1fr; }
+#left { width: 1fr; }
+#left > Dashboard { height: 1fr; }
+SlidersPanel { width: 50; }
+#bottom { height: 12; }
+#bottom > LogPane { width: 1fr; }
+#bottom > StatsTable { width: 46; }
+.-narrow SlidersPanel { width: 38; }
+.-narrow #bottom { height: 8; }
+.-narrow #bottom > StatsTable { width: 30; }
+.-narrow Row > .row-text { width: 36; }
+"""
+
+
+class CreatureApp(ConsoleActions, App[int]):
+    """The console. It never starts the session; `run_console` does (and stops it)."""
+
+    TITLE = "creature-tui"
+    CSS = CSS
+    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (110, "-wide")]
+    BINDINGS = [
+        Binding("space", "estop", "ESTOP", priority=True),
+        Binding("a", "arm", "Arm"),
+        Binding("z", "disarm", "Disarm"),
+        Binding("r", "rearm", "Re-arm"),
+        Binding("c", "connect", "Connect"),
+        Binding("x", "disconnect", "Disconnect"),
+        Binding("b", "flush", "Flush"),
+        Binding("p", "toggle_follow", "Follow"),
+        Binding("slash", "focus_filter", "Filter", show=False),
+        Binding("question_mark,f1", "help", "Help"),
+        Binding("ctrl+r", "toggle_recording", "Record", show=False),
+        Binding("ctrl+s", "screenshot", "Screenshot", show=False),
+        Binding("ctrl+q", "quit", "Quit", priority=True),
+    ]
+
+    def __init__(
+        self,
+        session: Session,
+        *,
+        creature: Creature | None = None,
+        theme: str | None = None,
+        recorder: Any = None,
+        settings_dir: Path | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        live: bool = True,
+    ) -> None:
+        super().__init__()
+        self.session = session
+        self.creature = creature if creature is not None else session.creature
+        self.recorder = recorder
+        self.clock = clock
+        self.live = live
+        self.bridge = Bridge(t0=clock())
+        session.subscribe(self.bridge)
+        self.view = ViewState(armed=session.armed)
+        self.safety = self.creature.safety if self.creature is not None else Safety()
+        self.settings = Settings(settings_dir)
+        self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
+        self.screenshot_dir = Path.cwd()
+
+    # ------------------------------------------------------------------ composition
+    def compose(self) -> ComposeResult:
+        yield SafetyBar(id="safety")
+        yield Banner(id="estop-banner")
+        yield Banner(id="alert-banner")
+        with Horizontal(id="main"):
+            with Vertical(id="left"):
+                yield ConnectionPanel(self.ports(), id="connection")
+                yield Dashboard(self.session.modules, self.safety, id="dashboard")
+            yield SlidersPanel(motor_specs(self.creature), id="sliders")
+        with Horizontal(id="bottom"):
+            yield LogPane(id="logpane")
+            yield StatsTable(id="stats")
+        yield Footer()
+
+    def get_theme_variable_defaults(self) -> dict[str, str]:
+        # Textual's built-in themes lack our variables; these keep the TCSS valid under them.
+        return {"estop-background": "#C1121F", "estop-foreground": "#FFFFFF",
+                "stale-foreground": "#808080"}  # fmt: skip
+
+    def on_mount(self) -> None:
+        for t in load_themes().values():
+            self.register_theme(t)
+        self.use_theme(self._wanted_theme)
+        self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
+        self.sub_title = self.creature.name if self.creature else "no creature file"
+        self.view.last_notice = self.sub_title
+        for module in self.session.modules:
+            self.view.states[module] = self.session.telemetry.snapshot(module).state
+        self.refresh_now()
+        if self.live:
+            self.set_interval(1 / LOG_HZ, self.drain)
+            self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
+
+    def use_theme(self, name: str) -> None:
+        """Select a theme by name; an unknown name falls back to the default, with a notice."""
+        if name not in self.available_themes:
+            self.notify(f"no theme {name!r}; using {DEFAULT_THEME}", severity="warning")
+            name = DEFAULT_THEME
+        self.theme = name
+
+    @property
+    def main(self) -> Screen[Any]:
+        """The console's screen, even while help or the palette is on top of it."""
+        return self.screen_stack[0]
+
+    def _ready_to_draw(self) -> bool:
+        # A timer can fire while the app is closing and its widgets are going away.
+        return self.is_running and bool(self.screen_stack) and self.main.is_mounted
+
+    def ports(self) -> dict[str, str]:
+        return {p.module: p.port for p in self.session.plans}
+
+    # ------------------------------------------------------------------ refreshing
+    def refresh_now(self) -> None:
+        """Drain the bridge and redraw everything once (tests and snapshots call this)."""
+        self.drain()
+        self.refresh_telemetry()
+
+    def drain(self) -> None:
+        if not self._ready_to_draw():
+            return
+        batch = self.bridge.drain()
+        if batch.logs or batch.dropped:
+            self.main.query_one(LogPane).add(batch.logs, batch.dropped)
+        for event in batch.events:
+            self.view.apply(event)
+        if batch.events:
+            self.show_safety()
+
+    def refresh_telemetry(self) -> None:
+        if not self._ready_to_draw():
+            return
+        now = self.clock()
+        dashboard, stats = self.main.query_one(Dashboard), self.main.query_one(StatsTable)
+        snaps = [self.session.telemetry.snapshot(m) for m in self.session.modules]
+        self.main.query_one(ConnectionPanel).show(snaps, self.ports())
+        sliders = self.main.query_one(SlidersPanel)
+        for snap in snaps:
+            dashboard.show(snap, now, self.view.stale.get(snap.module, ()))
+            stats.show(snap)
+            if snap.motors or snap.dynamixels:
+                sliders.show_sensed(snap)
+
+    # ------------------------------------------------------------------ palette
+    def get_system_commands(self, screen: Screen[Any]) -> Any:
+        yield from super().get_system_commands(screen)
+        for title, help_text, action in self.PALETTE:
+            yield SystemCommand(title, help_text, getattr(self, f"action_{action}"))
+
+    def action_focus_filter(self) -> None:
+        self.main.query_one("#log-filter", Input).focus()
+
+    def on_connection_panel_port_chosen(self, event: ConnectionPanel.PortChosen) -> None:
+        self.switch_port(event.module, event.url)

@@ -1,0 +1,134 @@
+"""The connection panel: which port, connect/disconnect/flush, and each module's link health."""
+
+from __future__ import annotations
+
+from rich.text import Text
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical
+from textual.message import Message
+from textual.widgets import Button, DataTable, Input, Select
+
+from creature_tui.session.telemetry import ModuleTelemetry
+from creature_tui.transport.ports import list_serial_ports
+
+COLUMNS = ("mod", "port", "state", "ver", "rtt ms", "in", "out", "bad")
+_STATE_STYLE = {"READY": "bold green", "ESTOP": "bold white on red", "lost": "bold red",
+                "disconnected": "dim"}  # fmt: skip
+
+
+def state_word(snap: ModuleTelemetry) -> str:
+    """The state a person reads: waiting for INIT, configuring, READY, ESTOP, lost, disconnected."""
+    return "lost" if snap.lost and snap.state != "disconnected" else snap.state
+
+
+def rtt_text(snap: ModuleTelemetry) -> str:
+    r = snap.rtt
+    if r.last is None:
+        return "-"
+    mean = r.mean or 0.0
+    return f"{r.last * 1000:.0f} ({mean * 1000:.0f}/{r.worst * 1000:.0f})"
+
+
+class ModuleTable(DataTable[str | Text]):
+    """One row per module, keyed by its letter."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(cursor_type="row", **kwargs)  # type: ignore[arg-type]
+        self._shown: dict[str, tuple[str, ...]] = {}
+
+    def on_mount(self) -> None:
+        for name in COLUMNS:
+            self.add_column(name, key=name)
+
+    def show(self, snap: ModuleTelemetry, port: str) -> None:
+        state = state_word(snap)
+        cells = (snap.module, port, state, str(snap.version or "-"), rtt_text(snap),
+                 str(snap.lines_in), str(snap.lines_out), str(snap.bad_total))  # fmt: skip
+        old = self._shown.get(snap.module)
+        if old == cells:
+            return
+        self._shown[snap.module] = cells
+        styled: list[str | Text] = list(cells)
+        styled[2] = Text(state, style=_STATE_STYLE.get(state, "yellow"))
+        if snap.bad_total:
+            styled[7] = Text(cells[7], style="bold yellow")
+        if old is None:
+            self.add_row(*styled, key=snap.module)
+            return
+        for name, new, before in zip(COLUMNS, styled, old, strict=True):
+            if str(new) != before:
+                self.update_cell(snap.module, name, new)
+
+
+class ConnectionPanel(Vertical):
+    """Posts `PortChosen`; the connect/disconnect/flush buttons run the app's actions."""
+
+    DEFAULT_CSS = """
+    ConnectionPanel { border: round $primary; border-title-color: $primary; height: auto; }
+    ConnectionPanel > Horizontal { height: auto; }
+    ConnectionPanel Select { width: 1fr; }
+    ConnectionPanel #port-url { width: 1fr; }
+    ConnectionPanel #module-choice { width: 10; }
+    ConnectionPanel Button { min-width: 8; margin: 0 1 0 0; }
+    ConnectionPanel ModuleTable { height: auto; max-height: 6; }
+    """
+
+    class PortChosen(Message):
+        """The operator wants `module` on `url` (a device path or pyserial URL)."""
+
+        def __init__(self, module: str, url: str) -> None:
+            super().__init__()
+            self.module = module
+            self.url = url
+
+    def __init__(self, ports: dict[str, str], **kwargs: object) -> None:
+        super().__init__(**kwargs)  # type: ignore[arg-type]
+        self.ports = dict(ports)
+        self.border_title = "Connection"
+
+    def compose(self) -> ComposeResult:
+        modules = sorted(self.ports)
+        with Horizontal():
+            yield Select([(m, m) for m in modules], value=modules[0] if modules else Select.BLANK,
+                         allow_blank=not modules, id="module-choice", compact=True)  # fmt: skip
+            yield Select(self._port_options(), prompt="ports found", id="port-pick", compact=True)
+            yield Input(placeholder="or a URL: socket://host:port, sim://", id="port-url",
+                        compact=True)  # fmt: skip
+        with Horizontal():
+            yield Button("Use port", id="use-port", compact=True)
+            yield Button("Connect (c)", id="connect", action="app.connect", compact=True)
+            yield Button("Disconnect (x)", id="disconnect", action="app.disconnect", compact=True)
+            yield Button("Flush (b)", id="flush", action="app.flush", compact=True)
+            yield Button("↻ ports", id="rescan", compact=True)
+        yield ModuleTable(id="modules")
+
+    def _port_options(self) -> list[tuple[str, str]]:
+        found = [(f"{p.device}  {p.description}".strip(), p.device) for p in list_serial_ports()]
+        known = {url for _, url in found}
+        found += [(url, url) for url in self.ports.values() if url not in known]
+        return found
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        if event.button.id == "rescan":
+            self.query_one("#port-pick", Select).set_options(self._port_options())
+        elif event.button.id == "use-port":
+            self._choose()
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        if event.input.id == "port-url":
+            self._choose()
+
+    def _choose(self) -> None:
+        module = self.query_one("#module-choice", Select).value
+        url = self.query_one("#port-url", Input).value.strip()
+        picked = self.query_one("#port-pick", Select).value
+        if not url and isinstance(picked, str):
+            url = picked
+        if isinstance(module, str) and url:
+            self.post_message(self.PortChosen(module, url))
+
+    def show(self, snaps: list[ModuleTelemetry], ports: dict[str, str]) -> None:
+        self.ports = dict(ports)
+        table = self.query_one(ModuleTable)
+        for snap in snaps:
+            table.show(snap, ports.get(snap.module, "?"))

@@ -1,0 +1,135 @@
+"""The log pane: board logs and the console's own events, by level, filtered, bounded."""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+from collections.abc import Iterable
+
+from rich.highlighter import Highlighter
+from rich.text import Text
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical
+from textual.widgets import Input, Label, Log, Select, Switch
+
+from creature_tui.ui.bridge import LogLine
+
+SCROLLBACK = 20_000  # lines kept for re-filtering; the Log widget holds as many
+LEVELS = [("V verbose", 0), ("D debug", 1), ("I info", 2), ("W warning", 3), ("E error", 4),
+          ("F fatal", 5)]  # fmt: skip
+_STYLES = {"[V]": "dim", "[D]": "cyan", "[I]": "", "[W]": "yellow", "[E]": "bold red",
+           "[F]": "bold white on red"}  # fmt: skip
+
+
+class LevelHighlighter(Highlighter):
+    """Colours a rendered line by its `[L]` level field (the Log widget stores plain text)."""
+
+    def highlight(self, text: Text) -> None:
+        plain = text.plain
+        start = plain.find(" [", 10)
+        if start < 0:
+            return
+        style = _STYLES.get(plain[start + 1 : start + 4])
+        if style:
+            text.stylize(style, start + 1)
+
+
+def compile_filter(text: str) -> re.Pattern[str] | None:
+    """The filter as a case-insensitive regex; plain text that is not one is taken literally."""
+    if not text:
+        return None
+    try:
+        return re.compile(text, re.IGNORECASE)
+    except re.error:
+        return re.compile(re.escape(text), re.IGNORECASE)
+
+
+class LogPane(Vertical):
+    """Keeps its own bounded scrollback so that a filter change is one clear and one write."""
+
+    DEFAULT_CSS = """
+    LogPane { border: round $primary; border-title-color: $primary; }
+    LogPane > #log-controls { height: 1; }
+    LogPane #log-level { width: 16; }
+    LogPane #log-filter { width: 1fr; border: none; height: 1; padding: 0 1; }
+    LogPane Select > SelectCurrent { border: none; height: 1; padding: 0 1; }
+    LogPane #log-follow { border: none; height: 1; padding: 0; }
+    LogPane Label { padding: 0 1; }
+    LogPane > Log { height: 1fr; }
+    """
+
+    def __init__(self, scrollback: int = SCROLLBACK, **kwargs: object) -> None:
+        super().__init__(**kwargs)  # type: ignore[arg-type]
+        self.lines: deque[LogLine] = deque(maxlen=scrollback)
+        self.min_level = 1  # debug and up; verbose is opt-in
+        self.pattern: re.Pattern[str] | None = None
+        self.dropped = 0
+        self.border_title = "Log"
+
+    def compose(self) -> ComposeResult:
+        with Horizontal(id="log-controls"):
+            yield Select(LEVELS, value=self.min_level, allow_blank=False, id="log-level",
+                         compact=True)  # fmt: skip
+            yield Input(placeholder="filter (regex; \\s for a space)", id="log-filter",
+                        compact=True)  # fmt: skip
+            yield Label("follow")
+            yield Switch(value=True, id="log-follow")
+        log = Log(max_lines=self.lines.maxlen, highlight=True, id="log")
+        log.highlighter = LevelHighlighter()
+        yield log
+
+    @property
+    def log_widget(self) -> Log:
+        return self.query_one("#log", Log)
+
+    def shown(self, line: LogLine) -> bool:
+        if line.level < self.min_level:
+            return False
+        return self.pattern is None or self.pattern.search(line.render()) is not None
+
+    def add(self, batch: Iterable[LogLine], dropped: int = 0) -> None:
+        """Append a batch: one write for all the lines that pass the filter."""
+        batch = list(batch)
+        self.lines.extend(batch)
+        visible = [line.render() for line in batch if self.shown(line)]
+        if dropped:
+            self.dropped += dropped
+            visible.append(f"{'':10} host [W] {dropped} log lines dropped in a flood")
+        if visible:
+            self.log_widget.write_lines(visible)
+        self._title()
+
+    def refilter(self) -> None:
+        log = self.log_widget
+        log.clear()
+        log.write_lines([line.render() for line in self.lines if self.shown(line)])
+
+    def set_follow(self, follow: bool) -> None:
+        self.query_one("#log-follow", Switch).value = follow
+
+    @property
+    def follow(self) -> bool:
+        return self.log_widget.auto_scroll
+
+    def _title(self) -> None:
+        level = "VDIWEF"[self.min_level]
+        state = "" if self.follow else "  PAUSED"
+        self.border_title = f"Log  ≥{level}{state}"
+
+    def on_select_changed(self, event: Select.Changed) -> None:
+        if event.select.id == "log-level" and isinstance(event.value, int):
+            self.min_level = event.value
+            self.refilter()
+            self._title()
+
+    def on_input_changed(self, event: Input.Changed) -> None:
+        if event.input.id == "log-filter":
+            self.pattern = compile_filter(event.value)
+            self.refilter()
+
+    def on_switch_changed(self, event: Switch.Changed) -> None:
+        if event.switch.id == "log-follow":
+            self.log_widget.auto_scroll = event.value
+            if event.value:
+                self.log_widget.scroll_end(animate=False)
+            self._title()

@@ -1,0 +1,81 @@
+"""Console themes as YAML data files, and the small settings file that remembers the choice."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+from textual.theme import Theme
+
+import creature_tui
+
+DEFAULT_THEME = "creature-dark"
+SETTINGS_FILE = "settings.json"
+
+
+def themes_dirs() -> list[Path]:
+    """Where theme files live: inside an installed wheel first, then a source checkout."""
+    package = Path(creature_tui.__file__).resolve().parent
+    return [d for d in (package / "_themes", package.parent / "themes") if d.is_dir()]
+
+
+def load_theme_file(path: Path) -> Theme:
+    """One YAML file as a Theme. Raises ValueError naming the file when it is not one."""
+    try:
+        data: Any = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if not isinstance(data, dict):
+            raise ValueError("not a mapping")
+        data.setdefault("name", path.stem)
+        return Theme(**data)
+    except (OSError, yaml.YAMLError, TypeError, ValueError) as err:
+        raise ValueError(f"{path}: not a theme: {err}") from err
+
+
+def load_themes(dirs: list[Path] | None = None) -> dict[str, Theme]:
+    """Every theme found, by name; the first directory wins on a name clash."""
+    found: dict[str, Theme] = {}
+    for folder in dirs if dirs is not None else themes_dirs():
+        for path in sorted(folder.glob("*.yaml")):
+            theme = load_theme_file(path)
+            found.setdefault(theme.name, theme)
+    return found
+
+
+def default_settings_dir() -> Path:
+    """`$XDG_CONFIG_HOME/creature-tui`, or `~/.config/creature-tui`."""
+    base = os.environ.get("XDG_CONFIG_HOME") or str(Path.home() / ".config")
+    return Path(base) / "creature-tui"
+
+
+class Settings:
+    """The console's remembered choices (today: the theme), as JSON in one small file."""
+
+    def __init__(self, folder: Path | str | None = None) -> None:
+        self.path = Path(folder or default_settings_dir()) / SETTINGS_FILE
+        self.data: dict[str, Any] = self._read()
+
+    def _read(self) -> dict[str, Any]:
+        try:
+            data = json.loads(self.path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}  # no file yet, or a damaged one: start from the defaults
+        return data if isinstance(data, dict) else {}
+
+    @property
+    def theme(self) -> str | None:
+        value = self.data.get("theme")
+        return value if isinstance(value, str) else None
+
+    def save_theme(self, name: str) -> None:
+        """Remember the theme; a settings folder that cannot be written is not fatal."""
+        if self.data.get("theme") == name:
+            return
+        self.data["theme"] = name
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(json.dumps(self.data, indent=2) + "\n", encoding="utf-8")
+        except OSError:
+            pass
