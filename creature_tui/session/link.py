@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 from creature_tui.protocol import (
@@ -45,7 +46,8 @@ class ModuleLink:
         self.version: int | None = None
         self.events: list[Event] = []
         self.targets: dict[str, int] = {m.wire_pin: m.default for m in plan.motors}
-        self._current: dict[str, float] = {m.wire_pin: float(m.default) for m in plan.motors}
+        self._current: dict[str, int] = {m.wire_pin: m.default for m in plan.motors}
+        self._motors = {m.wire_pin: m for m in plan.motors}
         self._pings: deque[float] = deque()
         self._next_ping = 0.0
         self._config_sent_at = 0.0
@@ -175,13 +177,18 @@ class ModuleLink:
         return self._lost
 
     # ------------------------------------------------------------------ motion
-    def set_target(self, wire_pin: str, value: int) -> None:
-        """The desired position (already clamped by the caller; clamped again at each frame)."""
-        if wire_pin in self.targets:
-            self.targets[wire_pin] = value
+    def set_target(self, wire_pin: str, value: float) -> None:
+        """The desired position in the motor's units, clamped here too (nan holds the default)."""
+        motor = self._motors.get(wire_pin)
+        if motor is not None:
+            self.targets[wire_pin] = motor.clamp(value)
 
     def frame(self) -> bytes:
-        """One POS carrying every motor of this module, smoothed and clamped; b"" if none."""
+        """One POS carrying every motor of this module, smoothed and clamped; b"" if none.
+
+        Smoothing as the reference host does it, once per frame on whole units:
+        `current = lround(target * (1 - s) + current * s)`; higher `s` is smoother.
+        """
         if self.state is not LinkState.READY or not self.plan.motors:
             return b""
         positions = []
@@ -189,17 +196,22 @@ class ModuleLink:
         targets = self.targets
         for m in self.plan.motors:
             s = m.smoothing
-            cur = current[m.wire_pin] * s + targets[m.wire_pin] * (1.0 - s)
+            cur = m.clamp(_lround(targets[m.wire_pin] * (1.0 - s) + current[m.wire_pin] * s))
             current[m.wire_pin] = cur
-            positions.append((m.wire_pin, m.clamp(cur)))
+            positions.append((m.wire_pin, cur))
         self.frames_sent += 1
         return encode(Pos(tuple(positions)))
 
     def positions(self) -> dict[str, int]:
-        """The last smoothed positions, clamped, as they would go on the wire."""
-        return {m.wire_pin: m.clamp(self._current[m.wire_pin]) for m in self.plan.motors}
+        """The last smoothed positions, clamped, as they went on the wire."""
+        return dict(self._current)
 
     def estop(self, now: float, reason: str) -> bytes:
         """ESTOP: the board latches until the port is reopened; no POS after it."""
         self._move(LinkEvent.ESTOP, now, f"ESTOP: {reason}")
         return ESTOP_LINE
+
+
+def _lround(x: float) -> int:
+    """C's lround: halves away from zero (Python's round() sends halves to even)."""
+    return math.floor(x + 0.5) if x >= 0 else -math.floor(-x + 0.5)

@@ -1,0 +1,274 @@
+"""Shared test fixtures: the leak check (threads, fds, child processes) and wait_until."""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import threading
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+
+# Modules whose every test must leave no thread, descriptor or child process behind.
+# Other modules may opt in by asking for the `no_leaks` fixture.
+_CHECKED_PREFIXES = ("test_session_", "test_headless", "test_cli", "test_transport")
+LEAK_GRACE_S = 3.0  # threads and children get this long to finish after a test
+
+
+def wait_until(
+    condition: Callable[[], object], timeout: float = 5.0, interval: float = 0.005
+) -> object:
+    """Poll `condition` until it is truthy; returns its value or fails the test on timeout."""
+    end = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        if time.monotonic() >= end:
+            pytest.fail(f"condition not met within {timeout} s: {condition}")
+        time.sleep(interval)
+
+
+def _fds() -> dict[int, str]:
+    out = {}
+    for name in os.listdir("/proc/self/fd"):
+        # the descriptor listdir itself used is already closed when we look
+        with contextlib.suppress(OSError):
+            out[int(name)] = os.readlink(f"/proc/self/fd/{name}")
+    return out
+
+
+def _leaks(threads: set[threading.Thread], fds: dict[int, str]) -> list[str]:
+    problems = [
+        f"thread {t.name!r} still running"
+        for t in threading.enumerate()
+        if t not in threads and t.is_alive()
+    ]
+    problems += [
+        f"child process {p.name!r} (pid {p.pid})" for p in multiprocessing.active_children()
+    ]
+    now = _fds()
+    problems += [
+        f"fd {fd} -> {target}" for fd, target in sorted(now.items()) if fds.get(fd) != target
+    ]
+    return problems
+
+
+@pytest.fixture
+def no_leaks() -> Iterator[None]:
+    """Fail the test if it leaves a thread, an open descriptor or a child process behind."""
+    threads = set(threading.enumerate())
+    fds = _fds()
+    yield
+    end = time.monotonic() + LEAK_GRACE_S
+    problems = _leaks(threads, fds)
+    while problems and time.monotonic() < end:
+        time.sleep(0.02)  # a joined thread may still be unwinding; give it a moment
+        problems = _leaks(threads, fds)
+    if problems:
+        pytest.fail("test leaked: " + "; ".join(problems), pytrace=False)
+
+
+@pytest.fixture(autouse=True)
+def _leak_check(request: pytest.FixtureRequest) -> Iterator[None]:
+    name = request.node.module.__name__.rpartition(".")[2] if request.node.module else ""
+    if name.startswith(_CHECKED_PREFIXES):
+        request.getfixturevalue("no_leaks")
+    yield
+
+
+class BoardPeer:
+    """A SimBoard served over a real pty (at a stable symlink) or a 127.0.0.1 TCP socket.
+
+    Test-side stand-in for the board end of a cable: the host opens `url` with pyserial.
+    `unplug()` tears the port down (pty master closed, TCP connection dropped) and
+    `replug()` brings it back at the same `url`, as udev's by-id links do for a real board.
+    """
+
+    def __init__(self, kind: str, workdir: str, options: object | None = None) -> None:
+        from creature_tui.sim import SimBoard, SimOptions
+
+        assert kind in ("pty", "tcp")
+        self.kind = kind
+        self.board = SimBoard(options if isinstance(options, SimOptions) else None)
+        self.arrivals: list[tuple[float, bytes]] = []  # (monotonic, complete host line)
+        self._partial = b""
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._plugged = threading.Event()
+        self._master: int | None = None
+        self._listener: object = None
+        self._conn: object = None
+        self.link = os.path.join(workdir, f"board-{id(self):x}")
+        if kind == "tcp":
+            import socket
+
+            self._listener = srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            srv.bind(("127.0.0.1", 0))
+            srv.listen(1)
+            srv.settimeout(0.01)
+            self.url = f"socket://127.0.0.1:{srv.getsockname()[1]}"
+        else:
+            self.url = self.link
+        self.replug()
+        self._thread = threading.Thread(target=self._serve, name="board-peer", daemon=True)
+        self._thread.start()
+
+    # ------------------------------------------------------------------ control
+    def replug(self) -> None:
+        """Bring the port (back) at the same URL."""
+        with self._lock:
+            if self.kind == "pty" and self._master is None:
+                import tty
+
+                master, slave = os.openpty()
+                tty.setraw(slave)
+                path = os.ttyname(slave)
+                os.close(slave)  # the master sees POLLHUP until the host opens the slave
+                tmp = self.link + ".new"
+                os.symlink(path, tmp)
+                os.replace(tmp, self.link)
+                self._master = master
+            self._plugged.set()
+
+    def unplug(self) -> None:
+        """The board vanishes: the host's reads and writes fail."""
+        with self._lock:
+            self._plugged.clear()
+            if self._master is not None:
+                os.close(self._master)
+                self._master = None
+                os.unlink(self.link)
+            self._drop_conn()
+            self.board.close(time.monotonic())
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        self.unplug()
+        if self._listener is not None:
+            self._listener.close()  # type: ignore[attr-defined]
+
+    def lines(self, prefix: bytes = b"") -> list[bytes]:
+        """Complete host lines received so far that start with `prefix` (bell bytes kept)."""
+        with self._lock:
+            return [line for _, line in self.arrivals if line.lstrip(b"\x07").startswith(prefix)]
+
+    def timed(self, prefix: bytes) -> list[float]:
+        with self._lock:
+            return [t for t, line in self.arrivals if line.lstrip(b"\x07").startswith(prefix)]
+
+    # ------------------------------------------------------------------ serving
+    def _drop_conn(self) -> None:
+        if self._conn is not None:
+            self._conn.close()  # type: ignore[attr-defined]
+            self._conn = None
+
+    def _record(self, data: bytes, now: float) -> None:
+        lines = (self._partial + data).split(b"\n")
+        self._partial = lines.pop()
+        with self._lock:
+            self.arrivals.extend((now, line) for line in lines)
+
+    def _serve(self) -> None:
+        while not self._stop.is_set():
+            if not self._plugged.is_set():
+                self._stop.wait(0.005)
+                continue
+            if self.kind == "pty":
+                self._serve_pty()
+            else:
+                self._serve_tcp()
+
+    def _timeout(self) -> float:
+        due = self.board.next_due()
+        if due is None:
+            return 0.01
+        return min(0.01, max(0.0, due - time.monotonic()))
+
+    def _serve_pty(self) -> None:
+        import select
+
+        with self._lock:
+            fd = self._master
+        if fd is None:
+            return
+        poller = select.poll()
+        poller.register(fd, select.POLLIN)
+        try:
+            events = poller.poll(self._timeout() * 1000)
+            now = time.monotonic()
+            flags = events[0][1] if events else 0
+            if flags & select.POLLHUP:
+                self.board.close(now)  # nobody has the slave open
+                self._stop.wait(0.003)
+                return
+            if self.board.state.value == "closed":
+                # pyserial flushes its input right after opening: let it, then send INIT
+                self._stop.wait(0.02)
+                self.board.open(time.monotonic())
+            if flags & select.POLLIN:
+                data = os.read(fd, 65536)
+                self._record(data, now)
+                self.board.feed(data, now)
+            out = self.board.poll(time.monotonic())
+            if self.board.hung_up:
+                self.unplug()
+                return
+            if out:
+                os.write(fd, out)
+        except OSError:
+            return  # unplugged under our feet
+
+    def _serve_tcp(self) -> None:
+        import select
+        import socket
+
+        if self._conn is None:
+            try:
+                conn, _ = self._listener.accept()  # type: ignore[attr-defined]
+            except (TimeoutError, OSError):
+                return
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self._conn = conn
+            self._partial = b""
+            self._stop.wait(0.02)  # as on the pty: the host flushes its input after opening
+            self.board.open(time.monotonic())
+        conn = self._conn
+        try:
+            ready, _, _ = select.select([conn], [], [], self._timeout())
+            now = time.monotonic()
+            if ready:
+                data = conn.recv(65536)  # type: ignore[attr-defined]
+                if not data:
+                    self.board.close(now)
+                    self._drop_conn()
+                    return
+                self._record(data, now)
+                self.board.feed(data, now)
+            out = self.board.poll(time.monotonic())
+            if self.board.hung_up:
+                self._drop_conn()
+                self.board.close(now)
+                return
+            if out:
+                conn.sendall(out)  # type: ignore[attr-defined]
+        except OSError:
+            self._drop_conn()
+
+
+@pytest.fixture
+def board_factory(tmp_path: object) -> Iterator[Callable[..., BoardPeer]]:
+    """Make BoardPeers (`kind`="pty" or "tcp", SimOptions); all closed after the test."""
+    peers: list[BoardPeer] = []
+
+    def make(kind: str = "pty", options: object | None = None) -> BoardPeer:
+        peer = BoardPeer(kind, str(tmp_path), options)
+        peers.append(peer)
+        return peer
+
+    yield make
+    for peer in peers:
+        peer.close()
