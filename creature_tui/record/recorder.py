@@ -51,6 +51,7 @@ class Recorder:
         self.error: RecordingError | None = None
         self._error_reported = False
         self.rows = 1  # the header
+        self._last_t = self.t0  # the latest event time written, for the end row
         self.bytes_written = 0
         self.flushes = 0
         self.max_flush_gap = 0.0  # seconds between two flushes, worst seen
@@ -72,7 +73,10 @@ class Recorder:
             self._queue.append(event)
 
     def close(self) -> None:
-        """Write everything still queued, an end row, and close the file. Idempotent."""
+        """Write everything still queued, an end row, and close the file. Idempotent.
+
+        Never raises: a failure is kept in `error` (and was raised once by `on_event`).
+        """
         if self._closed:
             return
         self._closed = True
@@ -80,13 +84,18 @@ class Recorder:
         self._thread.join()
         if self.error is None:
             try:
-                end = fmt.end_row(self._clock(), self.t0, self.rows + 1) + "\n"
+                now = max(self._clock(), self._last_t)
+                end = fmt.end_row(now, self.t0, self.rows + 1) + "\n"
                 self._file.write(end.encode("utf-8"))
                 self.rows += 1
                 self._file.flush()
             except OSError as err:
                 self._fail(err)
-        self._file.close()
+        try:
+            self._file.close()
+        except OSError as err:  # what could not be flushed is lost; `error` says so
+            if self.error is None:
+                self._fail(err)
 
     def __enter__(self) -> Recorder:
         return self
@@ -115,6 +124,8 @@ class Recorder:
         try:
             while True:
                 event = queue.popleft()
+                if event.t > self._last_t:
+                    self._last_t = event.t
                 if isinstance(event, LineIO):
                     parts.append(fmt.line_row(event, t0))
                 else:
