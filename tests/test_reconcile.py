@@ -1,0 +1,170 @@
+"""Link reconciliation with chosen times: host counts against the board's STATS, both directions."""
+
+from __future__ import annotations
+
+from creature_tui.protocol import BadLine, BadLineReason, LinkState, Stats, limits
+from creature_tui.session import (
+    BadLineReceived,
+    Direction,
+    Event,
+    Level,
+    LineIO,
+    LinkStateChanged,
+    MessageReceived,
+    Notice,
+    PingMeasured,
+)
+from creature_tui.session.reconcile import Reconciler
+
+POS = b"POS\t0 1500\tCS 123"
+PING = b"PING\t1700000000\tCS 456"
+
+
+class Link:
+    """The host's view fed to a Reconciler, and a board that counts what reaches it."""
+
+    def __init__(self, latency: float = 0.01) -> None:
+        self.events: list[Event] = []
+        self.rec = Reconciler(self.events.append)
+        self.latency = latency
+        self.sent: list[tuple[float, bytes]] = []
+        self.lost: set[int] = set()  # indexes of sent lines that never reach the board
+        self.board_sent = 0
+        self.extra: dict[str, int] = {}
+
+    def send(self, t: float, raw: bytes) -> None:
+        self.sent.append((t, raw))
+        self.rec.on_event(LineIO("A", t, Direction.OUT, raw))
+
+    def receive(self, t: float, lines: int = 1, lost: int = 0) -> None:
+        """The board sends `lines` lines; the last `lost` never arrive."""
+        self.board_sent += lines
+        for _ in range(lines - lost):
+            self.rec.on_event(LineIO("A", t, Direction.IN, b"LOG\t1\t[I]\thello"))
+
+    def frames(self, start: float, end: float) -> None:
+        """POS every 20 ms and a PING every second, from start to end."""
+        n = 0
+        while start + n * 0.02 < end - 1e-9:
+            t = start + n * 0.02
+            self.send(t, POS)
+            if n % 50 == 0:
+                self.send(t, PING)
+            n += 1
+
+    def stats(self, t: float, **extra: int) -> None:
+        """A STATS the board sampled one latency before `t`, counting what had reached it."""
+        sampled = t - self.latency
+        arrived = [
+            raw for i, (ts, raw) in enumerate(self.sent)
+            if ts + self.latency <= sampled and i not in self.lost and raw != limits.BELL
+        ]  # fmt: skip
+        for k, v in extra.items():
+            self.extra[k] = self.extra.get(k, 0) + v
+        values = {
+            "USB_MRECV": len(arrived),
+            "USB_SENT": self.board_sent,
+            "S_PARSE": len(arrived),
+            "F_PARSE": 0,
+            "CHKFAIL": 0,
+            "IN_DROP": 0,
+            "OUT_DROP": 0,
+            "POS_PROC": sum(raw.startswith(b"POS") for raw in arrived),
+        }
+        for k, v in self.extra.items():
+            values[k] += v
+        self.board_sent += 1  # the STATS line itself
+        self.rec.on_event(LineIO("A", t, Direction.IN, b"STATS\t..."))
+        self.rec.on_event(MessageReceived("A", t, Stats(values)))
+
+    def notices(self) -> list[str]:
+        return [e.text for e in self.events if isinstance(e, Notice)]
+
+
+def test_a_clean_link_reconciles_with_lines_in_flight_at_both_ends() -> None:
+    link = Link()
+    link.frames(0.0, 20.0)
+    link.stats(10.0)  # mid-stream: frames sent in the last latency are not yet counted
+    link.receive(15.0, lines=30)
+    link.stats(20.0)
+    assert link.notices() == []
+    r = link.rec.latest("A")
+    assert r is not None
+    assert (r.interval, r.sent, r.pos_sent, r.lost_to_board, r.pos_not_applied) == (
+        10.0, 508, 499, 0, 0,
+    )  # fmt: skip
+    assert r.in_flight > 0  # the board's count differs from `sent` by those in flight
+    assert r.board_received != r.sent
+    assert (r.board_sent, r.received, r.missing, r.out_dropped, r.bad_lines) == (31, 31, 0, 0, 0)
+    assert not r.host_to_board_loss
+    assert not r.board_to_host_loss
+
+
+def test_lines_lost_on_the_way_to_the_board_are_reported_with_numbers() -> None:
+    link = Link()
+    link.frames(0.0, 20.0)
+    link.stats(5.0)
+    link.lost = set(range(300, 320))  # a burst of 20 lines sent around t = 6 s never arrives
+    link.stats(15.0, CHKFAIL=2, F_PARSE=1, IN_DROP=1)
+    r = link.rec.latest("A")
+    assert r is not None
+    # The certain loss leaves out the 6 lines (5 POS, 1 PING) of the last 0.1 s window,
+    # which may still have been on their way when the board sampled its counters.
+    assert (r.lost_to_board, r.estimated_lost, r.in_flight) == (20 - 6, 20, 12)
+    assert (r.checksum_failed, r.unparsed, r.overlong) == (2, 1, 1)
+    assert r.pos_not_applied > 0
+    [text] = link.notices()
+    assert text.startswith(
+        "module A host->board over 10 s: 14 of 510 lines never counted by the board (about 20;"
+    )
+    assert "2 failed the checksum (CHKFAIL), 1 unparsed (F_PARSE), 1 over-long (IN_DROP)" in text
+    assert f"{r.pos_not_applied} of 500 POS frames not applied" in text
+    notice = next(e for e in link.events if isinstance(e, Notice))
+    assert (notice.module, notice.level, notice.kind) == ("A", Level.WARNING, "reconcile")
+
+
+def test_board_to_host_loss_counts_missing_dropped_and_bad_lines() -> None:
+    link = Link()
+    link.stats(1.0)
+    link.receive(2.0, lines=10, lost=2)
+    link.rec.on_event(BadLineReceived("A", 2.5, BadLine(b"LO\x01G", BadLineReason.MALFORMED)))
+    link.stats(21.0, OUT_DROP=4)
+    r = link.rec.latest("A")
+    assert r is not None
+    assert (r.board_sent, r.received, r.missing, r.out_dropped, r.bad_lines) == (11, 9, 2, 4, 1)
+    assert link.notices() == [
+        "module A board->host over 20 s: 4 lines dropped by the board (OUT_DROP), "
+        "2 of 11 sent lines missing (USB_SENT), 1 bad lines received"
+    ]
+
+
+def test_the_in_flight_window_follows_the_round_trip() -> None:
+    link = Link(latency=0.2)  # a slow link: 0.4 s round trips
+    link.rec.on_event(PingMeasured("A", 0.5, 0.4))
+    link.frames(0.0, 20.0)
+    link.stats(5.0)
+    link.stats(15.0)
+    r = link.rec.latest("A")
+    assert r is not None
+    assert r.window == 0.8
+    assert link.notices() == []
+    assert 82 <= r.in_flight <= 84  # 0.8 s of frames (40) and a PING at each end
+
+
+def test_bells_are_not_lines_and_a_reset_or_reconnect_starts_a_new_baseline() -> None:
+    link = Link()
+    link.stats(0.0)
+    link.send(0.5, limits.BELL)
+    link.frames(0.5, 2.0)
+    link.stats(2.0)
+    r = link.rec.latest("A")
+    assert r is not None
+    assert (r.sent, r.lost_to_board) == (77, 0)  # 75 POS and 2 PING; the bell is no line
+    link.rec.on_event(LinkStateChanged("A", 1.5, LinkState.DISCONNECTED, "closed"))
+    link.stats(3.0)  # the first STATS of a new connection: a baseline only
+    assert link.rec.latest("A") is r
+    link.frames(3.0, 4.0)
+    link.sent.clear()  # the board reset: its counters start again from zero
+    link.stats(5.0)
+    assert link.rec.latest("A") is r
+    assert link.notices() == []
