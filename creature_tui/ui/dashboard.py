@@ -106,15 +106,22 @@ class Row(Horizontal):
             self.set_class(view.level == level, f"-{level}")
 
     def compose(self) -> ComposeResult:
+        self._composed = True
         yield Static(self.view.text, classes="row-text")
         for name in self.view.graphs:
             yield Sparkline(self._first[name], summary_function=max, id=f"g-{_css_id(name)}")
 
+    _composed = False
+
     def show(self, view: RowView, snap: ModuleTelemetry) -> None:
+        for level in ("warning", "limit", "stale", "offline"):
+            self.set_class(view.level == level, f"-{level}")
+        if not self._composed:  # mounted this very refresh: compose will use these
+            self.view = view
+            self._first = {name: _points(snap, name) for name in view.graphs}
+            return
         if view != self.view:
             self.query_one(".row-text", Static).update(view.text)
-            for level in ("warning", "limit", "stale", "offline"):
-                self.set_class(view.level == level, f"-{level}")
             self.view = view
         for name in view.graphs:
             data = _points(snap, name)
@@ -129,7 +136,7 @@ def _points(snap: ModuleTelemetry, name: str) -> list[float]:
 
 
 def _css_id(name: str) -> str:
-    return "".join(c if c.isalnum() else "_" for c in name)
+    return "".join(c if c.isalnum() or c == "-" else "_" for c in name)
 
 
 class ModuleDashboard(Vertical):

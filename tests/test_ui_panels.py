@@ -1,0 +1,237 @@
+"""Pilot tests of each panel, fed a fixed event script through the session's own listeners."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from test_ui_support import T0, demo_creature, dsense, make_app, script, unstarted_session
+from textual.widgets import Input, Log, Select, Sparkline
+
+from creature_tui.protocol import BoardSensors, LinkState
+from creature_tui.session import (
+    ArmedChanged,
+    EstopSent,
+    LinkStateChanged,
+    MessageReceived,
+    ModuleLost,
+    SafetyAlert,
+    StaleChanged,
+)
+from creature_tui.ui.connection import ModuleTable
+from creature_tui.ui.dashboard import Row
+from creature_tui.ui.estop import ArmedIndicator, Banner
+from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.slider import MotorSlider
+from creature_tui.ui.sliders import NO_CREATURE, SlidersPanel
+from creature_tui.ui.stats import StatsTable
+
+SIZE = (120, 40)
+
+
+def _row(app, module: str, key: str) -> Row:  # type: ignore[no-untyped-def]
+    return app.query_one(f"#row-{module}-{key}", Row)
+
+
+async def test_connection_panel_shows_state_version_rtt_and_counts(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        app.refresh_now()
+        await pilot.pause()
+        table = app.query_one(ModuleTable)
+        row = [str(c) for c in table.get_row("A")]
+        assert row[0] == "A" and row[2] == "READY" and row[3] == "4"
+        assert row[4].startswith("4 ")  # last PING round trip, ms
+        session.emit(ModuleLost("A", T0 + 3, True, 3.0))
+        app.refresh_now()
+        assert str(table.get_row("A")[2]) == "lost"
+
+
+async def test_dashboard_rails_temperature_motors_dynamixels(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        app.refresh_now()
+        await pilot.pause()
+        for key in ("temp", "rail-VBUS", "rail-MP_IN", "rail-3V3", "motor-M0", "dxl-D1"):
+            assert _row(app, "A", key).view.level == "ok", key
+        assert "MP_IN" in _row(app, "A", "rail-MP_IN").view.text
+        graph = _row(app, "A", "rail-MP_IN").query_one(Sparkline)
+        assert list(graph.data or []) == [2.7 + i * 0.1 for i in range(10)]
+        assert len(_row(app, "A", "dxl-D1").query(Sparkline)) == 2  # temperature and load
+
+
+async def test_thresholds_colour_warning_and_limit(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        hot = BoardSensors(185.0, {"MP_IN": (7.4, 4.1, 31.0)})
+        session.emit(MessageReceived("A", T0 + 1.9, hot))
+        session.emit(MessageReceived("A", T0 + 1.9, dsense(145.0, 960)))
+        app.refresh_now()
+        await pilot.pause()
+        assert _row(app, "A", "temp").has_class("-warning")  # 185 °F: over 180, under 200
+        assert _row(app, "A", "rail-MP_IN").has_class("-limit")  # 31 W: over the 30 W limit
+        assert _row(app, "A", "dxl-D1").has_class("-limit")  # load 96 %: over 95 %
+
+
+async def test_offline_servo_is_offline_not_zeros(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        session.emit(MessageReceived("A", T0 + 1.9, dsense(online=False)))
+        app.refresh_now()
+        await pilot.pause()
+        row = _row(app, "A", "dxl-D2")
+        assert row.has_class("-offline") and "OFFLINE" in row.view.text
+        assert "0.0" not in row.view.text
+
+
+async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> None:
+    now = [T0 + 2.0]
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path, clock=lambda: now[0])
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        app.refresh_now()
+        assert not _row(app, "A", "dxl-D1").has_class("-stale")
+        now[0] = T0 + 10.0  # DSENSE and BSENSE last came ~9 s ago
+        app.refresh_now()
+        await pilot.pause()
+        assert _row(app, "A", "dxl-D1").has_class("-stale")
+        assert "stale" in _row(app, "A", "temp").view.text
+        now[0] = T0 + 2.0
+        session.emit(StaleChanged("A", T0 + 2, "MotorSensors", True, 4.0))
+        app.refresh_now()
+        assert _row(app, "A", "motor-M0").has_class("-stale")
+        assert not _row(app, "A", "dxl-D1").has_class("-stale")
+
+
+async def test_stats_table_every_counter_delta_and_trouble_mark(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        app.refresh_now()
+        await pilot.pause()
+        table = app.query_one(StatsTable)
+        cells = {str(table.get_row(k)[1]): [str(c) for c in table.get_row(k)]
+                 for k in table.rows}  # fmt: skip
+        assert set(cells) == {"HEAP_FREE", "CHKFAIL", "TEMP", "NEW_ONE"}
+        assert cells["HEAP_FREE"][2:] == ["990", "-10", ""]
+        assert cells["CHKFAIL"][2:] == ["2", "+2", "⚠ moved"]
+        assert cells["NEW_ONE"][2:4] == ["7", ""]  # no earlier report: no change to show
+        assert table.trouble() == ["A:CHKFAIL"]
+
+
+async def test_log_pane_levels_text_filter_and_follow(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        app.refresh_now()
+        await pilot.pause()
+        log = app.query_one("#log", Log)
+        text = "\n".join(log.lines)
+        assert "[I] We heard the bell!" in text and "[W] voltage sagging" in text
+        assert "tick" not in text  # verbose is below the default minimum (D)
+        app.query_one("#log-level", Select).value = 3  # W and up
+        await pilot.pause()
+        assert [line for line in log.lines if "[I]" in line] == []
+        assert any("voltage sagging" in line for line in log.lines)
+        app.query_one("#log-level", Select).value = 0
+        await pilot.pause()
+        assert any("tick" in line for line in log.lines)
+        await pilot.press("slash")
+        assert isinstance(app.focused, Input)
+        await pilot.press(*"bell")
+        await pilot.pause()
+        assert len(log.lines) == 1 and "bell" in log.lines[0]
+        app.query_one(Input).value = r"heard\sthe"
+        await pilot.pause()
+        assert len(log.lines) == 1
+        await pilot.press("escape")
+        app.set_focus(None)
+        await pilot.press("p")
+        assert not app.query_one(LogPane).follow
+        assert "PAUSED" in str(app.query_one(LogPane).border_title)
+        await pilot.press("p")
+        assert app.query_one(LogPane).follow
+
+
+async def test_log_scrollback_is_bounded_and_drops_are_reported(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        pane = app.query_one(LogPane)
+        from creature_tui.protocol import Log as LogMsg
+        from creature_tui.protocol import LogLevel
+
+        for burst in range(3):
+            for i in range(25_000):
+                msg = LogMsg(i, LogLevel.INFO, f"flood {burst} {i}")
+                session.emit(MessageReceived("A", T0, msg))
+            app.drain()
+            await pilot.pause()
+        assert len(pane.lines) == pane.lines.maxlen
+        assert pane.dropped == 3 * 5_000  # the bridge keeps 20,000 between two drains
+        assert len(app.query_one("#log", Log).lines) <= pane.lines.maxlen + 3
+
+
+async def test_sliders_one_per_motor_locked_until_ready(tmp_path: Path) -> None:
+    creature = demo_creature()
+    session = unstarted_session(creature)
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        sliders = app.query(MotorSlider)
+        assert [s.spec.name for s in sliders] == [m.name for m in creature.motors]
+        assert all(s.disabled for s in sliders)
+        script(session)
+        app.refresh_now()
+        await pilot.pause()
+        assert not any(s.disabled for s in app.query(MotorSlider))
+        neck = app.query_one(SlidersPanel).slider("A", "D1")
+        assert neck.spec.where == "A/D1" and neck.spec.unit == "ticks"
+
+
+async def test_no_creature_still_shows_telemetry_and_explains(tmp_path: Path) -> None:
+    session = unstarted_session(None)
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        app.refresh_now()
+        await pilot.pause()
+        assert not app.query(MotorSlider)
+        note = app.query_one("#no-creature")
+        assert str(note.render()) == NO_CREATURE
+        assert _row(app, "A", "rail-VBUS").view.level == "ok"
+        assert any("bell" in line for line in app.query_one("#log", Log).lines)
+
+
+async def test_estop_event_banner_locks_and_alert_banner(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        session.emit(ArmedChanged(T0 + 1, True, "operator"))
+        app.refresh_now()
+        await pilot.pause()
+        assert app.query_one(ArmedIndicator).armed
+        session.emit(SafetyAlert(T0 + 1.1, "board_temp_f", 185, 180, "warning", "board hot"))
+        app.refresh_now()
+        alert = app.query_one("#alert-banner", Banner)
+        assert alert.shown and alert.has_class("-warning")
+        session.emit(EstopSent(T0 + 1.2, ("A",), "watchdog: board_temp_f"))
+        session.emit(LinkStateChanged("A", T0 + 1.2, LinkState.ESTOPPED, "ESTOP sent"))
+        app.refresh_now()
+        await pilot.pause()
+        assert app.query_one("#estop-banner", Banner).shown
+        assert not app.query_one(ArmedIndicator).armed
+        assert all(s.disabled for s in app.query(MotorSlider))
+        session.emit(SafetyAlert(T0 + 2, "board_temp_f", 170, 180, "clear", "cooled"))
+        app.refresh_now()
+        assert not alert.shown
