@@ -2,175 +2,44 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from creature_tui.protocol import limits
-from creature_tui.protocol.messages import (
-    BadLine,
-    BadLineReason,
-    BoardMessage,
-    BoardSensors,
-    Decoded,
-    DynamixelReading,
-    DynamixelSensors,
-    Init,
-    Log,
-    LogLevel,
-    MotorReading,
-    MotorSensors,
-    Pong,
-    Rail,
-    Ready,
-    Stats,
-    Unknown,
-)
+from creature_tui.protocol.board_parsers import decode_reference
+from creature_tui.protocol.fast_parsers import FAST
+from creature_tui.protocol.messages import BadLine, BadLineReason, Decoded
 
-_MALFORMED = BadLineReason.MALFORMED
-_LEVELS = {f"[{lvl.letter}]": lvl for lvl in LogLevel} | {lvl.letter: lvl for lvl in LogLevel}
-_TYPE_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")
+_TOO_LONG = BadLineReason.TOO_LONG
+_fast_get = FAST.get
 
 
-class _MalformedError(Exception):
-    """Internal: a field did not parse; the text says which."""
+def _decode_text(line: str, out: list[Decoded]) -> None:
+    """Append the message of one ASCII line (without its `\\n`), if it has one.
 
-
-def _int(text: str) -> int:
-    return int(text)
-
-
-def _number(text: str) -> int | float:
-    try:
-        return int(text)
-    except ValueError:
-        return float(text)
-
-
-def _parse_init(fields: list[str], text: str) -> BoardMessage:
-    if len(fields) != 2:
-        raise _MalformedError("INIT needs exactly one version field")
-    return Init(int(fields[1]))
-
-
-def _parse_ready(fields: list[str], text: str) -> BoardMessage:
-    return Ready()
-
-
-def _parse_pong(fields: list[str], text: str) -> BoardMessage:
-    return Pong(int(fields[1]) if len(fields) > 1 else None)
-
-
-def _parse_log(fields: list[str], text: str) -> BoardMessage:
-    parts = text.split("\t", 3)
-    if len(parts) < 4:
-        raise _MalformedError("LOG needs a time, a level and a message")
-    level = _LEVELS.get(parts[2])
-    if level is None:
-        raise _MalformedError(f"unknown log level {parts[2]!r}")
-    return Log(int(parts[1]), level, parts[3])
-
-
-def _parse_bsense(fields: list[str], text: str) -> BoardMessage:
-    temperature: float | None = None
-    rails: dict[str, Rail] = {}
-    for f in fields[1:]:
-        name, _, rest = f.partition(" ")
-        if name == "TEMP":
-            temperature = float(rest)
-            continue
-        v, a, w = rest.split(" ")
-        rails[name] = (float(v), float(a), float(w))
-    if temperature is None:
-        raise _MalformedError("BSENSE without TEMP")
-    return BoardSensors(temperature, rails)
-
-
-def _parse_msense(fields: list[str], text: str) -> BoardMessage:
-    motors: dict[str, MotorReading] = {}
-    for f in fields[1:]:
-        name, pos, v, a, w = f.split(" ")
-        if name[:1] != "M":
-            raise _MalformedError(f"MSENSE field {name!r} is not M<n>")
-        motors[name] = (_number(pos), float(v), float(a), float(w))
-    return MotorSensors(motors)
-
-
-def _parse_dsense(fields: list[str], text: str) -> BoardMessage:
-    servos: dict[str, DynamixelReading] = {}
-    for f in fields[1:]:
-        vals = f.split(" ")
-        name = vals[0]
-        n = len(vals)
-        if name[:1] != "D" or not 4 <= n <= 6:
-            raise _MalformedError(f"DSENSE field {f!r} is not D<id> with 3 to 5 values")
-        position = int(vals[4]) if n > 4 else None
-        online: bool | None = None
-        if n > 5:
-            if vals[5] not in ("0", "1"):
-                raise _MalformedError(f"DSENSE online flag {vals[5]!r} is not 0 or 1")
-            online = vals[5] == "1"
-        servos[name] = DynamixelReading(
-            float(vals[1]), int(vals[2]), int(vals[3]), position, online
-        )
-    return DynamixelSensors(servos)
-
-
-def _parse_stats(fields: list[str], text: str) -> BoardMessage:
-    values: dict[str, int | float] = {}
-    for f in fields[1:]:
-        name, value = f.split(" ")
-        values[name] = _number(value)
-    return Stats(values)
-
-
-_Parser = Callable[[list[str], str], BoardMessage]
-_PARSERS: dict[str, _Parser] = {
-    "INIT": _parse_init,
-    "READY": _parse_ready,
-    "PONG": _parse_pong,
-    "LOG": _parse_log,
-    "BSENSE": _parse_bsense,
-    "MSENSE": _parse_msense,
-    "DSENSE": _parse_dsense,
-    "STATS": _parse_stats,
-}
+    Decoder._decode_lines runs a copy of this inline: keep the two the same.
+    """
+    text = line[:-1] if line[-1:] == "\r" else line
+    kind, _, rest = text.partition("\t")
+    fast = _fast_get(kind)
+    # a `CS <n>` field needs checking and stripping: the reference path does that
+    if fast is not None and "\tCS " not in text:
+        try:
+            out.append(fast(rest))
+            return
+        except Exception:  # not on the fast path: the reference decides
+            pass
+    msg = decode_reference(line.encode("ascii"))
+    if msg is not None:
+        out.append(msg)
 
 
 def decode_line(raw: bytes) -> Decoded | None:
     """Decode one line (without its `\\n`); None for a blank line. Never raises."""
-    if raw[-1:] == b"\r":
-        raw = raw[:-1]
-    if not raw:
-        return None
     try:
-        text = raw.decode("ascii")
+        line = raw.decode("ascii")
     except UnicodeDecodeError:
-        return BadLine(raw, _MALFORMED, "bytes that are not ASCII")
-    fields = text.split("\t")
-    if "" in fields:  # strtok semantics: runs of tabs are one separator
-        fields = [f for f in fields if f]
-        if not fields:
-            return None
-    last = fields[-1]
-    if len(fields) > 1 and last[:3] == "CS " and last[3:].isdigit():
-        body = text[: text.rindex("\t")]
-        expected = int(last[3:])
-        actual = sum(body.encode("ascii")) % limits.CHECKSUM_MODULUS
-        if expected != actual:
-            return BadLine(raw, BadLineReason.CHECKSUM, f"checksum {expected} != {actual}")
-        fields.pop()
-        text = body
-    kind = fields[0]
-    parser = _PARSERS.get(kind)
-    if parser is None:
-        if not _TYPE_CHARS.issuperset(kind):
-            return BadLine(raw, _MALFORMED, f"no message type in {kind[:20]!r}")
-        return Unknown(kind, tuple(fields[1:]))
-    try:
-        return parser(fields, text)
-    except _MalformedError as err:
-        return BadLine(raw, _MALFORMED, str(err))
-    except (ValueError, IndexError):
-        return BadLine(raw, _MALFORMED, f"{kind}: a field is missing or not a number")
+        return decode_reference(raw)
+    out: list[Decoded] = []
+    _decode_text(line, out)
+    return out[0] if out else None
 
 
 class Decoder:
@@ -190,34 +59,74 @@ class Decoder:
     def feed(self, data: bytes) -> list[Decoded]:
         """Decode every line completed by `data`; keep the unfinished rest for next time."""
         out: list[Decoded] = []
-        if b"\n" not in data:
-            self._keep(self._partial + data, out)
+        if self._partial:
+            data = self._partial + data
+        end = data.rfind(b"\n")
+        if end < 0:
+            self._keep(data, out)
             return out
-        lines = (self._partial + data).split(b"\n")
-        self._partial = b""
-        tail = lines.pop()
+        head, tail = data[:end], data[end + 1 :]
+        try:
+            lines = head.decode("ascii").split("\n")
+        except UnicodeDecodeError:
+            lines = []
+            self._feed_bytes(head.split(b"\n"), out)
         if self._discarding:
             self._discarding = False
-            lines = lines[1:]  # the rest of the over-long line, already reported
-        limit = self._max
-        append = out.append
-        for line in lines:
-            if len(line) > limit:
-                append(BadLine(line[:limit], BadLineReason.TOO_LONG, f"over {limit} bytes"))
-                continue
-            msg = decode_line(line)
-            if msg is not None:
-                append(msg)
+            del lines[:1]  # the rest of the over-long line, already reported
+        self._decode_lines(lines, out)
+        self._partial = b""
         self._keep(tail, out)
         return out
 
+    def _decode_lines(self, lines: list[str], out: list[Decoded]) -> None:
+        # the hot loop: _decode_text inlined, because a call per line costs a third of it
+        limit = self._max
+        append = out.append
+        fast_get = _fast_get
+        for line in lines:
+            if len(line) > limit:
+                append(BadLine(line[:limit].encode("ascii"), _TOO_LONG, f"over {limit} bytes"))
+                continue
+            text = line[:-1] if line[-1:] == "\r" else line
+            if not text:
+                continue
+            kind, _, rest = text.partition("\t")
+            fast = fast_get(kind)
+            if fast is not None and "\tCS " not in text:
+                try:
+                    append(fast(rest))
+                    continue
+                except Exception:  # not on the fast path: the reference decides
+                    pass
+            msg = decode_reference(line.encode("ascii"))
+            if msg is not None:
+                append(msg)
+
+    def _feed_bytes(self, lines: list[bytes], out: list[Decoded]) -> None:
+        """The slow road for a chunk with non-ASCII bytes in it: line by line."""
+        if self._discarding:
+            self._discarding = False
+            del lines[:1]
+        limit = self._max
+        for raw in lines:
+            try:
+                self._decode_lines([raw.decode("ascii")], out)
+            except UnicodeDecodeError:
+                if len(raw) > limit:
+                    out.append(BadLine(raw[:limit], _TOO_LONG, f"over {limit} bytes"))
+                    continue
+                msg = decode_reference(raw)
+                if msg is not None:
+                    out.append(msg)
+
     def _keep(self, partial: bytes, out: list[Decoded]) -> None:
         if self._discarding:
+            self._partial = b""
             return
         if len(partial) > self._max:
-            out.append(
-                BadLine(partial[: self._max], BadLineReason.TOO_LONG, f"over {self._max} bytes")
-            )
+            bad = BadLine(partial[: self._max], _TOO_LONG, f"over {self._max} bytes")
+            out.append(bad)
             self._discarding = True
             self._partial = b""
         else:
