@@ -1,0 +1,137 @@
+"""Figures 2, 3, 4 and 5 with the console running in a real pty under the 20,000 lines/s flood.
+
+One run: simulator A floods the console's session; simulator B receives the figure-3
+baseline (a sleep-loop sender thread inside the console's process). Phase 1 presses a
+probe key every ~200 ms (key to handler) while frames are timed; phase 2 presses ESTOP
+(space), then re-arm (r), several times (key to ESTOP bytes at the board).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import time
+from pathlib import Path
+from typing import Any
+
+from bench_frames import frame_row
+from bench_ingest import FLOOD, baseline, ingest_row
+from common import Ledger, frame_figures, frame_intervals, percentile, realtime, row, spawn_sim
+from console_run import ConsoleRun
+
+FULL = {"phase1": 60.0, "estops": 20}
+QUICK = {"phase1": 5.0, "estops": 3}
+
+
+def readline_baseline(quick: bool) -> Ledger:
+    """The readline() figure of this run (bench_ingest leaves it in BENCH_RUN_DIR), else anew."""
+    cached = Path(os.environ.get("BENCH_RUN_DIR", "/nonexistent")) / "readline.json"
+    if cached.exists():
+        return Ledger(**json.loads(cached.read_text()))
+    return baseline(quick)
+
+
+def drive(console: ConsoleRun, phase1: float, estops: int) -> dict[str, Any]:
+    """Press the keys; returns the press times and the phase-1 window."""
+    if not console.wait_ready(1):
+        raise RuntimeError("the console never reached READY: " + console.tail.decode(errors="replace")[-800:])  # fmt: skip
+    time.sleep(1.0)
+    rnd = random.Random(8)
+    probes: list[int] = []
+    since = time.monotonic_ns()
+    while time.monotonic_ns() - since < phase1 * 1e9:
+        probes.append(console.press("probe"))
+        time.sleep(rnd.uniform(0.15, 0.25))
+    until = time.monotonic_ns()
+    presses: list[int] = []
+    for i in range(estops):
+        presses.append(console.press("estop"))
+        time.sleep(0.3)
+        console.press("rearm")
+        console.wait_ready(2 + i, timeout=10.0)
+        time.sleep(rnd.uniform(0.2, 0.4))
+    return {"probes": probes, "since": since, "until": until, "estops": presses}
+
+
+def lags_ms(pressed: list[int], handled: list[int]) -> list[float]:
+    """Key-to-handler times, pairing presses and handler runs in order (keys are FIFO)."""
+    return [(h - p) / 1e6 for p, h in zip(pressed, handled, strict=False)]
+
+
+def estop_ms(presses: list[int], log: list[tuple[int, str]]) -> list[float]:
+    """Each ESTOP press to the first ESTOP line the board received after it."""
+    arrivals = [ns for ns, kind in log if kind == "ESTOP"]
+    out = []
+    for t in presses:
+        later = [a for a in arrivals if a >= t]
+        out.append((later[0] - t) / 1e6 if later else float("inf"))
+    return out
+
+
+def run(quick: bool = False) -> list[dict[str, Any]]:
+    plan = QUICK if quick else FULL
+    base_ingest = readline_baseline(quick)
+    with spawn_sim("--flood", str(FLOOD)) as sim_a, spawn_sim() as sim_b:
+        realtime(sim_a.pid), realtime(sim_b.pid)  # the boards' clocks, not the host's, are timed
+        console = ConsoleRun(sim_a.pty, plan["phase1"] + plan["estops"] * 12 + 60, sim_b.pty)
+        try:
+            keys = drive(console, plan["phase1"], plan["estops"])
+        finally:
+            report = console.finish()
+            output_bytes = console.output_bytes
+    return rows_for(report, keys, sim_a.timing, sim_b.timing, base_ingest, quick, output_bytes)
+
+
+def rows_for(
+    report: dict[str, Any],
+    keys: dict[str, Any],
+    log_a: list[tuple[int, str]],
+    log_b: list[tuple[int, str]],
+    base_ingest: Ledger,
+    quick: bool,
+    output_bytes: int,
+) -> list[dict[str, Any]]:
+    from creature_tui.ui.app import LOG_HZ
+
+    q = "; QUICK run" if quick else ""
+    since, until = keys["since"], keys["until"]
+    seconds = (until - since) / 1e9
+    ours = Ledger(received=report["lines_in"], lost=report["lost"], out_drop=report["out_drop"],
+                  stats_seen=report["stats_seen"])  # fmt: skip
+    ingest = ingest_row("console running (engine process)", ours, base_ingest, seconds, q)
+    ingest["value"] = report["received_rate"]
+    ingest["ratio"] = report["received_rate"] / base_ingest.received_rate
+    ingest["met"] = ingest["met"] and report["received_rate"] >= 20_000
+    window = [(ns, k) for ns, k in log_a if ns <= until]
+    frames = frame_figures(frame_intervals(window, since))
+    base_frames = frame_figures(frame_intervals([(ns, k) for ns, k in log_b if ns <= until], since))
+    frame = frame_row("flood + console, engine process", frames, base_frames, f"{seconds:.0f} s{q}")
+    key = lags_ms(keys["probes"], report["probe"])
+    est = estop_ms(keys["estops"], log_a)
+    est_handler = lags_ms(keys["estops"], report["estop_handler"])
+    drains = [t for t in report["drain"] if since <= t <= until]
+    rate = (len(drains) - 1) / ((drains[-1] - drains[0]) / 1e9) if len(drains) > 1 else 0.0
+    gaps = [(b - a) / 1e6 for a, b in zip(drains, drains[1:], strict=False)]
+    return [
+        ingest,
+        frame,
+        row("4 ESTOP latency p99, space key in the console under flood -> ESTOP at the board",
+            percentile(est, 99), "ms", "p99 <= 50 ms", percentile(est, 99) <= 50.0,
+            note=f"{len(est)} presses; median {percentile(est, 50):.1f}, max {max(est):.1f} ms; "
+            f"key to action_estop p99 {percentile(est_handler, 99):.1f} ms{q}"),
+        row("5 console key -> handler p99 under flood (priority F12 binding)",
+            percentile(key, 99), "ms", "p99 <= 100 ms",
+            percentile(key, 99) <= 100.0 and len(key) == len(keys["probes"]),
+            note=f"{len(key)} of {len(keys['probes'])} presses handled; median "
+            f"{percentile(key, 50):.1f}, max {max(key, default=float('nan')):.1f} ms{q}"),
+        row(f"5 console refresh (log drain timer, nominal {LOG_HZ} Hz) under flood", rate, "Hz",
+            f">= {0.9 * LOG_HZ:.1f} Hz (90 % of nominal)", rate >= 0.9 * LOG_HZ,
+            note=f"drain gap p99 {percentile(gaps, 99):.0f} ms, max {max(gaps, default=0):.0f} ms; "
+            f"terminal output {output_bytes / max(seconds, 1e-9) / 1024:.0f} KiB/s{q}"),
+    ]  # fmt: skip
+
+
+if __name__ == "__main__":
+    for r in run(quick=True):
+        print(r)

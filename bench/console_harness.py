@@ -1,0 +1,114 @@
+"""The console under test, run by bench_console.py inside a real pty: records what it handled.
+
+    python bench/console_harness.py --port PTY --baseline-port PTY --duration S --out FILE
+
+It runs the real CreatureApp over a real Session (engine in a child process, as
+`creature-tui` runs the console), rendering to its terminal, plus two things for the bench:
+a priority F12 binding whose handler notes the time (key-to-handler), and wrappers that
+note when the ESTOP action and the log drain run. A sleep-loop frame sender thread (the
+figure-3 baseline) drives a second simulator from this same process. On exit it writes
+a JSON report to --out. Times are CLOCK_MONOTONIC nanoseconds, comparable across processes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import SleepLoopSender, Watcher, demo_config, demo_lines  # noqa: E402
+
+
+def build_app(session: Any, creature: Any, record: dict[str, list[int]]) -> Any:
+    """CreatureApp with the bench's probe binding and timing wrappers."""
+    from textual.binding import Binding
+
+    from creature_tui.ui.app import CreatureApp
+
+    class BenchApp(CreatureApp):
+        BINDINGS = [*CreatureApp.BINDINGS, Binding("f12", "bench_probe", show=False, priority=True)]
+
+        def action_bench_probe(self) -> None:
+            record["probe"].append(time.monotonic_ns())
+
+        def action_estop(self) -> None:
+            record["estop_handler"].append(time.monotonic_ns())
+            super().action_estop()
+
+        def drain(self) -> None:
+            record["drain"].append(time.monotonic_ns())
+            super().drain()
+
+    return BenchApp(session, creature=creature, theme=None)
+
+
+def main() -> int:
+    p = argparse.ArgumentParser()
+    p.add_argument("--port", required=True)
+    p.add_argument("--baseline-port")
+    p.add_argument("--duration", type=float, required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--status", required=True, help="file to append 'ready' lines to")
+    args = p.parse_args()
+
+    from creature_tui.config import load_creature
+    from creature_tui.session import Session, SessionOptions
+
+    creature = load_creature(demo_config())
+    session = Session(creature, {"A": args.port}, SessionOptions(mode="process"))
+    status = Path(args.status)
+    watcher = ReadyNotes(session, status)
+    session.subscribe(watcher)
+    record: dict[str, list[int]] = {"probe": [], "estop_handler": [], "drain": []}
+    app = build_app(session, creature, record)
+    sender = None
+    if args.baseline_port:
+        config_line, pos_line = demo_lines()
+        sender = SleepLoopSender(args.baseline_port, config_line, pos_line).start()
+    started = time.monotonic_ns()
+    session.start()
+    app.call_later(lambda: app.set_timer(args.duration, lambda: app.exit(0)))
+    try:
+        app.run()
+    finally:
+        session.stop()
+        if sender is not None:
+            sender.stop()
+    led = watcher.ledger
+    report = {
+        "started_ns": started,
+        "lines_in": watcher.lines_in,
+        "lost": led.all_lost,
+        "out_drop": led.out_drop,
+        "stats_seen": led.stats_seen,
+        "received_rate": led.received_rate,
+        "sent_rate": led.sent_rate,
+        "dropped_by_bridge": getattr(app.bridge, "dropped_total", None),
+        **record,
+    }
+    Path(args.out).write_text(json.dumps(report))
+    return 0
+
+
+class ReadyNotes(Watcher):
+    """Arms on READY (as an operator pressing `a` would) and tells the bench when it did."""
+
+    def __init__(self, session: Any, status: Path) -> None:
+        super().__init__(session)
+        self.status = status
+
+    def on_event(self, event: Any) -> None:
+        was = self.ready.is_set()
+        super().on_event(event)
+        if self.ready.is_set() and not was:
+            with self.status.open("a") as f:
+                f.write(f"ready {time.monotonic_ns()}\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
