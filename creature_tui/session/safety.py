@@ -1,0 +1,133 @@
+"""Installing the safety listeners on a session: watchdog, stale data, reconciliation, disarming."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from typing import Protocol
+
+from creature_tui.config.model import Safety
+from creature_tui.protocol import LinkState
+from creature_tui.session.events import (
+    ArmedChanged,
+    Event,
+    Level,
+    LinkStateChanged,
+    Listener,
+    ModuleLost,
+    Notice,
+)
+from creature_tui.session.plan import ModulePlan
+from creature_tui.session.reconcile import Reconciler, Reconciliation
+from creature_tui.session.stale import StaleTracker
+from creature_tui.session.watchdog import Reading, Watchdog
+
+CHECK_PERIOD = 0.1  # how often held limits and overdue types are judged, seconds
+
+
+class SafetySession(Protocol):
+    """What the safety listeners need of a session (creature_tui.session.Session has it)."""
+
+    plans: list[ModulePlan]
+    armed: bool
+
+    def subscribe(self, listener: Listener) -> None: ...
+    def emit(self, event: Event) -> None: ...
+    def every(self, period: float, callback: Callable[[float], None]) -> None: ...
+    def estop(self, reason: str = ...) -> None: ...
+    def disarm(self, reason: str = ...) -> None: ...
+
+
+class SafetyHandle:
+    """The session's safety listeners behind one listener, and the queries the console needs.
+
+    Besides the watchdog, stale data and reconciliation it keeps two rules the engine
+    does not: a module that goes silent (ModuleLost) disarms, and while the watchdog is
+    tripped nothing may run: an arm is undone at once and a module that comes back READY
+    gets ESTOP again, until `reset()`.
+    """
+
+    def __init__(
+        self,
+        session: SafetySession,
+        safety: Safety,
+        clock: Callable[[], float] = time.monotonic,
+        periods: Mapping[str, float] | None = None,
+    ) -> None:
+        self.session = session
+        self.clock = clock
+        emit = session.emit
+        self.watchdog = Watchdog(safety, emit, session.estop)
+        dxl = [p.module for p in session.plans if p.needs_dynamixel]
+        self.staleness = StaleTracker(emit, periods, dxl)
+        self.reconciler = Reconciler(emit)
+
+    @property
+    def tripped(self) -> str | None:
+        """The watchdog's ESTOP reason while latched, else None."""
+        return self.watchdog.tripped
+
+    def reset(self) -> None:
+        """Release the watchdog's latch; the console calls this when the operator re-arms."""
+        self.watchdog.reset(self.clock())
+
+    def stale(self, module: str) -> dict[str, float]:
+        """The module's overdue message types (BSENSE, DSENSE, STATS, PONG) and their ages."""
+        return self.staleness.stale(module, self.clock())
+
+    def ages(self, module: str) -> dict[str, float]:
+        """Seconds since each expected message type last arrived."""
+        return self.staleness.ages(module, self.clock())
+
+    def reconciliation(self, module: str) -> Reconciliation | None:
+        """The figures of the module's latest STATS interval (None before two STATS)."""
+        return self.reconciler.latest(module)
+
+    def readings(self) -> list[Reading]:
+        """The watchdog's latest readings, with their warning and hold state."""
+        return self.watchdog.readings()
+
+    def check(self, now: float) -> None:
+        """Judge held limits and overdue types (the session's timer calls it)."""
+        self.watchdog.check(now)
+        self.staleness.check(now)
+
+    def on_event(self, event: Event) -> None:
+        self.watchdog.on_event(event)
+        self.staleness.on_event(event)
+        self.reconciler.on_event(event)
+        if isinstance(event, ModuleLost) and event.lost and self.session.armed:
+            self.session.disarm(f"module {event.module} lost: no PONG for {event.silent_for:.1f} s")
+        elif self.tripped is not None:
+            self._hold_latch(event)
+
+    def _hold_latch(self, event: Event) -> None:
+        reason = f"watchdog tripped ({self.tripped}); reset it to run again"
+        if isinstance(event, ArmedChanged) and event.armed:
+            self.session.disarm(reason)
+            self.session.emit(Notice(None, event.t, Level.ERROR, reason, "watchdog-latched"))
+        elif isinstance(event, LinkStateChanged) and event.state is LinkState.READY:
+            self.session.estop(reason)
+
+
+def install_safety(
+    session: SafetySession,
+    safety: Safety | None = None,
+    clock: Callable[[], float] = time.monotonic,
+    *,
+    periods: Mapping[str, float] | None = None,
+    check_period: float = CHECK_PERIOD,
+) -> SafetyHandle:
+    """Subscribe the safety listeners and their timer; call before `session.start()`.
+
+    `safety` defaults to the session creature's limits (PROTOCOL.md's defaults without one);
+    `periods` overrides the expected period of BSENSE, DSENSE and STATS.
+    """
+    if safety is None:
+        creature = getattr(session, "creature", None)
+        safety = creature.safety if creature is not None else Safety()
+    handle = SafetyHandle(session, safety, clock, periods)
+    session.subscribe(handle)
+    # The session's timer passes its own now; we judge on our clock so that it is one clock.
+    session.every(check_period, lambda _now: handle.check(clock()))
+    return handle

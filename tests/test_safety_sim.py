@@ -1,0 +1,203 @@
+"""The safety listeners end to end: a real session on a real pty against the simulated board."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+
+from creature_tui.config import Creature, parse_creature
+from creature_tui.protocol import BoardSensors, DynamixelSensors, LinkState
+from creature_tui.session import (
+    ArmedChanged,
+    EngineOptions,
+    EstopSent,
+    Event,
+    LinkStateChanged,
+    MessageReceived,
+    Notice,
+    SafetyAlert,
+    Session,
+    SessionOptions,
+    StaleChanged,
+)
+from creature_tui.session.safety import SafetyHandle, install_safety
+from creature_tui.sim import BoardState, PtyBoardServer, SimOptions
+from tests.conftest import wait_until
+
+HOLD_S = 0.5
+LATE_S = 0.5  # "not much after": ESTOP within hold + this of the first reading over
+WORDS = {
+    "temp": ("board temperature", "°F"),
+    "power": ("motor power in (MP_IN)", "W"),
+}
+
+
+def creature(**safety: dict[str, float]) -> Creature:
+    return parse_creature(
+        {
+            "name": "safety test",
+            "board_version": {"A": 4},
+            "motors": [
+                {"id": "jaw", "pin": 0, "min": 1000, "max": 2000},
+                {"id": "neck", "dxl_id": 1, "min": 1000, "max": 3000},
+                {"id": "tail", "dxl_id": 2, "min": 1000, "max": 3000},
+            ],
+            "safety": safety,
+        },
+        "safety-test.yaml",
+    )
+
+
+class Rig:
+    """A started session on a PtyBoardServer, every event recorded, safety installed."""
+
+    def __init__(self, sim: SimOptions, creature: Creature, engine: EngineOptions) -> None:
+        self.server = PtyBoardServer(sim).start()
+        self.events: list[Event] = []
+        self.lock = threading.Lock()
+        self.session = Session(
+            creature, {"A": self.server.path}, SessionOptions(engine=engine, mode="thread")
+        )
+        self.session.subscribe(self)
+        self.safety: SafetyHandle = install_safety(
+            self.session, periods={"BSENSE": 0.1, "DSENSE": 0.2, "STATS": 20.0}
+        )
+
+    def on_event(self, event: Event) -> None:
+        with self.lock:
+            self.events.append(event)
+
+    def of(self, kind: type) -> list[Any]:
+        with self.lock:
+            return [e for e in self.events if isinstance(e, kind)]
+
+    def ready(self) -> None:
+        wait_until(lambda: any(e.state is LinkState.READY for e in self.of(LinkStateChanged)), 10.0)
+
+    def close(self) -> None:
+        self.session.stop()
+        self.server.stop()
+
+
+@pytest.fixture
+def make_rig(no_leaks: None) -> Iterator[Any]:
+    rigs: list[Rig] = []
+
+    def make(sim: SimOptions, c: Creature, engine: EngineOptions | None = None) -> Rig:
+        rig = Rig(sim, c, engine or EngineOptions())
+        rigs.append(rig)
+        rig.session.start()
+        return rig
+
+    yield make
+    for rig in rigs:
+        rig.close()
+
+
+def first_over(rig: Rig, limit: float, reading: str) -> float:
+    """When the first reading over `limit` arrived."""
+    for e in rig.of(MessageReceived):
+        msg = e.message
+        if reading == "temp" and isinstance(msg, BoardSensors) and msg.temperature > limit:
+            return float(e.t)
+        if reading == "power" and isinstance(msg, BoardSensors) and msg.rails["MP_IN"][2] > limit:
+            return float(e.t)
+    raise AssertionError(f"no reading over {limit}")
+
+
+@pytest.mark.parametrize(
+    ("fault", "threshold", "reading", "limit"),
+    [
+        ("overheat_after", "board_temp_f", "temp", 200.0),
+        ("overpower_after", "motor_power_w", "power", 30.0),
+    ],
+)
+def test_a_limit_held_for_its_time_estops_the_board(
+    make_rig: Any, fault: str, threshold: str, reading: str, limit: float
+) -> None:
+    sim = SimOptions(seed=1, bsense_period=0.1, **{fault: 1.0})
+    default = {"board_temp_f": (180.0, 200.0), "motor_power_w": (25.0, 30.0)}[threshold]
+    c = creature(**{threshold: {"warning": default[0], "limit": limit, "hold_s": HOLD_S}})
+    rig = make_rig(sim, c)
+    rig.ready()
+    rig.session.arm("test")
+    wait_until(lambda: rig.session.armed)
+    wait_until(lambda: rig.of(EstopSent), 10.0)
+    [estop] = rig.of(EstopSent)
+    held = estop.t - first_over(rig, limit, reading)
+    assert HOLD_S <= held <= HOLD_S + LATE_S
+    assert estop.modules == ("A",)
+    words, unit = WORDS[reading]
+    assert estop.reason.startswith(f"watchdog: module A {words} ")
+    assert estop.reason.endswith(f" {unit} over its {limit:g} {unit} limit for 0.5 s")
+    alerts = rig.of(SafetyAlert)
+    assert [a.severity for a in alerts] == ["warning", "limit"]  # one warning per crossing
+    assert all(a.reading == threshold for a in alerts)
+    assert rig.safety.tripped == estop.reason
+    wait_until(lambda: rig.server.board.state is BoardState.ESTOP)  # it reached the board
+    wait_until(lambda: not rig.session.armed)
+    assert rig.of(ArmedChanged)[-1].reason == "ESTOP"
+
+
+def test_an_offline_dynamixel_reporting_zeros_does_not_hide_a_hot_one(make_rig: Any) -> None:
+    # The simulated servos sit at ~86 °F: a limit of 85 °F makes the online one "hot".
+    sim = SimOptions(seed=1, dxl_offline_after=0.0)
+    c = creature(dynamixel_temp_f={"warning": 80, "limit": 85, "hold_s": HOLD_S})
+    rig = make_rig(sim, c)
+    rig.ready()
+    wait_until(lambda: rig.of(EstopSent), 10.0)
+    dsense = [e.message for e in rig.of(MessageReceived) if isinstance(e.message, DynamixelSensors)]
+    assert dsense
+    assert all(m.servos["D1"].online is False and m.servos["D1"].temperature_f == 0 for m in dsense)
+    [estop] = rig.of(EstopSent)
+    assert estop.reason.startswith("watchdog: module A Dynamixel D2 temperature 8")
+    assert estop.reason.endswith("°F over its 85 °F limit for 0.5 s")
+    wait_until(lambda: rig.server.board.state is BoardState.ESTOP)
+
+
+def test_a_silent_board_disarms_and_its_data_goes_stale(make_rig: Any) -> None:
+    engine = EngineOptions(ping_period=0.2, lost_after=0.6)
+    rig = make_rig(SimOptions(seed=1, bsense_period=0.1, dsense_period=0.1), creature(), engine)
+    rig.ready()
+    rig.session.arm("test")
+    wait_until(lambda: rig.session.armed)
+    rig.server.board.inject("silent")
+    wait_until(lambda: not rig.session.armed, 5.0)
+    disarm = rig.of(ArmedChanged)[-1]
+    assert disarm.armed is False
+    assert disarm.reason.startswith("module A lost: no PONG for 0.")
+    wait_until(lambda: {"BSENSE", "DSENSE", "PONG"} <= set(rig.safety.stale("A")))
+    kinds = {e.kind for e in rig.of(StaleChanged) if e.stale}
+    assert {"BSENSE", "DSENSE", "PONG"} <= kinds
+    assert rig.of(EstopSent) == []
+
+
+def test_a_hung_up_board_disarms(make_rig: Any) -> None:
+    rig = make_rig(SimOptions(seed=1), creature())
+    rig.ready()
+    rig.session.arm("test")
+    wait_until(lambda: rig.session.armed)
+    rig.server.board.inject("hangup")
+    wait_until(lambda: not rig.session.armed, 5.0)
+    assert "link lost" in rig.of(ArmedChanged)[-1].reason
+
+
+def test_a_clean_link_reconciles_and_garbled_lines_are_reported(make_rig: Any) -> None:
+    rig = make_rig(SimOptions(seed=1, stats_period=0.5), creature())
+    rig.ready()
+    rig.session.arm("test")
+    wait_until(lambda: rig.safety.reconciliation("A") is not None, 5.0)
+    first = rig.safety.reconciliation("A")
+    assert first is not None
+    assert (first.lost_to_board, first.missing, first.out_dropped, first.bad_lines) == (0, 0, 0, 0)
+    assert first.pos_sent > 0
+    assert first.pos_applied >= first.pos_sent - first.in_flight
+    assert not [n for n in rig.of(Notice) if n.kind == "reconcile"]
+    rig.server.board.inject("garble")
+    wait_until(lambda: [n for n in rig.of(Notice) if n.kind == "reconcile"], 5.0)
+    [notice] = [n for n in rig.of(Notice) if n.kind == "reconcile"]
+    assert notice.text.startswith("module A board->host over")
+    assert "1 bad lines received" in notice.text
