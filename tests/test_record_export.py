@@ -11,6 +11,7 @@ from creature_tui.errors import RecordingError
 from creature_tui.record import Recorder, export_csv
 from creature_tui.session import Direction, LineIO
 
+pytestmark = pytest.mark.usefixtures("no_leaks")  # threads, files, ports
 T0 = 50.0
 BSENSE = b"BSENSE\tTEMP 85.25\tVBUS 5.01 0.125 0.627\tMP_IN 12.0 1.5 18.0"
 MSENSE = b"MSENSE\tM0 512 5.0 0.10 0.50\tM3 700 5.0 0.20 1.00"

@@ -25,6 +25,7 @@ from creature_tui.session import (
     Session,
 )
 
+pytestmark = pytest.mark.usefixtures("no_leaks")  # threads, files, ports
 SIM = "sim://?board-version=4&seed=1"
 EXAMPLES = Path(creature_tui.examples.__file__).parent
 

@@ -30,6 +30,7 @@ from creature_tui.session import (
     Session,
 )
 
+pytestmark = pytest.mark.usefixtures("no_leaks")  # threads, files, ports
 EXAMPLES = Path(creature_tui.examples.__file__).parent
 # Garbled and over-long lines too, so bad lines and the decoder's discard path are replayed.
 SIM = (

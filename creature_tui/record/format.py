@@ -57,6 +57,8 @@ _DECODE: dict[tuple[str, str], Callable[[Any], Any]] = {
 }
 _DIRECTIONS = {"in": Direction.IN, "out": Direction.OUT}
 dumps = json.JSONEncoder(ensure_ascii=False, separators=(",", ":")).encode
+_string: Callable[[str], str] = json.encoder.encode_basestring  # JSON string literal (C)
+_MODULES: dict[str, str] = {}  # module letter -> its JSON literal
 
 
 def header(creature_name: str | None, ports: Mapping[str, str], t0: float) -> dict[str, Any]:
@@ -74,12 +76,16 @@ def header(creature_name: str | None, ports: Mapping[str, str], t0: float) -> di
 
 def line_row(event: LineIO, t0: float) -> str:
     """A line row; bytes that are not valid UTF-8 go as base64 so they come back exactly."""
+    # The hot path of the writer thread (20,000 rows/s): a format string, no dict, no dumps.
     try:
         key, text = "line", event.raw.decode("utf-8")
     except UnicodeDecodeError:
         key, text = "b64", base64.b64encode(event.raw).decode("ascii")
+    module = _MODULES.get(event.module)
+    if module is None:
+        module = _MODULES[event.module] = _string(event.module)
     d = "in" if event.direction is Direction.IN else "out"
-    return f'{{"t":{event.t - t0:.6f},"m":{dumps(event.module)},"d":"{d}","{key}":{dumps(text)}}}'
+    return f'{{"t":{event.t - t0:.6f},"m":{module},"d":"{d}","{key}":{_string(text)}}}'
 
 
 def _plain(value: Any) -> Any:

@@ -13,7 +13,9 @@ from creature_tui.errors import RecordingError
 from creature_tui.record import format as fmt
 from creature_tui.session.events import Event, LineIO
 
-FLUSH_INTERVAL = 0.05  # the issue allows 100 ms; half of it leaves room for a slow write
+# The issue allows 100 ms between flushes; 40 ms leaves room for a drain slowed by a busy
+# machine (bench_record measures the worst gap, wait and drain together).
+FLUSH_INTERVAL = 0.04
 
 
 class Recorder:
@@ -107,7 +109,8 @@ class Recorder:
     def _write_loop(self) -> None:
         last = time.monotonic()
         try:
-            while not self._closing.wait(self._interval):
+            # Absolute deadlines: the time a drain takes does not push the next flush later.
+            while not self._closing.wait(max(0.0, last + self._interval - time.monotonic())):
                 if not self._drain():
                     return
                 now = time.monotonic()

@@ -1,0 +1,138 @@
+"""Figure 8: recording at 20,000 lines/s: lines lost, cost on the dispatch thread, bytes/s."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import IO, Any
+
+from bench_decoder import traffic
+from common import row
+
+from creature_tui.record import Recorder
+from creature_tui.session import Direction, Event, LineIO
+
+RATE = 20_000  # lines/s, the issue's figure
+TICK = 0.001  # the feeder hands over a batch every millisecond, as the engine's batches do
+FULL_S, QUICK_S = 10.0, 2.0
+FLUSH_LIMIT = 0.100
+
+
+class NaiveRecorder:
+    """The baseline: json.dumps + write + flush for every line, on the caller's thread."""
+
+    def __init__(self, path: Path) -> None:
+        self._file: IO[str] = path.open("w", encoding="utf-8")
+
+    def on_event(self, event: Event) -> None:
+        if isinstance(event, LineIO):
+            row = {"t": event.t, "m": event.module, "d": event.direction.value}
+            row["line"] = event.raw.decode("latin-1")
+            self._file.write(json.dumps(row) + "\n")
+            self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def _lines(n: int) -> list[bytes]:
+    return traffic(n).split(b"\n")[:n]
+
+
+def feed(listener: Any, lines: list[bytes], seconds: float) -> dict[str, float]:
+    """Hand LineIO events to `listener` at RATE from a thread, on absolute 1 ms deadlines.
+
+    Returns what was fed, how long it took and the time spent inside on_event.
+    """
+    per_tick = int(RATE * TICK)
+    total = int(RATE * seconds)
+    result: dict[str, float] = {}
+
+    def run() -> None:
+        inside = 0.0
+        start = time.perf_counter()
+        fed = 0
+        tick = 0
+        while fed < total:
+            due = start + tick * TICK
+            delay = due - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            t = time.monotonic()
+            batch = [
+                LineIO("A", t, Direction.IN, lines[i % len(lines)])
+                for i in range(fed, min(fed + per_tick, total))
+            ]  # made outside the timing: the session's Ingest makes them, not the recorder
+            begin = time.perf_counter()
+            for event in batch:
+                listener.on_event(event)
+            inside += time.perf_counter() - begin
+            fed = min(fed + per_tick, total)
+            tick += 1
+        result.update(fed=fed, elapsed=time.perf_counter() - start, inside=inside)
+
+    thread = threading.Thread(target=run, name="bench-feeder")
+    thread.start()
+    thread.join()
+    return result
+
+
+def _count(path: Path) -> int:
+    with path.open("rb") as f:
+        return sum(1 for line in f if b'"d":' in line)
+
+
+def measure(seconds: float, workdir: Path) -> dict[str, float]:
+    lines = _lines(5_000)
+    ours_path, naive_path = workdir / "ours.jsonl", workdir / "naive.jsonl"
+    rec = Recorder(ours_path)
+    ours = feed(rec, lines, seconds)
+    rec.close()
+    naive = NaiveRecorder(naive_path)
+    base = feed(naive, lines, seconds)
+    naive.close()
+    return {
+        "fed": ours["fed"],
+        "lost": ours["fed"] - _count(ours_path),
+        "rate": ours["fed"] / ours["elapsed"],
+        "cost_us": ours["inside"] / ours["fed"] * 1e6,
+        "bytes_s": ours_path.stat().st_size / ours["elapsed"],
+        "flush_gap": rec.max_flush_gap,
+        "base_lost": base["fed"] - _count(naive_path),
+        "base_rate": base["fed"] / base["elapsed"],
+        "base_cost_us": base["inside"] / base["fed"] * 1e6,
+        "base_bytes_s": naive_path.stat().st_size / base["elapsed"],
+    }
+
+
+def run(quick: bool = False) -> list[dict[str, Any]]:
+    """Measure figure 8; `quick` records 2 s instead of 10 s."""
+    seconds = QUICK_S if quick else FULL_S
+    with tempfile.TemporaryDirectory() as tmp:
+        m = measure(seconds, Path(tmp))
+    naive = "naive recorder: json.dumps + write + flush per line on the dispatch thread"
+    fed = f"{m['fed']:,.0f} lines fed at {m['rate']:,.0f} lines/s for {seconds:g} s"
+    return [
+        row(f"recording at {RATE:,} lines/s: lines lost", m["lost"], "lines", "0 lines lost",
+            m["lost"] == 0 and m["rate"] >= RATE * 0.99, naive, m["base_lost"], note=fed),
+        row("recording: time on the dispatch thread per line", m["cost_us"], "µs/line",
+            "<= 5 µs/line (the 50 µs a line gets at 20k/s, with room for decode and UI)",
+            m["cost_us"] <= 5.0, naive, m["base_cost_us"],
+            note=f"naive fed at {m['base_rate']:,.0f} lines/s"),
+        row("recording: longest gap between flushes", m["flush_gap"] * 1000, "ms",
+            "<= 100 ms (a crash loses at most that)", m["flush_gap"] <= FLUSH_LIMIT),
+        row("recording: bytes written per second at 20k lines/s", m["bytes_s"], "B/s",
+            "reported (disk budget: ~3.6 MB/s is 13 GB an hour)", True, naive,
+            m["base_bytes_s"]),
+    ]  # fmt: skip
+
+
+if __name__ == "__main__":
+    for r in run():
+        for key, value in r.items():
+            shown = f"{value:,.2f}" if isinstance(value, float) else value
+            print(f"{key:>15}: {shown}")
+        print()
