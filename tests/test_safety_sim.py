@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from conftest import wait_until
 
 from creature_tui.config import Creature, parse_creature
 from creature_tui.protocol import BoardSensors, DynamixelSensors, LinkState
@@ -25,7 +26,6 @@ from creature_tui.session import (
 )
 from creature_tui.session.safety import SafetyHandle, install_safety
 from creature_tui.sim import BoardState, PtyBoardServer, SimOptions
-from tests.conftest import wait_until
 
 HOLD_S = 0.5
 LATE_S = 0.5  # "not much after": ESTOP within hold + this of the first reading over
