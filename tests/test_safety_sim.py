@@ -201,3 +201,35 @@ def test_a_clean_link_reconciles_and_garbled_lines_are_reported(make_rig: Any) -
     [notice] = [n for n in rig.of(Notice) if n.kind == "reconcile"]
     assert notice.text.startswith("module A board->host over")
     assert "1 bad lines received" in notice.text
+
+
+def test_the_latch_stops_a_rearmed_board_until_reset(make_rig: Any) -> None:
+    sim = SimOptions(seed=1, bsense_period=0.1, overheat_after=0.0)
+    c = creature(board_temp_f={"warning": 100, "limit": 110, "hold_s": HOLD_S})
+    rig = make_rig(sim, c)
+    rig.ready()
+    wait_until(lambda: rig.of(EstopSent), 10.0)
+    tripped = rig.safety.tripped
+    assert tripped is not None
+    rig.session.rearm()  # a fresh handshake, but the watchdog has not been reset
+    wait_until(lambda: len(rig.of(EstopSent)) == 2, 10.0)
+    assert rig.of(EstopSent)[1].reason == f"watchdog tripped ({tripped}); reset it to run again"
+    wait_until(lambda: rig.server.board.state is BoardState.ESTOP)
+    rig.safety.reset()
+    rig.session.rearm()
+    wait_until(lambda: len(rig.of(EstopSent)) == 3, 10.0)  # still hot: it trips again, on time
+    third = rig.of(EstopSent)[2]
+    assert third.reason.startswith("watchdog: module A board temperature")
+    with rig.lock:
+        events = list(rig.events)
+    closed = max(
+        i
+        for i, e in enumerate(events)
+        if isinstance(e, LinkStateChanged) and e.state is LinkState.DISCONNECTED
+    )
+    hot = next(
+        e
+        for e in events[closed:]
+        if isinstance(e, MessageReceived) and isinstance(e.message, BoardSensors)
+    )
+    assert third.t - hot.t >= HOLD_S  # the hold ran again from the first reading after reset
