@@ -17,6 +17,7 @@ from creature_tui.protocol import LinkState
 from creature_tui.record import Recorder, RecordingControl, ReplaySession, open_recorder
 from creature_tui.record.control import default_path
 from creature_tui.session import (
+    ArmedChanged,
     Direction,
     Event,
     LineIO,
@@ -162,3 +163,29 @@ def test_control_started_mid_session_records_the_current_state(tmp_path: Path) -
     replay.play_all()
     assert replay.telemetry.snapshot("A").state == LinkState.READY.value
     assert replay.telemetry.snapshot("A").lines_in > 0
+
+
+def pong_file(path: Path) -> Path:
+    with Recorder(path) as rec:
+        rec.on_event(LineIO("A", rec.t0, Direction.IN, b"PONG\t1"))
+    return path
+
+
+def test_control_with_a_path_records_at_once_and_keeps_state_from_events(tmp_path: Path) -> None:
+    host = ReplaySession(pong_file(tmp_path / "host.jsonl"))  # any object with subscribe()
+    first, second = tmp_path / "one.jsonl", tmp_path / "two.jsonl"
+    control = RecordingControl(host, creature_name="Heron", ports={"A": "x"}, path=first)
+    assert control.active and control.path == first
+    control.on_event(LinkStateChanged("A", 1.0, LinkState.READY, "READY", 4))
+    control.on_event(LinkStateChanged("B", 1.0, LinkState.DISCONNECTED, "closed"))
+    control.on_event(ArmedChanged(2.0, True, "operator"))
+    assert control.stop() == first and not control.active
+    assert control.start(second) == second
+    control.close()
+    head, link, armed, end = rows(second)
+    assert head["creature"] == "Heron"
+    assert (link["e"], link["module"], link["state"], link["version"]) == ("link", "A", "READY", 4)
+    assert (armed["e"], armed["armed"]) == ("armed", True)
+    assert armed["reason"] == "state when the recording started"
+    assert end["e"] == "end"
+    assert [r.get("e") for r in rows(first)[1:]] == ["link", "link", "armed", "end"]

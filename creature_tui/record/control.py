@@ -32,8 +32,11 @@ class RecordingControl:
     """A listener subscribed once to a session; recordings start and stop under it at will.
 
     The session has no unsubscribe, so this stays subscribed and forwards events to the
-    current Recorder, if any. A recording started mid-session opens with the links' and
-    the arming's current state, so its replay shows what the console showed at that point.
+    current Recorder, if any. With `path` it starts recording at once (`--record FILE`);
+    `toggle()` without one records to a new `<creature>-<date>-<time>.jsonl` in `directory`.
+    A recording started mid-session opens with the links' and the arming's current state,
+    so its replay shows what the console showed at that point.
+    Raises RecordingError when `path` cannot be created.
     """
 
     def __init__(
@@ -43,6 +46,7 @@ class RecordingControl:
         creature_name: str | None = None,
         ports: Mapping[str, str] | None = None,
         directory: Path | str = ".",
+        path: Path | str | None = None,
     ) -> None:
         self.session = session
         creature = getattr(session, "creature", None)
@@ -50,8 +54,13 @@ class RecordingControl:
         self.ports = dict(ports) if ports is not None else _session_ports(session)
         self.directory = Path(directory)
         self._lock = threading.Lock()
+        self._lock_state = threading.Lock()
+        self._links: dict[str, LinkStateChanged] = {}
+        self._armed = False
         self._recorder: Recorder | None = None
         session.subscribe(self)
+        if path is not None:
+            self.start(path)
 
     @property
     def active(self) -> bool:
@@ -70,6 +79,13 @@ class RecordingControl:
         return self._recorder
 
     def on_event(self, event: Event) -> None:
+        # The state is kept from the events themselves, so it stays right when the console
+        # swaps in a new session (another port) and subscribes this control to it.
+        if isinstance(event, LinkStateChanged):
+            with self._lock_state:
+                self._links[event.module] = event
+        elif isinstance(event, ArmedChanged):
+            self._armed = event.armed
         rec = self._recorder
         if rec is not None:
             rec.on_event(event)
@@ -115,17 +131,15 @@ class RecordingControl:
 
     def _current_state(self) -> list[Event]:
         now = time.monotonic()
-        events: list[Event] = []
-        telemetry = getattr(self.session, "telemetry", None)
-        for module in getattr(self.session, "modules", []):
-            if telemetry is None:
-                break
-            snap = telemetry.snapshot(module)
-            if snap.state != LinkState.DISCONNECTED.value:
-                events.append(
-                    LinkStateChanged(module, now, LinkState(snap.state), _AT_START, snap.version)
-                )
-        if getattr(self.session, "armed", False):
+        with self._lock_state:
+            links = list(self._links.values())
+            armed = self._armed
+        events: list[Event] = [
+            LinkStateChanged(e.module, now, e.state, _AT_START, e.version)
+            for e in links
+            if e.state is not LinkState.DISCONNECTED
+        ]
+        if armed:
             events.append(ArmedChanged(now, True, _AT_START))
         return events
 
