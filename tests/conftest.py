@@ -8,6 +8,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterator
+from multiprocessing import resource_tracker
 
 import pytest
 
@@ -50,6 +51,9 @@ def _leaks(threads: set[threading.Thread], fds: dict[int, str]) -> list[str]:
         f"child process {p.name!r} (pid {p.pid})" for p in multiprocessing.active_children()
     ]
     now = _fds()
+    # spawn starts one resource tracker per process and keeps its pipe open for good
+    tracker_fd = getattr(resource_tracker._resource_tracker, "_fd", None)
+    now.pop(tracker_fd, None)  # type: ignore[arg-type]
     problems += [
         f"fd {fd} -> {target}" for fd, target in sorted(now.items()) if fds.get(fd) != target
     ]
@@ -94,6 +98,8 @@ class BoardPeer:
         self.kind = kind
         self.board = SimBoard(options if isinstance(options, SimOptions) else None)
         self.arrivals: list[tuple[float, bytes]] = []  # (monotonic, complete host line)
+        self.raw = bytearray()  # every byte the host sent, bells and partial lines included
+        self._inject: list[bytes] = []
         self._partial = b""
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -102,16 +108,8 @@ class BoardPeer:
         self._listener: object = None
         self._conn: object = None
         self.link = os.path.join(workdir, f"board-{id(self):x}")
-        if kind == "tcp":
-            import socket
-
-            self._listener = srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            srv.bind(("127.0.0.1", 0))
-            srv.listen(1)
-            srv.settimeout(0.01)
-            self.url = f"socket://127.0.0.1:{srv.getsockname()[1]}"
-        else:
-            self.url = self.link
+        self._tcp_port = 0
+        self.url = self.link
         self.replug()
         self._thread = threading.Thread(target=self._serve, name="board-peer", daemon=True)
         self._thread.start()
@@ -120,6 +118,9 @@ class BoardPeer:
     def replug(self) -> None:
         """Bring the port (back) at the same URL."""
         with self._lock:
+            self.board.hung_up = False  # a new cable: the fault is over
+            if self.kind == "tcp" and self._listener is None:
+                self._listen()
             if self.kind == "pty" and self._master is None:
                 import tty
 
@@ -133,6 +134,18 @@ class BoardPeer:
                 self._master = master
             self._plugged.set()
 
+    def _listen(self) -> None:
+        import socket
+
+        srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        srv.bind(("127.0.0.1", self._tcp_port))  # the same port again after a replug
+        srv.listen(1)
+        srv.settimeout(0.01)
+        self._tcp_port = srv.getsockname()[1]
+        self.url = f"socket://127.0.0.1:{self._tcp_port}"
+        self._listener = srv
+
     def unplug(self) -> None:
         """The board vanishes: the host's reads and writes fail."""
         with self._lock:
@@ -142,14 +155,27 @@ class BoardPeer:
                 self._master = None
                 os.unlink(self.link)
             self._drop_conn()
+            if self._listener is not None:
+                self._listener.close()  # type: ignore[attr-defined]
+                self._listener = None
             self.board.close(time.monotonic())
 
     def close(self) -> None:
         self._stop.set()
         self._thread.join(5.0)
         self.unplug()
-        if self._listener is not None:
-            self._listener.close()  # type: ignore[attr-defined]
+
+    def send_raw(self, data: bytes) -> None:
+        """Bytes the board side sends as they are (bad checksums, unknown types...)."""
+        with self._lock:
+            self._inject.append(data)
+
+    def _board_output(self) -> bytes:
+        out = self.board.poll(time.monotonic())
+        with self._lock:
+            out += b"".join(self._inject)
+            self._inject.clear()
+        return out
 
     def lines(self, prefix: bytes = b"") -> list[bytes]:
         """Complete host lines received so far that start with `prefix` (bell bytes kept)."""
@@ -170,6 +196,7 @@ class BoardPeer:
         lines = (self._partial + data).split(b"\n")
         self._partial = lines.pop()
         with self._lock:
+            self.raw += data
             self.arrivals.extend((now, line) for line in lines)
 
     def _serve(self) -> None:
@@ -205,6 +232,9 @@ class BoardPeer:
                 self.board.close(now)  # nobody has the slave open
                 self._stop.wait(0.003)
                 return
+            if self.board.hung_up:
+                self.unplug()  # the port-closing fault
+                return
             if self.board.state.value == "closed":
                 # pyserial flushes its input right after opening: let it, then send INIT
                 self._stop.wait(0.02)
@@ -213,7 +243,7 @@ class BoardPeer:
                 data = os.read(fd, 65536)
                 self._record(data, now)
                 self.board.feed(data, now)
-            out = self.board.poll(time.monotonic())
+            out = self._board_output()
             if self.board.hung_up:
                 self.unplug()
                 return
@@ -227,8 +257,13 @@ class BoardPeer:
         import socket
 
         if self._conn is None:
+            with self._lock:
+                listener = self._listener
+            if listener is None:
+                self._stop.wait(0.005)
+                return
             try:
-                conn, _ = self._listener.accept()  # type: ignore[attr-defined]
+                conn, _ = listener.accept()  # type: ignore[attr-defined]
             except (TimeoutError, OSError):
                 return
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -237,6 +272,9 @@ class BoardPeer:
             self._stop.wait(0.02)  # as on the pty: the host flushes its input after opening
             self.board.open(time.monotonic())
         conn = self._conn
+        if self.board.hung_up:
+            self.unplug()  # the port-closing fault: the server is gone until replug()
+            return
         try:
             ready, _, _ = select.select([conn], [], [], self._timeout())
             now = time.monotonic()
@@ -248,10 +286,9 @@ class BoardPeer:
                     return
                 self._record(data, now)
                 self.board.feed(data, now)
-            out = self.board.poll(time.monotonic())
+            out = self._board_output()
             if self.board.hung_up:
-                self._drop_conn()
-                self.board.close(now)
+                self.unplug()
                 return
             if out:
                 conn.sendall(out)  # type: ignore[attr-defined]

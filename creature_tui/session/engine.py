@@ -22,7 +22,7 @@ from creature_tui.protocol import BadLine, LinkState, decode_line, limits
 from creature_tui.session.events import EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ModuleLink
 from creature_tui.session.plan import EngineOptions, ModulePlan
-from creature_tui.transport.ports import device_with_serial, open_port
+from creature_tui.transport.ports import device_with_serial, open_port, serial_number_of
 
 READ_MAX = 16384  # bytes per read: bounds how long one read can delay a frame
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
@@ -38,6 +38,7 @@ class _Module:
     attempts: int = 0
     wanted: bool = True  # the operator wants it connected
     ever_opened: bool = False
+    serial: str | None = None  # USB serial number seen at the first open, to find it again
 
 
 class Engine:
@@ -88,8 +89,10 @@ class Engine:
     def _open(self, m: _Module, now: float) -> None:
         plan = m.link.plan
         url = plan.port
-        if m.ever_opened and plan.prefer_serial:
-            url = device_with_serial(plan.prefer_serial) or url
+        wanted_serial = m.serial or plan.prefer_serial
+        if m.ever_opened and wanted_serial:
+            # a board that reset or was replugged may come back under another device name
+            url = device_with_serial(wanted_serial) or url
         try:
             m.port = open_port(url)
         except CreatureError as err:
@@ -103,6 +106,8 @@ class Engine:
             m.fd = None  # a URL without a descriptor: polled
         m.partial = b""
         m.attempts = 0
+        if not m.ever_opened and "://" not in url:
+            m.serial = serial_number_of(url)
         m.ever_opened = True
         self._emit(("opened", plan.module, now, url))
         self._write(m, m.link.opened(now), now)

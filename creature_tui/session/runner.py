@@ -78,5 +78,8 @@ class EngineHandle:
         return not alive
 
     def close(self) -> None:
+        """Close our pipe ends and, for a child that has ended, its sentinel descriptor."""
         for conn in (self._ctrl, self._estop, self.events):
             conn.close()
+        if self.mode == "process" and not self._worker.is_alive():
+            self._worker.close()
