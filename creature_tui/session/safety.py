@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable, Mapping
 from typing import Protocol
@@ -45,6 +46,10 @@ class SafetyHandle:
     does not: a module that goes silent (ModuleLost) disarms, and while the watchdog is
     tripped nothing may run: an arm is undone at once and a module that comes back READY
     gets ESTOP again, until `reset()`.
+
+    Events and the timer arrive on the dispatch thread; the queries and `reset()` come from
+    the UI's: one re-entrant lock keeps them apart (re-entrant, since what the handle
+    emits comes back to it through the session).
     """
 
     def __init__(
@@ -61,6 +66,7 @@ class SafetyHandle:
         dxl = [p.module for p in session.plans if p.needs_dynamixel]
         self.staleness = StaleTracker(emit, periods, dxl)
         self.reconciler = Reconciler(emit)
+        self._lock = threading.RLock()
 
     @property
     def tripped(self) -> str | None:
@@ -69,30 +75,40 @@ class SafetyHandle:
 
     def reset(self) -> None:
         """Release the watchdog's latch; the console calls this when the operator re-arms."""
-        self.watchdog.reset(self.clock())
+        with self._lock:
+            self.watchdog.reset(self.clock())
 
     def stale(self, module: str) -> dict[str, float]:
         """The module's overdue message types (BSENSE, DSENSE, STATS, PONG) and their ages."""
-        return self.staleness.stale(module, self.clock())
+        with self._lock:
+            return self.staleness.stale(module, self.clock())
 
     def ages(self, module: str) -> dict[str, float]:
         """Seconds since each expected message type last arrived."""
-        return self.staleness.ages(module, self.clock())
+        with self._lock:
+            return self.staleness.ages(module, self.clock())
 
     def reconciliation(self, module: str) -> Reconciliation | None:
         """The figures of the module's latest STATS interval (None before two STATS)."""
-        return self.reconciler.latest(module)
+        with self._lock:
+            return self.reconciler.latest(module)
 
     def readings(self) -> list[Reading]:
         """The watchdog's latest readings, with their warning and hold state."""
-        return self.watchdog.readings()
+        with self._lock:
+            return self.watchdog.readings()
 
     def check(self, now: float) -> None:
         """Judge held limits and overdue types (the session's timer calls it)."""
-        self.watchdog.check(now)
-        self.staleness.check(now)
+        with self._lock:
+            self.watchdog.check(now)
+            self.staleness.check(now)
 
     def on_event(self, event: Event) -> None:
+        with self._lock:
+            self._on_event(event)
+
+    def _on_event(self, event: Event) -> None:
         self.watchdog.on_event(event)
         self.staleness.on_event(event)
         self.reconciler.on_event(event)
