@@ -191,7 +191,7 @@ def parse_row(data: bytes, t0: float) -> Row:
         if cls is None:
             raise ValueError(f"unknown row kind {kind!r}")
         args = {k: _DECODE.get((kind, k), _same)(v) for k, v in row.items()}
-        return EventRow(t, cls(t=t0 + t, **args))
+        return EventRow(t, cls(t=round(t0 + t, 6), **args))
     except (KeyError, TypeError, binascii.Error) as err:
         raise ValueError(f"bad row ({type(err).__name__}: {err})") from err
 

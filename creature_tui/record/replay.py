@@ -23,6 +23,7 @@ from creature_tui.session.events import (
     SessionError,
 )
 from creature_tui.session.ingest import Ingest
+from creature_tui.session.plan import ModulePlan
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
@@ -66,7 +67,8 @@ class ReplaySession(InertIntents):
         self.creature_name = self.header.creature or (creature.name if creature else None)
         self.ports = dict(self.header.ports)
         self.motors: dict[tuple[str, str], object] = {}
-        self.plans: list[object] = []
+        # Ports as they were live (what the console shows per module); no plan is ever opened.
+        self.plans = [ModulePlan(m, port) for m, port in sorted(self.ports.items())]
         self.telemetry = ReplayTelemetryStore()
         self._listeners: list[Listener] = [self.telemetry]
         self.on_finished = on_finished
@@ -196,7 +198,7 @@ class ReplaySession(InertIntents):
             self.emit(Notice(None, self._t0 + self._played, Level.WARNING, row.text, kind))
             return
         if isinstance(row, LineRow):
-            t = self._t0 + row.t
+            t = round(self._t0 + row.t, 6)  # the recorded microseconds, not float noise
             if row.direction is Direction.IN:
                 ingest = self._ingest.get(row.module)
                 if ingest is None:
