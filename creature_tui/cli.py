@@ -143,14 +143,26 @@ def _plan_ports(session: Any) -> dict[str, str]:
     return {p.module: p.port for p in getattr(session, "plans", [])}
 
 
+def _one_line(err: CreatureError) -> str:
+    """The error as one line; a creature file's further problems are counted, not listed."""
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    if not lines:
+        return type(err).__name__
+    if len(lines) == 1:
+        return lines[0]
+    more = len(lines) - 1
+    return (
+        f"{lines[0]} (and {more} more problem{'s' * (more > 1)}: --check --config FILE lists them)"
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The console script. Every expected failure is one line on stderr and a non-zero exit."""
     args = _parser().parse_args(argv)
     try:
         return _run(args)
     except CreatureError as err:
-        text = str(err).strip() or type(err).__name__
-        print(f"creature-tui: {text}", file=sys.stderr)
+        print(f"creature-tui: {_one_line(err)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130

@@ -14,7 +14,14 @@ from dataclasses import fields, is_dataclass
 from typing import IO, Any
 
 from creature_tui.protocol import LinkState
-from creature_tui.session import Event, LineIO, LinkStateChanged, MessageReceived, Session
+from creature_tui.session import (
+    EstopSent,
+    Event,
+    LineIO,
+    LinkStateChanged,
+    MessageReceived,
+    Session,
+)
 
 _NAMES = {
     "LinkStateChanged": "link",
@@ -62,7 +69,11 @@ def event_to_json(event: Event) -> dict[str, Any]:
 
 
 class HeadlessPrinter:
-    """A listener that prints events as JSON Lines; arms on READY unless told not to."""
+    """A listener that prints events as JSON Lines; arms on READY unless told not to.
+
+    Arming lets the frame sender put every motor's default position on the wire (the
+    targets start there); it stops for good after an ESTOP.
+    """
 
     def __init__(
         self, session: Any, out: IO[str], *, arm: bool = True, raw_lines: bool = False
@@ -74,6 +85,8 @@ class HeadlessPrinter:
         self._lock = threading.Lock()
 
     def on_event(self, event: Event) -> None:
+        if isinstance(event, EstopSent):
+            self.arm = False  # after an ESTOP nothing moves again by itself in this run
         if isinstance(event, LineIO) and not self.raw_lines:
             return
         if (
