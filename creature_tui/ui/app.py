@@ -7,6 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from textual import events
 from textual.app import App, ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
@@ -177,6 +178,17 @@ class CreatureApp(ConsoleActions, App[int]):
             stats.show(snap)
             if snap.motors or snap.dynamixels:
                 sliders.show_sensed(snap)
+
+    async def on_event(self, event: events.Event) -> None:
+        # ESTOP must win over whatever has focus. A priority binding is not enough:
+        # Textual drops even those for keys a focused Input consumes (it types spaces),
+        # so the space bar is taken here, before any screen or widget sees it.
+        if isinstance(event, events.Key) and event.key == "space" and not event.is_forwarded:
+            event.stop()
+            event.prevent_default()
+            self.action_estop()
+            return
+        await super().on_event(event)
 
     # ------------------------------------------------------------------ palette
     def get_system_commands(self, screen: Screen[Any]) -> Any:

@@ -1,0 +1,157 @@
+"""The whole console against the simulator on a real pty (session in thread mode)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from test_ui_support import demo_creature, make_app, sim_session, wait_until
+from textual.widgets import Input
+
+from creature_tui.record.control import RecordingControl
+from creature_tui.ui.connection import ConnectionPanel
+from creature_tui.ui.estop import Banner
+from creature_tui.ui.help import HelpScreen
+from creature_tui.ui.slider import MotorSlider
+from creature_tui.ui.sliders import SlidersPanel
+
+SIZE = (120, 40)
+
+
+def _state(app, module: str = "A") -> str:  # type: ignore[no-untyped-def]
+    return app.session.telemetry.snapshot(module).state
+
+
+async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    app = make_app(session, tmp_path, clock=__import__("time").monotonic)
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            await wait_until(lambda: _state(app) == "READY")
+            jaw = app.query_one(SlidersPanel).slider("A", "0")
+            await wait_until(lambda: not jaw.disabled)
+            await pilot.press("a")
+            await wait_until(lambda: session.armed and app.view.armed)
+            jaw.focus()
+            await pilot.press("end")
+            assert session.target("A", "0") == 1900  # the jaw's max
+            await pilot.press("pagedown")
+            assert session.target("A", "0") == 1820
+            # ESTOP wins even while typing in the filter field.
+            app.query_one("#log-filter", Input).focus()
+            await pilot.press("space")
+            assert app.query_one("#estop-banner", Banner).shown
+            assert app.query_one("#log-filter", Input).value == ""
+            await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
+            app.refresh_now()
+            assert all(s.disabled for s in app.query(MotorSlider))
+            app.set_focus(None)
+            await pilot.press("a")  # refused until re-armed
+            await pilot.pause()
+            assert not session.armed
+            await pilot.press("r")
+            await wait_until(lambda: _state(app) == "READY")
+            await wait_until(lambda: not jaw.disabled)
+            assert not app.query_one("#estop-banner", Banner).shown
+            await pilot.press("a")
+            await wait_until(lambda: session.armed)
+            await pilot.press("z")
+            await wait_until(lambda: not session.armed and not app.view.armed)
+            await pilot.press("ctrl+q")
+            await wait_until(lambda: not session.running)
+        assert app.return_code == 0
+    finally:
+        session.stop()
+
+
+async def test_disconnect_connect_flush_buttons_and_keys(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    app = make_app(session, tmp_path)
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            await wait_until(lambda: _state(app) == "READY")
+            before = session.telemetry.snapshot("A").lines_out
+            await pilot.click("#flush")
+            await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
+            await pilot.click("#disconnect")
+            await wait_until(lambda: _state(app) == "disconnected")
+            await pilot.press("c")
+            await wait_until(lambda: _state(app) == "READY")
+            await pilot.press("x")
+            await wait_until(lambda: _state(app) == "disconnected")
+            await pilot.click("#connect")
+            await wait_until(lambda: _state(app) == "READY")
+            await pilot.click("#estop")
+            await wait_until(lambda: _state(app) == "ESTOP")
+            await pilot.click("#rearm")
+            await wait_until(lambda: _state(app) == "READY")
+            await pilot.click("#arm")
+            await wait_until(lambda: session.armed)
+            await pilot.click("#disarm")
+            await wait_until(lambda: not session.armed)
+    finally:
+        session.stop()
+
+
+async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
+    session = sim_session(None)
+    app = make_app(session, tmp_path)
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            # Without a creature file the board waits for a CONFIG, yet telemetry flows.
+            await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
+            assert _state(app) == "waiting for INIT"
+            other = "sim://?board-version=3&seed=2"
+            app.query_one("#port-url", Input).value = other
+            await pilot.click("#use-port")
+            await wait_until(lambda: app.session is not session, timeout=10)
+            assert not session.running and app.ports() == {"A": other}
+            await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
+            app.refresh_now()
+            assert app.query_one(ConnectionPanel).ports == {"A": other}
+    finally:
+        app.session.stop()
+        session.stop()
+
+
+async def test_palette_help_screenshot_and_recording(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    recorder = RecordingControl(session, directory=tmp_path)
+    app = make_app(session, tmp_path, recorder=recorder)
+    app.screenshot_dir = tmp_path
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            titles = {c.title for c in app.get_system_commands(app.screen)}
+            for title in ("ESTOP", "Arm", "Disarm", "Re-arm after ESTOP", "Connect",
+                          "Disconnect", "Flush", "Theme", "Save screenshot",
+                          "Toggle recording", "Help"):  # fmt: skip
+                assert title in titles, title
+            await pilot.press("question_mark")
+            assert isinstance(app.screen, HelpScreen)
+            app.refresh_now()  # the console still refreshes under the help screen
+            await pilot.press("escape")
+            assert not isinstance(app.screen, HelpScreen)
+            app.action_screenshot()
+            assert list(tmp_path.glob("*.svg"))
+            await pilot.press("ctrl+r")
+            assert recorder.active
+            await wait_until(lambda: _state(app) == "READY")
+            await pilot.press("ctrl+r")
+            assert not recorder.active
+            assert list(tmp_path.glob("*.jsonl")) or [p for p in tmp_path.iterdir() if p.is_file()]
+    finally:
+        session.stop()
+        recorder.close()
+
+
+async def test_recording_without_a_recorder_says_so(tmp_path: Path) -> None:
+    session = sim_session(None)
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await pilot.press("ctrl+r")
+        await pilot.pause()
+        assert any("not available" in n.message for n in app._notifications)
+    session.stop()

@@ -1,0 +1,105 @@
+"""The motor slider on its own: keys, mouse click, drag, wheel, clamping, disabled."""
+
+from __future__ import annotations
+
+from textual import events
+from textual.app import App, ComposeResult
+from textual.pilot import Pilot
+
+from creature_tui.ui.slider import MotorSlider, MotorSpec
+
+SPEC = MotorSpec("A", "0", "Jaw", "A/0", "µs", 1000, 2000, 1200)
+INVERTED = MotorSpec("A", "D2", "Tilt", "A/D2", "ticks", 1500, 2600, 2050, inverted=True)
+
+
+class SliderApp(App[None]):
+    CSS = "MotorSlider { width: 52; }"  # 50 cells of bar inside the padding
+
+    def __init__(self, spec: MotorSpec) -> None:
+        super().__init__()
+        self.spec = spec
+        self.changes: list[int] = []
+
+    def compose(self) -> ComposeResult:
+        yield MotorSlider(self.spec, id="s")
+
+    def on_motor_slider_changed(self, event: MotorSlider.Changed) -> None:
+        self.changes.append(event.value)
+
+
+async def test_keys_fine_coarse_ends_and_default() -> None:
+    app = SliderApp(SPEC)
+    async with app.run_test(headless=True, size=(60, 5)) as pilot:
+        slider = app.query_one(MotorSlider)
+        slider.focus()
+        assert slider.value == 1200
+        await pilot.press("right", "up", "left")
+        assert slider.value == 1210  # 1 % of a 1000 µs range is 10 µs
+        await pilot.press("pageup")
+        assert slider.value == 1310
+        await pilot.press("pagedown", "pagedown", "pagedown")
+        assert slider.value == 1010
+        await pilot.press("end")
+        assert slider.value == 2000
+        await pilot.press("pageup")  # clamped: never past max
+        assert slider.value == 2000
+        await pilot.press("home")
+        assert slider.value == 1000
+        await pilot.press("d")
+        assert slider.value == 1200
+        await pilot.pause()
+        assert app.changes == [1210, 1220, 1210, 1310, 1210, 1110, 1010, 2000, 1000, 1200]
+
+
+async def test_inverted_motor_right_is_more_percent() -> None:
+    app = SliderApp(INVERTED)
+    async with app.run_test(headless=True, size=(60, 5)) as pilot:
+        slider = app.query_one(MotorSlider)
+        slider.focus()
+        await pilot.press("right")
+        assert slider.value == 2039  # toward min: "0 %" is the max end
+        await pilot.press("home")
+        assert slider.value == 2600 and INVERTED.fraction(slider.value) == 0.0
+        await pilot.press("end")
+        assert slider.value == 1500
+
+
+async def _wheel(pilot: Pilot[None], slider: MotorSlider, kind: type[events.MouseEvent]) -> None:
+    # Pilot has no wheel: deliver the event the driver would send.
+    slider.post_message(kind(slider, 5, 1, 0, 1, 0, False, False, False))
+    await pilot.pause()
+
+
+async def test_click_drag_and_wheel() -> None:
+    app = SliderApp(SPEC)
+    async with app.run_test(headless=True, size=(60, 5)) as pilot:
+        slider = app.query_one(MotorSlider)
+        await pilot.click("#s", offset=(1, 1))  # left edge of the bar
+        assert slider.value == 1000 and slider.has_focus
+        await pilot.click("#s", offset=(50, 1))  # right edge
+        assert slider.value == 2000
+        await pilot.mouse_down("#s", offset=(1, 1))
+        await pilot.hover("#s", offset=(26, 1))  # dragging to the middle
+        await pilot.mouse_up("#s", offset=(26, 1))
+        assert slider.value == 1510
+        await pilot.hover("#s", offset=(40, 1))  # released: no more dragging
+        assert slider.value == 1510
+        await _wheel(pilot, slider, events.MouseScrollUp)
+        assert slider.value == 1520
+        await _wheel(pilot, slider, events.MouseScrollDown)
+        await _wheel(pilot, slider, events.MouseScrollDown)
+        assert slider.value == 1500
+
+
+async def test_disabled_slider_ignores_keys_and_mouse_and_set_value_is_silent() -> None:
+    app = SliderApp(SPEC)
+    async with app.run_test(headless=True, size=(60, 5)) as pilot:
+        slider = app.query_one(MotorSlider)
+        slider.disabled = True
+        await pilot.click("#s", offset=(40, 1))
+        slider.action_step(10)
+        assert slider.value == 1200
+        slider.set_value(5000)  # from the session: clamped, and no Changed
+        assert slider.value == 2000
+        await pilot.pause()
+        assert app.changes == []
