@@ -81,8 +81,9 @@ def handshake(reader: PortReader, config: bytes = CONFIG) -> None:
 def make_server() -> Iterator[Callable[..., PtyBoardServer]]:
     servers: list[PtyBoardServer] = []
 
-    def make(**options: object) -> PtyBoardServer:
-        server = PtyBoardServer(SimOptions(**options)).start()  # type: ignore[arg-type]
+    def make(use_inotify: bool = True, **options: object) -> PtyBoardServer:
+        opts = SimOptions(**options)  # type: ignore[arg-type]
+        server = PtyBoardServer(opts, use_inotify=use_inotify).start()
         servers.append(server)
         return server
 

@@ -89,8 +89,9 @@ def test_ping_pong(connect: Connect) -> None:
     assert reader.of(Pong)[0].board_ms is not None
 
 
-def test_estop_latches_until_reopen(connect: Connect) -> None:
-    reader = connect(estop_warn_period=0.2)
+@pytest.mark.parametrize("use_inotify", [True, False], ids=["inotify", "pollhup"])
+def test_estop_latches_until_reopen(connect: Connect, use_inotify: bool) -> None:
+    reader = connect(estop_warn_period=0.2, use_inotify=use_inotify)
     handshake(reader)
     reader.port.write(frame("ESTOP\t1"))
     reader.wait_log("emergency stop complete - system waiting for power cycle")
@@ -169,8 +170,9 @@ def test_unparseable_line(connect: Connect) -> None:
     assert reader.wait_log("unable to parse incoming message: hello there").level is LogLevel.ERROR
 
 
-def test_close_forgets_config(connect: Connect) -> None:
-    reader = connect()
+@pytest.mark.parametrize("use_inotify", [True, False], ids=["inotify", "pollhup"])
+def test_close_forgets_config(connect: Connect, use_inotify: bool) -> None:
+    reader = connect(use_inotify=use_inotify)
     handshake(reader)
     server = server_of(reader)
     assert server.board.state is BoardState.READY
@@ -183,6 +185,31 @@ def test_close_forgets_config(connect: Connect) -> None:
     again.wait_log("dropping position message")
     assert not [m for m in again.messages if isinstance(m, (MotorSensors, Ready))]
     assert server.connections == 2
+
+
+def test_immediate_reopen_gets_a_fresh_handshake(connect: Connect) -> None:
+    """A reconnect (close, then open at once) never shows POLLHUP; inotify still sees it."""
+    reader = connect()
+    handshake(reader)
+    server = server_of(reader)
+    reader.port.close()
+    reader.port.open()
+    again = PortReader(reader.port, server)
+    again.wait_for(lambda ms: Init(4) in ms)
+    assert server.connections == 2
+    handshake(again)
+
+
+def test_two_clients_board_stays_open_until_last_closes(connect: Connect) -> None:
+    reader = connect()
+    handshake(reader)
+    server = server_of(reader)
+    second = open_port(server.path)
+    second.close()
+    time.sleep(0.1)
+    assert server.board.state is BoardState.READY
+    reader.port.close()
+    wait_until(lambda: server.board.state is BoardState.CLOSED)
 
 
 def test_version_3_refuses_dynamixel(connect: Connect) -> None:
@@ -243,11 +270,12 @@ def test_fault_silent(connect: Connect) -> None:
 def test_fault_hangup(connect: Connect) -> None:
     reader = connect(hangup_after=0.2)
     reader.wait_for(lambda ms: Init(4) in ms)
-    with pytest.raises(serial.SerialException):
+    # As on a real unplug: read() raises SerialException, in_waiting a bare OSError (EIO).
+    with pytest.raises((serial.SerialException, OSError)):
         end = time.monotonic() + 5
         while time.monotonic() < end:
             reader.pump()
-    assert not server_of(reader).running
+    wait_until(lambda: not server_of(reader).running)
 
 
 def test_fault_dynamixel_offline(connect: Connect) -> None:

@@ -15,10 +15,12 @@ from typing import IO
 
 from creature_tui.sim.board import SimBoard
 from creature_tui.sim.options import SimOptions
+from creature_tui.sim.pty_watch import OpenWatch
 
 ABSENT_POLL_S = 0.005  # how often we look for a client while nobody has the slave open
 OPEN_SETTLE_S = 0.02  # pyserial flushes its input right after opening: INIT must come after
 MAX_WAIT_S = 0.05
+LATE_INPUT_S = 0.03  # how long a closing client's last bytes may lag its close
 OUT_LIMIT_BYTES = 256 * 1024  # past this the host is not draining: drop, count OUT_DROP
 _HUP = select.POLLHUP | select.POLLERR | select.POLLNVAL
 
@@ -26,13 +28,15 @@ _HUP = select.POLLHUP | select.POLLERR | select.POLLNVAL
 class PtyBoardServer:
     """Serves one simulated board on a pty; clients open `path` like any serial port.
 
-    On Linux the master sees POLLHUP while no one has the slave open, so we keep no slave
-    fd of our own: POLLHUP clearing is a client opening the port (board.open), POLLHUP
-    returning is it closing (board.close).
+    We keep no slave fd of our own, so the master sees POLLHUP while no client has the
+    slave open. Where inotify exists (Linux) it tells us of every open and close of the
+    slave, even a close followed at once by an open, which POLLHUP would miss; elsewhere
+    POLLHUP clearing is a client opening (board.open) and returning is it closing.
     """
 
-    def __init__(self, options: SimOptions | None = None) -> None:
+    def __init__(self, options: SimOptions | None = None, *, use_inotify: bool = True) -> None:
         self.options = options or SimOptions()
+        self.use_inotify = use_inotify  # False: POLLHUP only (what non-Linux systems get)
         self.board = SimBoard(self.options)
         self.path = ""
         self.connections = 0  # client opens seen so far
@@ -45,6 +49,9 @@ class PtyBoardServer:
         self._pending = bytearray()
         self._timing: IO[str] | None = None
         self._read_ns = 0
+        self._watch: OpenWatch | None = None
+        self._opens = 0  # clients holding the slave open, as inotify counts them
+        self._open_at: float | None = None  # when to open the board for a new client
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> PtyBoardServer:
@@ -56,6 +63,7 @@ class PtyBoardServer:
         self.path = os.ttyname(slave)
         os.close(slave)
         os.set_blocking(master, False)
+        self._watch = OpenWatch.create(self.path) if self.use_inotify else None
         self._master = master
         self._wake_r, self._wake_w = os.pipe()
         if self.options.timing_log:
@@ -78,6 +86,9 @@ class PtyBoardServer:
             if fd >= 0:
                 os.close(fd)
         self._master, self._wake_r, self._wake_w = -1, -1, -1
+        if self._watch is not None:
+            self._watch.close()
+            self._watch = None
         if self._timing is not None:
             self._timing.close()
             self._timing = None
@@ -98,16 +109,72 @@ class PtyBoardServer:
     def _run(self) -> None:
         try:
             while not self._stop.is_set() and self._master >= 0:
-                if self.client_connected:
-                    self._serve_once()
+                if self._watch is not None:
+                    self._tick_watched()
+                elif self.client_connected:
+                    self._tick_connected()
                 else:
                     self._look_for_client()
         except BaseException as err:  # kept for tests and the CLI: a dead board must be seen
             self.error = err
             raise
         finally:
+            if self.client_connected and self._master >= 0:
+                self._read_late_input()  # what the client sent just before we were stopped
             if self.client_connected:
                 self.board.close(time.monotonic())
+
+    def _poller(self) -> select.poll:
+        poller = select.poll()
+        poller.register(self._wake_r, select.POLLIN)
+        if self.client_connected:
+            out = select.POLLOUT if self._pending else 0
+            poller.register(self._master, select.POLLIN | out)
+        return poller
+
+    def _tick_watched(self) -> None:
+        """One round with inotify: exact opens and closes, even a close-and-reopen."""
+        assert self._watch is not None
+        poller = self._poller()
+        poller.register(self._watch.fd, select.POLLIN)
+        wait = self._wait_s() if self.client_connected else MAX_WAIT_S
+        if self._open_at is not None:
+            wait = min(wait, max(0.0, self._open_at - time.monotonic()))
+        ready = dict(poller.poll(math.ceil(wait * 1000)))
+        if self._master in ready:
+            self._on_master(ready[self._master])  # first: the last words of a closing client
+        for opened in self._watch.read():
+            self._on_open_event(opened)
+        if self._open_at is not None and time.monotonic() >= self._open_at:
+            self._open_at = None
+            self._client_arrived()
+        if self.client_connected:
+            self._pump_output()
+
+    def _on_open_event(self, opened: bool) -> None:
+        if opened:
+            self._opens += 1
+            if self._opens == 1:
+                self._open_at = time.monotonic() + OPEN_SETTLE_S
+            return
+        self._opens = max(0, self._opens - 1)
+        if self._opens == 0:
+            self._open_at = None
+            if self.client_connected:
+                self._client_gone()
+
+    def _tick_connected(self) -> None:
+        """One round without inotify: POLLHUP on the master is the client closing."""
+        ready = dict(self._poller().poll(math.ceil(self._wait_s() * 1000)))
+        if self._master in ready:
+            self._on_master(ready[self._master])
+        if self.client_connected:
+            self._pump_output()
+
+    def _on_master(self, events: int) -> None:
+        still_open = self._read_all() if events & select.POLLIN else True
+        if not still_open or events & _HUP:
+            self._client_gone()
 
     def _sleep(self, seconds: float) -> None:
         select.select([self._wake_r], [], [], seconds)
@@ -122,25 +189,13 @@ class PtyBoardServer:
             self._sleep(ABSENT_POLL_S)
             return
         self._sleep(OPEN_SETTLE_S)
-        if self._stop.is_set() or not self._slave_open():
-            return
+        if not self._stop.is_set() and self._slave_open():
+            self._client_arrived()
+
+    def _client_arrived(self) -> None:
         self.connections += 1
         self.client_connected = True
         self.board.open(time.monotonic())
-        self._pump_output()
-
-    def _serve_once(self) -> None:
-        poller = select.poll()
-        poller.register(self._master, select.POLLIN | (select.POLLOUT if self._pending else 0))
-        poller.register(self._wake_r, select.POLLIN)
-        for fd, ev in poller.poll(math.ceil(self._wait_s() * 1000)):
-            if fd != self._master:
-                continue
-            if ev & select.POLLIN and not self._read_all():
-                return
-            if ev & _HUP and not ev & select.POLLIN:
-                self._client_gone()
-                return
         self._pump_output()
 
     def _wait_s(self) -> float:
@@ -152,7 +207,7 @@ class PtyBoardServer:
         return max(0.0, min(MAX_WAIT_S, due - time.monotonic()))
 
     def _read_all(self) -> bool:
-        """Read and feed everything waiting; False if the client has gone."""
+        """Read and feed everything waiting; False once the slave is closed and drained."""
         while True:
             try:
                 data = os.read(self._master, 65536)
@@ -161,7 +216,6 @@ class PtyBoardServer:
             except OSError as err:
                 if err.errno != errno.EIO:
                     raise
-                self._client_gone()
                 return False
             self._read_ns = time.monotonic_ns()  # one arrival time per read, as promised
             if not data:
@@ -169,11 +223,22 @@ class PtyBoardServer:
             self.board.feed(data, self._read_ns / 1e9)
 
     def _client_gone(self) -> None:
+        self._read_late_input()
         self.board.close(time.monotonic())
         self.client_connected = False
         self._pending.clear()
-        # Drop what the last client left unread, so the next one starts clean.
-        termios.tcflush(self._master, termios.TCIOFLUSH)
+        # Best effort: drop board output the last client left unread (pyserial flushes its
+        # input on open anyway). Never TCIFLUSH: that would eat the client's last words.
+        termios.tcflush(self._master, termios.TCOFLUSH)
+
+    def _read_late_input(self) -> None:
+        # The pty hands a client's bytes to our side through a kernel work queue, so its
+        # last line (say an ESTOP just before close) can become readable after the close
+        # is visible. Keep reading for a moment so the board and the timing log see it.
+        end = time.monotonic() + LATE_INPUT_S
+        while time.monotonic() < end:
+            self._read_all()
+            self._sleep(0.002)
 
     def _pump_output(self) -> None:
         out = self.board.poll(time.monotonic())
