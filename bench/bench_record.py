@@ -12,8 +12,11 @@ from typing import IO, Any
 from bench_decoder import traffic
 from common import row
 
-from creature_tui.record import Recorder
-from creature_tui.session import Direction, Event, LineIO
+from creature_tui.record import Recorder, ReplaySession
+from creature_tui.record.format import LineRow
+from creature_tui.record.reader import iter_rows
+from creature_tui.session import Direction, Event, LineIO, TelemetryStore
+from creature_tui.session.ingest import Ingest
 
 RATE = 20_000  # lines/s, the issue's figure
 TICK = 0.001  # the feeder hands over a batch every millisecond, as the engine's batches do
@@ -85,12 +88,29 @@ def _count(path: Path) -> int:
         return sum(1 for line in f if b'"d":' in line)
 
 
+def replay_rates(path: Path) -> tuple[float, float]:
+    """Rows/s of a whole ReplaySession (speed 0) and of the bare work it wraps, same file."""
+    replay = ReplaySession(path, speed=0)
+    start = time.perf_counter()
+    replay.play_all()
+    ours = replay.telemetry.snapshot("A").lines_in / (time.perf_counter() - start)
+    store, ingest, n = TelemetryStore(), Ingest("A"), 0
+    start = time.perf_counter()
+    for _number, r in iter_rows(path, 0.0):
+        if isinstance(r, LineRow):
+            n += 1
+            for event in ingest.received(r.t, r.raw + b"\n"):
+                store.on_event(event)
+    return ours, n / (time.perf_counter() - start)
+
+
 def measure(seconds: float, workdir: Path) -> dict[str, float]:
     lines = _lines(5_000)
     ours_path, naive_path = workdir / "ours.jsonl", workdir / "naive.jsonl"
     rec = Recorder(ours_path)
     ours = feed(rec, lines, seconds)
     rec.close()
+    replay, bare = replay_rates(ours_path)
     naive = NaiveRecorder(naive_path)
     base = feed(naive, lines, seconds)
     naive.close()
@@ -105,6 +125,8 @@ def measure(seconds: float, workdir: Path) -> dict[str, float]:
         "base_rate": base["fed"] / base["elapsed"],
         "base_cost_us": base["inside"] / base["fed"] * 1e6,
         "base_bytes_s": naive_path.stat().st_size / base["elapsed"],
+        "replay": replay,
+        "replay_bare": bare,
     }
 
 
@@ -127,6 +149,10 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
         row("recording: bytes written per second at 20k lines/s", m["bytes_s"], "B/s",
             "reported (disk budget: ~3.6 MB/s is 13 GB an hour)", True, naive,
             m["base_bytes_s"]),
+        row("replay as fast as possible (ReplaySession, speed 0, telemetry store)", m["replay"],
+            "rows/s", f">= {RATE:,} rows/s (a 20k lines/s recording replays at real speed)",
+            m["replay"] >= RATE, "the bare work it wraps: json rows -> Ingest -> TelemetryStore",
+            m["replay_bare"]),
     ]  # fmt: skip
 
 

@@ -212,8 +212,9 @@ class ReplaySession(InertIntents):
             if isinstance(row.event, ArmedChanged):
                 self.armed = row.event.armed
             self.emit(row.event)
-        with self._cond:
-            self._played = max(self._played, row.t)
+        # Only this thread writes these; readers see whole floats (no lock per row: 20k/s).
+        if row.t > self._played:
+            self._played = row.t
             self._timeline.played(row.t)
 
     def _finish(self) -> None:
