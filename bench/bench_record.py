@@ -147,7 +147,7 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
         row("recording: longest gap between flushes", m["flush_gap"] * 1000, "ms",
             "<= 100 ms (a crash loses at most that)", m["flush_gap"] <= FLUSH_LIMIT),
         row("recording: bytes written per second at 20k lines/s", m["bytes_s"], "B/s",
-            "reported (disk budget: ~3.6 MB/s is 13 GB an hour)", True, naive,
+            "reported (disk budget: 1 MB/s is 3.6 GB an hour)", True, naive,
             m["base_bytes_s"]),
         row("replay as fast as possible (ReplaySession, speed 0, telemetry store)", m["replay"],
             "rows/s", f">= {RATE:,} rows/s (a 20k lines/s recording replays at real speed)",

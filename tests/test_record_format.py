@@ -95,7 +95,6 @@ def test_row_time_keeps_microseconds() -> None:
         b'{"t": 1, "e": "link", "module": "A", "state": "NOWHERE"}',
         b'{"t": 1, "e": "ping", "module": "A"}',  # missing rtt
         b'{"t": 1, "e": "warp", "module": "A"}',
-        b'{"t": 1, "e": "ping", "module": "A", "rtt": 1, "extra": 2}',
         b'{"t": "soon", "m": "A", "d": "in", "line": "x"}',
     ],
 )
@@ -119,3 +118,11 @@ def test_header_round_trip_and_refusals() -> None:
     newer = dict(head, version=fmt.VERSION + 1)
     with pytest.raises(RecordingError, match="newer"):
         fmt.parse_header(fmt.dumps(newer).encode())
+
+
+def test_unknown_fields_are_ignored() -> None:
+    """A newer host may add fields; this one still reads the row."""
+    row = fmt.parse_row(b'{"t": 1, "e": "ping", "module": "A", "rtt": 0.5, "new": 2}', T0)
+    assert row == fmt.EventRow(1.0, PingMeasured("A", T0 + 1, 0.5))
+    line = fmt.parse_row(b'{"t": 1, "m": "A", "d": "in", "line": "x", "new": 2}', T0)
+    assert line == fmt.LineRow(1.0, "A", Direction.IN, b"x")

@@ -48,6 +48,9 @@ EVENT_NAMES: dict[type, str] = {
 }
 EVENT_TYPES: dict[str, type] = {name: cls for cls, name in EVENT_NAMES.items()}
 RECORDED: tuple[type, ...] = (LineIO, *EVENT_NAMES)
+_FIELDS: dict[type, frozenset[str]] = {
+    cls: frozenset(f.name for f in fields(cls) if f.name != "t") for cls in EVENT_NAMES
+}
 
 # Fields that JSON cannot carry as they are: stored by enum name / as a list.
 _DECODE: dict[tuple[str, str], Callable[[Any], Any]] = {
@@ -190,7 +193,8 @@ def parse_row(data: bytes, t0: float) -> Row:
         cls = EVENT_TYPES.get(kind)
         if cls is None:
             raise ValueError(f"unknown row kind {kind!r}")
-        args = {k: _DECODE.get((kind, k), _same)(v) for k, v in row.items()}
+        names = _FIELDS[cls]  # fields a newer host added are ignored, as the docs promise
+        args = {k: _DECODE.get((kind, k), _same)(v) for k, v in row.items() if k in names}
         return EventRow(t, cls(t=round(t0 + t, 6), **args))
     except (KeyError, TypeError, binascii.Error) as err:
         raise ValueError(f"bad row ({type(err).__name__}: {err})") from err
