@@ -60,16 +60,17 @@ def _ports(args: argparse.Namespace, creature: Any) -> dict[str, str]:
         if not sep or module not in ("A", "B", "C", "D") or not path:
             raise CreatureError(f"--port {item!r}: expected M=PATH with M one of A-D")
         ports[module] = path
+    # A single port is module A, or the creature's only module whatever its letter.
+    modules = creature.modules() if creature is not None else ()
+    only = modules[0] if len(modules) == 1 else "A"
     if args.port:
-        modules = creature.modules() if creature is not None else ()
-        only = modules[0] if len(modules) == 1 else "A"
         ports[only] = args.port
     if args.demo and not ports:
         ports["A"] = DEMO_PORT
     if not ports:
         from creature_tui.transport.ports import find_board
 
-        ports["A"] = find_board()
+        ports[only] = find_board()
     return ports
 
 
