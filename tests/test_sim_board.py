@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 
 from creature_tui.protocol import Decoder, checksum, frame
@@ -447,3 +450,22 @@ def test_options_from_query() -> None:
         options_from_query("board-version=5")
     with pytest.raises(ValueError, match="unknown fault"):
         SimBoard().inject("lightning")
+
+
+def test_every_host_vector_line_passes_the_board_parser() -> None:
+    vectors = json.loads((Path(__file__).parent / "vectors.json").read_text())["encode"]
+    lines = sorted((v["line"].encode() for v in vectors), key=lambda raw: raw.startswith(b"ESTOP"))
+    board = SimBoard()
+    board.open(0.0)
+    for raw in lines:
+        board.feed(raw, 0.1)
+    stats = board.stats()
+    assert (stats["S_PARSE"], stats["CHKFAIL"], stats["F_PARSE"]) == (len(lines), 0, 0)
+
+
+def test_estop_cuts_motor_power_even_when_over_the_limit() -> None:
+    board = ready_board()
+    board.inject("overpower", 0.1)
+    assert of(decode(board.poll(2.0)), BoardSensors)[-1].rails["MP_IN"][2] > 30
+    board.feed(frame("ESTOP\t1"), 2.0)
+    assert of(decode(board.poll(4.0)), BoardSensors)[-1].rails["MP_IN"][2] < 0.1

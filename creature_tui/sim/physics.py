@@ -62,6 +62,7 @@ class Body:
         self.dxl: dict[int, DxlMotor] = {}
         self.time = 0.0  # seconds since boot, advanced in STEP_S steps
         self.powered = False  # motor rails on: after the first accepted frame
+        self.rails_cut = False  # ESTOP cut motor power: nothing draws, even a stalled motor
         self.overpower = False
         self.overheat = False
         self.dxl_offline = False  # the first configured Dynamixel stops answering
@@ -82,7 +83,7 @@ class Body:
             m.online = not (offline and i == 0)
 
     def clear(self) -> None:
-        self.pwm, self.dxl, self.powered = {}, {}, False
+        self.pwm, self.dxl, self.powered, self.rails_cut = {}, {}, False, False
 
     def advance(self, t: float) -> None:
         """Run the body forward to `t` seconds since boot."""
@@ -121,6 +122,8 @@ class Body:
         d.temp_f += (heat_goal - d.temp_f) * dt / 60.0
 
     def rail_current_target(self) -> float:
+        if self.rails_cut:
+            return 0.0
         if self.overpower:  # a stalled or shorted motor: the rail is over its limit
             return OVERPOWER_A
         if not self.powered:

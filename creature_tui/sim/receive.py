@@ -136,6 +136,7 @@ class FirmwareReceiver:
     def _estop(self, data: tuple[str, ...], now: float) -> None:
         self._log(now, "F", "EMERGENCY STOP ACTIVATED - powering down all motors")
         self.body.powered = False
+        self.body.rails_cut = True
         self.state = BoardState.ESTOP
         self._due.pop("init", None)
         self._log(now, "F", "emergency stop complete - system waiting for power cycle")
