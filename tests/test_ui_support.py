@@ -50,6 +50,7 @@ def sim_session(creature: Creature | None = None, url: str = SIM_URL) -> Session
 
 def make_app(session: Session, tmp_path: Path, **kwargs: object) -> CreatureApp:
     kwargs.setdefault("clock", lambda: T0 + 2.0)
+    kwargs.setdefault("t0", T0)
     return CreatureApp(session, settings_dir=tmp_path / "settings", **kwargs)  # type: ignore[arg-type]
 
 

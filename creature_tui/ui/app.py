@@ -43,6 +43,10 @@ SlidersPanel { width: 50; }
 #bottom > StatsTable { width: 46; }
 .-narrow SlidersPanel { width: 38; }
 .-narrow #bottom { height: 8; }
+.-narrow SafetyBar { height: 1; }
+.-narrow SafetyBar Button { height: 1; border: none; min-width: 8; }
+.-narrow ArmedIndicator { height: 1; border: none; }
+.-narrow ConnectionPanel ModuleTable { max-height: 3; }
 .-narrow #bottom > StatsTable { width: 30; }
 .-narrow Row > .row-text { width: 36; }
 """
@@ -80,6 +84,7 @@ class CreatureApp(ConsoleActions, App[int]):
         settings_dir: Path | None = None,
         clock: Callable[[], float] = time.monotonic,
         live: bool = True,
+        t0: float | None = None,
     ) -> None:
         super().__init__()
         self.session = session
@@ -87,7 +92,7 @@ class CreatureApp(ConsoleActions, App[int]):
         self.recorder = recorder
         self.clock = clock
         self.live = live
-        self.bridge = Bridge(t0=clock())
+        self.bridge = Bridge(t0=clock() if t0 is None else t0)  # log times count from here
         session.subscribe(self.bridge)
         self.view = ViewState(armed=session.armed)
         self.safety = self.creature.safety if self.creature is not None else Safety()

@@ -11,6 +11,7 @@ from textual.widgets import Button, DataTable, Input, Select
 from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.transport.ports import list_serial_ports
 
+PORT_WIDTH = 22
 COLUMNS = ("mod", "port", "state", "ver", "rtt ms", "in", "out", "bad")
 _STATE_STYLE = {"READY": "bold green", "ESTOP": "bold white on red", "lost": "bold red",
                 "disconnected": "dim"}  # fmt: skip
@@ -42,6 +43,8 @@ class ModuleTable(DataTable[str | Text]):
 
     def show(self, snap: ModuleTelemetry, port: str) -> None:
         state = state_word(snap)
+        if len(port) > PORT_WIDTH:  # keep state and counters in view on a narrow terminal
+            port = port[: PORT_WIDTH - 1] + "…"
         cells = (snap.module, port, state, str(snap.version or "-"), rtt_text(snap),
                  str(snap.lines_in), str(snap.lines_out), str(snap.bad_total))  # fmt: skip
         old = self._shown.get(snap.module)

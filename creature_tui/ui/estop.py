@@ -37,7 +37,7 @@ class SafetyBar(Horizontal):
     SafetyBar Button { margin: 0 1 0 0; min-width: 10; }
     SafetyBar #estop { background: $estop-background; color: $estop-foreground;
                        text-style: bold; min-width: 18; }
-    SafetyBar #safety-title { width: 1fr; height: 3; content-align: left middle;
+    SafetyBar #safety-title { width: 1fr; height: auto; content-align: left middle;
                               padding: 0 1; text-style: bold; }
     """
 
