@@ -14,7 +14,7 @@ from creature_tui.session import (
     Notice,
     PingMeasured,
 )
-from creature_tui.session.reconcile import Reconciler
+from creature_tui.session.reconcile import _TRIM_EVERY, Reconciler
 
 POS = b"POS\t0 1500\tCS 123"
 PING = b"PING\t1700000000\tCS 456"
@@ -31,6 +31,7 @@ class Link:
         self.lost: set[int] = set()  # indexes of sent lines that never reach the board
         self.board_sent = 0
         self.extra: dict[str, int] = {}
+        self.n = 0  # the next frame on the 20 ms grid
 
     def send(self, t: float, raw: bytes) -> None:
         self.sent.append((t, raw))
@@ -42,15 +43,16 @@ class Link:
         for _ in range(lines - lost):
             self.rec.on_event(LineIO("A", t, Direction.IN, b"LOG\t1\t[I]\thello"))
 
-    def frames(self, start: float, end: float) -> None:
-        """POS every 20 ms and a PING every second, from start to end."""
-        n = 0
-        while start + n * 0.02 < end - 1e-9:
-            t = start + n * 0.02
+    def run(self, end: float, start: float | None = None) -> None:
+        """POS every 20 ms and a PING every second, on one grid, up to `end` included."""
+        if start is not None:
+            self.n = max(self.n, round(start / 0.02))
+        while self.n * 0.02 <= end + 1e-9:
+            t = self.n * 0.02
             self.send(t, POS)
-            if n % 50 == 0:
+            if self.n % 50 == 0:
                 self.send(t, PING)
-            n += 1
+            self.n += 1
 
     def stats(self, t: float, **extra: int) -> None:
         """A STATS the board sampled one latency before `t`, counting what had reached it."""
@@ -83,15 +85,17 @@ class Link:
 
 def test_a_clean_link_reconciles_with_lines_in_flight_at_both_ends() -> None:
     link = Link()
-    link.frames(0.0, 20.0)
+    link.run(10.0)
     link.stats(10.0)  # mid-stream: frames sent in the last latency are not yet counted
+    link.run(15.0)
     link.receive(15.0, lines=30)
+    link.run(20.0)
     link.stats(20.0)
     assert link.notices() == []
     r = link.rec.latest("A")
     assert r is not None
     assert (r.interval, r.sent, r.pos_sent, r.lost_to_board, r.pos_not_applied) == (
-        10.0, 508, 499, 0, 0,
+        10.0, 510, 500, 0, 0,
     )  # fmt: skip
     assert r.in_flight > 0  # the board's count differs from `sent` by those in flight
     assert r.board_received != r.sent
@@ -102,9 +106,10 @@ def test_a_clean_link_reconciles_with_lines_in_flight_at_both_ends() -> None:
 
 def test_lines_lost_on_the_way_to_the_board_are_reported_with_numbers() -> None:
     link = Link()
-    link.frames(0.0, 20.0)
+    link.run(5.0)
     link.stats(5.0)
     link.lost = set(range(300, 320))  # a burst of 20 lines sent around t = 6 s never arrives
+    link.run(15.0)
     link.stats(15.0, CHKFAIL=2, F_PARSE=1, IN_DROP=1)
     r = link.rec.latest("A")
     assert r is not None
@@ -141,8 +146,9 @@ def test_board_to_host_loss_counts_missing_dropped_and_bad_lines() -> None:
 def test_the_in_flight_window_follows_the_round_trip() -> None:
     link = Link(latency=0.2)  # a slow link: 0.4 s round trips
     link.rec.on_event(PingMeasured("A", 0.5, 0.4))
-    link.frames(0.0, 20.0)
+    link.run(5.0)
     link.stats(5.0)
+    link.run(15.0)
     link.stats(15.0)
     r = link.rec.latest("A")
     assert r is not None
@@ -155,16 +161,32 @@ def test_bells_are_not_lines_and_a_reset_or_reconnect_starts_a_new_baseline() ->
     link = Link()
     link.stats(0.0)
     link.send(0.5, limits.BELL)
-    link.frames(0.5, 2.0)
+    link.run(2.0, start=0.5)
     link.stats(2.0)
     r = link.rec.latest("A")
     assert r is not None
-    assert (r.sent, r.lost_to_board) == (77, 0)  # 75 POS and 2 PING; the bell is no line
+    assert (r.sent, r.lost_to_board) == (78, 0)  # 76 POS and 2 PING; the bell is no line
     link.rec.on_event(LinkStateChanged("A", 1.5, LinkState.DISCONNECTED, "closed"))
     link.stats(3.0)  # the first STATS of a new connection: a baseline only
     assert link.rec.latest("A") is r
-    link.frames(3.0, 4.0)
+    link.run(4.0, start=3.0)
     link.sent.clear()  # the board reset: its counters start again from zero
     link.stats(5.0)
     assert link.rec.latest("A") is r
     assert link.notices() == []
+
+
+def test_the_log_of_sent_lines_stays_bounded_without_stats() -> None:
+    link = Link()
+    link.run(100.0)  # no STATS at all: nothing to keep beyond the last window
+    assert len(link.rec._modules["A"].sent) <= _TRIM_EVERY + 60  # one trim period and one window
+    link.stats(100.0)
+    link.run(500.0)  # STATS stopped after one: the baseline is dropped at 400 s
+    assert len(link.rec._modules["A"].sent) <= _TRIM_EVERY + 60  # one trim period and one window
+    link.stats(500.0)
+    assert link.rec.latest("A") is None  # a baseline again, not a 400 s interval
+    link.run(510.0)
+    link.stats(510.0)
+    r = link.rec.latest("A")
+    assert r is not None
+    assert (r.interval, r.lost_to_board) == (10.0, 0)

@@ -26,6 +26,10 @@ from creature_tui.session.events import (
 MIN_WINDOW = 0.1
 MAX_WINDOW = 1.0
 _RTTS = 10  # recent round trips remembered
+# Past this without a STATS the baseline is dropped: the host's log of sent lines would
+# grow without bound, and an interval of many missed STATS says nothing line by line.
+MAX_INTERVAL = 300.0
+_TRIM_EVERY = 512  # sent lines between trims of that log
 _BOARD_COUNTERS = ("USB_MRECV", "S_PARSE", "F_PARSE", "CHKFAIL", "IN_DROP", "OUT_DROP",
                    "POS_PROC")  # fmt: skip
 
@@ -136,6 +140,8 @@ class Reconciler:
                 m.lines += 1
                 m.pos += event.raw.startswith(b"POS\t")
                 m.sent.append((event.t, m.lines, m.pos))
+                if m.lines % _TRIM_EVERY == 0:
+                    _trim(m, event.t)
         elif isinstance(event, BadLineReceived):
             self._mod(event.module).bad += 1
         elif isinstance(event, PingMeasured):
@@ -158,12 +164,20 @@ class Reconciler:
         sent_known = "USB_SENT" in values and "USB_SENT" in old
         rx = (m.received - rx0, m.bad - bad0, delta["USB_SENT"] if sent_known else None)
         rec = m.latest = _compare(module, m, t0, t, delta, rx)
-        keep = bisect.bisect_left(m.sent, (t - MAX_WINDOW,))  # the next S(t0 - w) needs these
-        del m.sent[: max(0, keep - 1)]
+        _trim(m, t)
         if rec.host_to_board_loss:
             self._emit(Notice(module, t, Level.WARNING, rec.host_to_board_text(), "reconcile"))
         if rec.board_to_host_loss:
             self._emit(Notice(module, t, Level.WARNING, rec.board_to_host_text(), "reconcile"))
+
+
+def _trim(m: _Module, now: float) -> None:
+    """Forget sent lines no interval can ask about: before the baseline's window."""
+    if m.base is not None and now - m.base[0] > MAX_INTERVAL:
+        m.base = None
+    start = (now if m.base is None else m.base[0]) - MAX_WINDOW
+    keep = bisect.bisect_left(m.sent, (start,))
+    del m.sent[: max(0, keep - 1)]  # the last line before `start` answers S(start)
 
 
 def _compare(
