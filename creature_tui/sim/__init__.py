@@ -2,15 +2,7 @@
 
 from creature_tui.sim.board import FAULTS, SimBoard
 from creature_tui.sim.options import SimOptions, options_from_query
+from creature_tui.sim.pty_server import PtyBoardServer
 from creature_tui.sim.receive import BoardState
 
 __all__ = ["FAULTS", "BoardState", "PtyBoardServer", "SimBoard", "SimOptions", "options_from_query"]
-
-
-def __getattr__(name: str) -> object:
-    # The pty server needs POSIX ttys; import it lazily so the sans-IO model loads anywhere.
-    if name == "PtyBoardServer":
-        from creature_tui.sim.pty_server import PtyBoardServer
-
-        return PtyBoardServer
-    raise AttributeError(name)

@@ -13,8 +13,19 @@ from creature_tui.sim.board import FAULTS
 from creature_tui.sim.options import SimOptions, option_fields, option_name
 from creature_tui.sim.pty_server import PtyBoardServer
 
+_METAVARS = {
+    "period": "SECONDS",
+    "after": "SECONDS",
+    "rate": "FRACTION",
+    "flood": "LINES_PER_SECOND",
+    "log": "FILE",
+    "version": "3|4",
+    "seed": "N",
+}
+
 
 def build_parser() -> argparse.ArgumentParser:
+    """The flags, one per SimOptions field, with the same names as the sim:// options."""
     parser = argparse.ArgumentParser(
         prog="creature-sim",
         description=(
@@ -29,14 +40,15 @@ def build_parser() -> argparse.ArgumentParser:
     for f in option_fields():
         flag = "--" + option_name(f.name)
         parse = f.metadata["parse"]
-        metavar = "FILE" if f.name == "timing_log" else option_name(f.name).split("-")[-1].upper()
+        metavar = _METAVARS.get(f.name.rsplit("_", 1)[-1], f.name.upper())
+        default = "off" if f.default is None else f.default
         parser.add_argument(
             flag,
             dest=f.name,
             type=parse,
             default=f.default,
             metavar=metavar,
-            help=f"{f.metadata['help']} (default: {f.default})",
+            help=f"{f.metadata['help']} (default: {default})",
         )
     return parser
 

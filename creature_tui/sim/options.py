@@ -38,25 +38,25 @@ class SimOptions:
     garble_rate: float = _opt(0.0, float, "fraction (0-1) of sent lines garbled with junk bytes")
     drop_rate: float = _opt(0.0, float, "fraction (0-1) of sent characters dropped")
     overlong_after: float | None = _opt(
-        None, _maybe_float, "seconds after boot to send one over-long (5000 char) line"
+        None, _maybe_float, "when (seconds after the first open) to send one 5000-character line"
     )
     reset_after: float | None = _opt(
-        None, _maybe_float, "seconds after boot to reset the board (INIT again, config lost)"
+        None, _maybe_float, "when to reset the board: INIT again while configured, config lost"
     )
     silent_after: float | None = _opt(
-        None, _maybe_float, "seconds after boot for the link to go silent (board stops sending)"
+        None, _maybe_float, "when the link goes silent: the board stops sending"
     )
     hangup_after: float | None = _opt(
-        None, _maybe_float, "seconds after boot for the board side to hang up the port"
+        None, _maybe_float, "when the board side hangs up the port (the client's port errors)"
     )
     dxl_offline_after: float | None = _opt(
-        None, _maybe_float, "seconds after boot for the first Dynamixel to go offline"
+        None, _maybe_float, "when the first Dynamixel goes offline (reports zeros, online 0)"
     )
     overpower_after: float | None = _opt(
-        None, _maybe_float, "seconds after boot for motor power (MP_IN) to exceed 30 W"
+        None, _maybe_float, "when motor power in (MP_IN) goes over 30 W"
     )
     overheat_after: float | None = _opt(
-        None, _maybe_float, "seconds after boot for the board temperature to exceed 200 F"
+        None, _maybe_float, "when the board temperature goes over 200 F"
     )
     flood: float = _opt(0.0, float, "extra mixed lines per second, spread evenly (benchmarks)")
     timing_log: str | None = _opt(
