@@ -8,6 +8,7 @@ probe key every ~200 ms (key to handler) while frames are timed; phase 2 presses
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import random
@@ -21,7 +22,7 @@ from common import Ledger, frame_figures, frame_intervals, percentile, realtime,
 from console_run import ConsoleRun
 
 FULL = {"phase1": 60.0, "estops": 20}
-QUICK = {"phase1": 5.0, "estops": 3}
+QUICK = {"phase1": 4.0, "estops": 3}
 
 
 def readline_baseline(quick: bool) -> Ledger:
@@ -35,7 +36,9 @@ def readline_baseline(quick: bool) -> Ledger:
 def drive(console: ConsoleRun, phase1: float, estops: int) -> dict[str, Any]:
     """Press the keys; returns the press times and the phase-1 window."""
     if not console.wait_ready(1):
-        raise RuntimeError("the console never reached READY: " + console.tail.decode(errors="replace")[-800:])  # fmt: skip
+        raise RuntimeError(
+            "the console never reached READY: " + console.tail.decode(errors="replace")[-800:]
+        )
     time.sleep(1.0)
     rnd = random.Random(8)
     probes: list[int] = []
@@ -97,9 +100,15 @@ def rows_for(
     q = "; QUICK run" if quick else ""
     since, until = keys["since"], keys["until"]
     seconds = (until - since) / 1e9
-    ours = Ledger(received=report["lines_in"], lost=report["lost"], out_drop=report["out_drop"],
-                  stats_seen=report["stats_seen"])  # fmt: skip
-    ingest = ingest_row("console running (engine process)", ours, base_ingest, seconds, q)
+    ours = Ledger(
+        received=report["lines_in"],
+        lost=report["lost"],
+        out_drop=report["out_drop"],
+        stats_seen=report["stats_seen"],
+    )
+    q_sent = f"; board sent {report['sent_rate']:,.0f} lines/s" + q
+    ingest = ingest_row("console running (engine process)", ours, base_ingest, seconds, q_sent)
+    ingest["note"] = ingest["note"].replace("; board sent nan lines/s", "")
     ingest["value"] = report["received_rate"]
     ingest["ratio"] = report["received_rate"] / base_ingest.received_rate
     ingest["met"] = ingest["met"] and report["received_rate"] >= 20_000
@@ -112,24 +121,38 @@ def rows_for(
     est_handler = lags_ms(keys["estops"], report["estop_handler"])
     drains = [t for t in report["drain"] if since <= t <= until]
     rate = (len(drains) - 1) / ((drains[-1] - drains[0]) / 1e9) if len(drains) > 1 else 0.0
-    gaps = [(b - a) / 1e6 for a, b in zip(drains, drains[1:], strict=False)]
+    gaps = [(b - a) / 1e6 for a, b in itertools.pairwise(drains)]
     return [
         ingest,
         frame,
-        row("4 ESTOP latency p99, space key in the console under flood -> ESTOP at the board",
-            percentile(est, 99), "ms", "p99 <= 50 ms", percentile(est, 99) <= 50.0,
+        row(
+            "4 ESTOP latency p99, space key in the console under flood -> ESTOP at the board",
+            percentile(est, 99),
+            "ms",
+            "p99 <= 50 ms",
+            percentile(est, 99) <= 50.0,
             note=f"{len(est)} presses; median {percentile(est, 50):.1f}, max {max(est):.1f} ms; "
-            f"key to action_estop p99 {percentile(est_handler, 99):.1f} ms{q}"),
-        row("5 console key -> handler p99 under flood (priority F12 binding)",
-            percentile(key, 99), "ms", "p99 <= 100 ms",
+            f"key to action_estop p99 {percentile(est_handler, 99):.1f} ms{q}",
+        ),
+        row(
+            "5 console key -> handler p99 under flood (priority F12 binding)",
+            percentile(key, 99),
+            "ms",
+            "p99 <= 100 ms",
             percentile(key, 99) <= 100.0 and len(key) == len(keys["probes"]),
             note=f"{len(key)} of {len(keys['probes'])} presses handled; median "
-            f"{percentile(key, 50):.1f}, max {max(key, default=float('nan')):.1f} ms{q}"),
-        row(f"5 console refresh (log drain timer, nominal {LOG_HZ} Hz) under flood", rate, "Hz",
-            f">= {0.9 * LOG_HZ:.1f} Hz (90 % of nominal)", rate >= 0.9 * LOG_HZ,
+            f"{percentile(key, 50):.1f}, max {max(key, default=float('nan')):.1f} ms{q}",
+        ),
+        row(
+            f"5 console refresh (log drain timer, nominal {LOG_HZ} Hz) under flood",
+            rate,
+            "Hz",
+            f">= {0.9 * LOG_HZ:.1f} Hz (90 % of nominal)",
+            rate >= 0.9 * LOG_HZ,
             note=f"drain gap p99 {percentile(gaps, 99):.0f} ms, max {max(gaps, default=0):.0f} ms; "
-            f"terminal output {output_bytes / max(seconds, 1e-9) / 1024:.0f} KiB/s{q}"),
-    ]  # fmt: skip
+            f"terminal output {output_bytes / max(seconds, 1e-9) / 1024:.0f} KiB/s{q}",
+        ),
+    ]
 
 
 if __name__ == "__main__":

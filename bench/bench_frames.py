@@ -23,7 +23,7 @@ from common import (
     spawn_sim,
 )
 
-FULL_S, QUICK_S = 60.0, 4.0
+FULL_S, QUICK_S = 60.0, 3.0
 TARGET = "p99 <= 1 ms, max <= 3 ms, 0 missed"
 
 
@@ -38,7 +38,9 @@ def describe(f: dict[str, float]) -> str:
     )
 
 
-def frame_row(label: str, ours: dict[str, float], base: dict[str, float], note: str) -> dict[str, Any]:
+def frame_row(
+    label: str, ours: dict[str, float], base: dict[str, float], note: str
+) -> dict[str, Any]:
     return row(
         f"3 frame interval error p99, {label}",
         ours["p99_ms"],
@@ -58,7 +60,9 @@ def measure(mode: str, seconds: float) -> tuple[dict[str, float], dict[str, floa
 
     config_line, pos_line = demo_lines()
     with spawn_sim() as ours_sim, spawn_sim() as base_sim:
-        session = Session(load_creature(demo_config()), {"A": ours_sim.pty}, SessionOptions(mode=mode))  # type: ignore[arg-type]  # fmt: skip
+        session = Session(
+            load_creature(demo_config()), {"A": ours_sim.pty}, SessionOptions(mode=mode)
+        )
         watcher = Watcher(session)
         session.subscribe(watcher)
         session.start()
@@ -87,7 +91,10 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
     seconds = QUICK_S if quick else FULL_S
     note = f"idle, {seconds:.0f} s" + ("; QUICK run, not 60 s" if quick else "")
     rows = []
-    for mode, label in (("thread", "idle, engine thread (headless)"), ("process", "idle, engine process (console)")):  # fmt: skip
+    for mode, label in (
+        ("thread", "idle, engine thread (headless)"),
+        ("process", "idle, engine process (console)"),
+    ):
         ours, base = measure(mode, seconds)
         rows.append(frame_row(label, ours, base, note))
     return rows

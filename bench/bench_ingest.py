@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import os
 import subprocess
 import tempfile
 import time
+from pathlib import Path
 from typing import IO, Any
 
 import serial
@@ -13,8 +16,8 @@ from common import Ledger, demo_config, row, spawn_sim, stats_values, tool
 
 FLOOD = 20_200  # 1 % over the target, so that window jitter cannot hide a miss
 TARGET = 20_000.0
-FULL_S, QUICK_S = 60.0, 4.0
-BASELINE_FULL_S, BASELINE_QUICK_S = 20.0, 3.0
+FULL_S, QUICK_S = 60.0, 3.0
+BASELINE_FULL_S, BASELINE_QUICK_S = 20.0, 2.0
 
 
 def count_headless_events(stream: IO[bytes], ledger: Ledger) -> None:
@@ -54,7 +57,8 @@ def readline_reader(seconds: float) -> Ledger:
     with spawn_sim("--flood", str(FLOOD), timing=False) as sim:
         port = serial.Serial(sim.pty, timeout=0.1)
         try:
-            end = time.monotonic() + seconds
+            start = time.monotonic()
+            end = start + seconds
             while time.monotonic() < end:
                 line = port.readline()
                 if not line:
@@ -62,17 +66,23 @@ def readline_reader(seconds: float) -> Ledger:
                 if line.startswith(b"STATS"):
                     ledger.stats(time.monotonic(), stats_values(line.rstrip()))
                 ledger.received += 1
+            # What it never got to: STATS it has not read yet cannot show these, so count
+            # the shortfall against the flood rate itself (queued or dropped by the board).
+            behind = int(FLOOD * (time.monotonic() - start)) - ledger.received
+            ledger.lost = max(ledger.lost, behind)
         finally:
             port.close()
     return ledger
 
 
-def ingest_row(label: str, ours: Ledger, base: Ledger, seconds: float, extra: str) -> dict[str, Any]:
+def ingest_row(
+    label: str, ours: Ledger, base: Ledger, seconds: float, extra: str
+) -> dict[str, Any]:
     """One figure-2 line: our rate against the readline() reader's, with both losses."""
     rate = ours.received_rate
     note = (
         f"{seconds:.0f} s; lost {ours.all_lost} of {ours.received + ours.all_lost}; "
-        f"readline() lost {base.all_lost:,} (board OUT_DROP {base.out_drop:,}); "
+        f"readline() lost or left behind {base.all_lost:,}; "
         f"board sent {ours.sent_rate:,.0f} lines/s{extra}"
     )
     return row(
@@ -88,7 +98,12 @@ def ingest_row(label: str, ours: Ledger, base: Ledger, seconds: float, extra: st
 
 
 def baseline(quick: bool) -> Ledger:
-    return readline_reader(BASELINE_QUICK_S if quick else BASELINE_FULL_S)
+    """The readline() reader's ledger; left in BENCH_RUN_DIR for the console's figure 2."""
+    ledger = readline_reader(BASELINE_QUICK_S if quick else BASELINE_FULL_S)
+    shared = os.environ.get("BENCH_RUN_DIR")
+    if shared:
+        Path(shared, "readline.json").write_text(json.dumps(dataclasses.asdict(ledger)))
+    return ledger
 
 
 def run(quick: bool = False) -> list[dict[str, Any]]:

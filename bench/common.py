@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import os
 import platform
@@ -177,7 +178,7 @@ def read_timing_log(path: Path | None) -> list[tuple[int, str]]:
 def frame_intervals(log: list[tuple[int, str]], since_ns: int = 0) -> list[int]:
     """Nanoseconds between consecutive POS lines received after `since_ns`."""
     times = [ns for ns, kind in log if kind == "POS" and ns >= since_ns]
-    return [b - a for a, b in zip(times, times[1:], strict=False)]
+    return [b - a for a, b in itertools.pairwise(times)]
 
 
 def frame_figures(intervals: Sequence[int], period_ns: int = FRAME_PERIOD_NS) -> dict[str, float]:

@@ -21,7 +21,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import SleepLoopSender, Watcher, demo_config, demo_lines  # noqa: E402
+from common import SleepLoopSender, Watcher, demo_config, demo_lines
 
 
 def build_app(session: Any, creature: Any, record: dict[str, list[int]]) -> Any:

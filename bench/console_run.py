@@ -96,6 +96,8 @@ class ConsoleRun:
             return dict(json.loads(self.out.read_text()))
         except (OSError, ValueError) as err:
             text = self.tail.decode(errors="replace")[-1500:]
-            raise RuntimeError(f"console harness left no report ({err}); screen tail: {text}") from err
+            raise RuntimeError(
+                f"console harness left no report ({err}); screen tail: {text}"
+            ) from err
         finally:
             self._tmp.cleanup()

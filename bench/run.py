@@ -1,8 +1,8 @@
 """Run every bench/bench_*.py module's `run(quick)` in its own process; one line per figure.
 
-    python bench/run.py            # the full suite (about 25 minutes)
-    python bench/run.py --quick    # all of it, scaled down, in under a minute
-    python bench/run.py --only ingest --only frames --json out.json
+python bench/run.py            # the full suite (about 25 minutes)
+python bench/run.py --quick    # all of it, scaled down, in under a minute
+python bench/run.py --only ingest --only frames --json out.json
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import datetime
 import importlib
 import json
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -28,9 +29,15 @@ QUICK_TIMEOUT = 120.0
 FULL_TIMEOUT = 1500.0
 
 
+# Figure order; bench_ingest also runs before bench_console, which reuses its baseline.
+ORDER = ["decoder", "ingest", "frames", "estop", "console", "memory", "startup", "record"]
+
+
 def discover() -> list[str]:
-    """Module names of bench/bench_*.py, in name order."""
-    return sorted(p.stem for p in BENCH.glob("bench_*.py"))
+    """Module names of bench/bench_*.py: the known ones in figure order, then the rest."""
+    names = sorted(p.stem for p in BENCH.glob("bench_*.py"))
+    rank = {f"bench_{n}": i for i, n in enumerate(ORDER)}
+    return sorted(names, key=lambda n: (rank.get(n, len(ORDER)), n))
 
 
 def _wanted(names: list[str], only: list[str]) -> list[str]:
@@ -119,10 +126,16 @@ def main(argv: list[str] | None = None) -> int:
     when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     info = common.machine()
     mode = "QUICK (scaled down)" if args.quick else "full"
-    print(f"# creature-tui bench, {mode}, {when}; {info['nproc']} cores, {info['cpu']}, "
-          f"Python {info['python']}, load {info['load']}", flush=True)  # fmt: skip
+    print(
+        f"# creature-tui bench, {mode}, {when}; {info['nproc']} cores, {info['cpu']}, "
+        f"Python {info['python']}, load {info['load']}",
+        flush=True,
+    )
     results: list[dict[str, Any]] = []
     failed = 0
+    # Modules share figures of this run through here (the readline() baseline of figure 2).
+    shared = tempfile.TemporaryDirectory(prefix="creature-bench-run-")
+    os.environ["BENCH_RUN_DIR"] = shared.name
     timeout = QUICK_TIMEOUT if args.quick else FULL_TIMEOUT
     for name in names:
         t0 = time.monotonic()
@@ -136,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
             results.append({"module": name, "error": error})
         results += rows
         print(f"#   {name}: {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
+    shared.cleanup()
     total = time.monotonic() - started
     print(f"# {len(names)} modules in {total:.1f} s", flush=True)
     if args.json:
