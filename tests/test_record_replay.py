@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import io
 import json
+import signal
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -258,3 +261,42 @@ def test_seek_back_after_the_end_plays_again(tmp_path: Path) -> None:
         replay.seek(0.0)
         wait_for(lambda: len(got.lines()) == 6 and replay.finished)
     assert len(got.notices("replay-finished")) == 2
+
+
+_CHILD = """
+import sys, time
+from creature_tui.record import Recorder
+from creature_tui.session import Direction, LineIO
+rec = Recorder(sys.argv[1], creature_name="Crash", ports={"A": "x"})
+print("recording", flush=True)
+i = 0
+while True:  # about 5,000 lines/s until SIGKILL
+    for _ in range(50):
+        rec.on_event(LineIO("A", time.monotonic(), Direction.IN, b"PONG\\t%d" % i))
+        i += 1
+    time.sleep(0.01)
+"""
+
+
+def test_a_killed_recorder_leaves_a_file_that_replays(tmp_path: Path) -> None:
+    path = tmp_path / "crash.jsonl"
+    child = subprocess.Popen([sys.executable, "-c", _CHILD, str(path)], stdout=subprocess.PIPE)
+    try:
+        assert child.stdout is not None and child.stdout.readline() == b"recording\n"
+        time.sleep(0.6)
+        killed_at = time.monotonic()
+        child.send_signal(signal.SIGKILL)
+    finally:
+        child.wait(10)
+        if child.stdout is not None:
+            child.stdout.close()
+    replay = ReplaySession(path, speed=0)
+    got = Collector()
+    replay.subscribe(got)
+    replay.play_all()
+    lines = got.lines()
+    assert lines == [b"PONG\t%d" % i for i in range(len(lines))]  # none missing in between
+    assert len(got.notices("replay-bad-row")) == 0 and replay.finished
+    # Flushed every 40 ms: what reached the file is recent (generous bound: a loaded machine).
+    last = [e for e in got.events if isinstance(e, LineIO)][-1]
+    assert last.t > killed_at - 0.5
