@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from creature_tui.config.model import Safety, Threshold
 from creature_tui.protocol import BoardSensors, DynamixelSensors, LinkState
 from creature_tui.session.events import Event, LinkStateChanged, MessageReceived, SafetyAlert
-
-log = logging.getLogger("creature_tui.safety")
 
 # reading -> (words for a person, unit). The keys are Safety's field names, so a reading,
 # its threshold in the creature file and its SafetyAlert.reading share one spelling.
@@ -144,12 +141,10 @@ class Watchdog:
                 f"{r.describe()} {r.value:.1f} {unit} is over its {th.warning:g} {unit} "
                 f"warning level (limit {th.limit:g} {unit} for {th.hold_s:g} s)"
             )
-            log.warning("%s", text)
             self._emit(SafetyAlert(t, r.name, r.value, th.warning, "warning", text))
         elif r.warned and r.value < th.warning - CLEAR_HYSTERESIS * (th.limit - th.warning):
             r.warned = False
             text = f"{r.describe()} {r.value:.1f} {unit} is back under {th.warning:g} {unit}"
-            log.info("%s", text)
             self._emit(SafetyAlert(t, r.name, r.value, th.warning, "clear", text))
 
     def check(self, now: float) -> None:
@@ -169,7 +164,6 @@ class Watchdog:
             f"limit for {th.hold_s:g} s"
         )
         self.tripped, self.tripped_at = reason, now
-        log.error("%s", reason)
         self._estop(reason)  # first: nothing else may delay the stop
         self._emit(SafetyAlert(now, r.name, r.value, th.limit, "limit", reason))
 
