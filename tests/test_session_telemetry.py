@@ -1,0 +1,154 @@
+"""The telemetry store: latest values, bounded history, STATS deltas, counters, staleness."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from conftest import BoardPeer, wait_until
+
+from creature_tui.config import demo_creature_path, load_creature
+from creature_tui.protocol import (
+    BadLine,
+    BadLineReason,
+    BoardSensors,
+    DynamixelReading,
+    DynamixelSensors,
+    LinkState,
+    Stats,
+    Unknown,
+)
+from creature_tui.session import (
+    BadLineReceived,
+    Direction,
+    LineIO,
+    LinkStateChanged,
+    MessageReceived,
+    ModuleLost,
+    PingMeasured,
+    Session,
+    SessionOptions,
+    TelemetryStore,
+)
+from creature_tui.session.telemetry import HISTORY
+from creature_tui.sim import SimOptions
+
+DEMO = load_creature(demo_creature_path())
+
+
+def bsense(temp: float, watts: float = 2.0) -> BoardSensors:
+    return BoardSensors(temp, {"VBUS": (5.0, 0.2, 1.0), "MP_IN": (7.4, watts / 7.4, watts)})
+
+
+def test_latest_values_and_bounded_history() -> None:
+    store = TelemetryStore()
+    for i in range(HISTORY + 100):
+        store.on_event(MessageReceived("A", float(i), bsense(80.0 + i / 100)))
+    snap = store.snapshot("A")
+    assert snap.board == bsense(80.0 + (HISTORY + 99) / 100)
+    assert len(snap.series["temp"]) == HISTORY, "bounded"
+    assert snap.series["temp"][0] == (100.0, 81.0), "the oldest points go first"
+    assert set(snap.series) >= {"temp", "VBUS.V", "MP_IN.W", "MP_IN.A"}
+    assert snap.last_seen["BoardSensors"] == float(HISTORY + 99)
+    assert store.modules() == ["A"]
+
+
+def test_snapshots_are_private_copies() -> None:
+    store = TelemetryStore()
+    store.on_event(MessageReceived("A", 1.0, bsense(80.0)))
+    snap = store.snapshot("A")
+    store.on_event(MessageReceived("A", 2.0, bsense(90.0)))
+    assert len(snap.series["temp"]) == 1 and snap.board == bsense(80.0)
+
+
+def test_stats_deltas_keep_unknown_names() -> None:
+    store = TelemetryStore()
+    store.on_event(MessageReceived("A", 1.0, Stats({"POS_PROC": 10, "TEMP": 80.5})))
+    assert store.snapshot("A").stats_delta == {}
+    store.on_event(MessageReceived("A", 21.0, Stats({"POS_PROC": 1010, "TEMP": 81.0, "NEW": 3})))
+    snap = store.snapshot("A")
+    assert snap.stats == {"POS_PROC": 1010, "TEMP": 81.0, "NEW": 3}
+    assert snap.stats_delta == {"POS_PROC": 1000, "TEMP": 0.5}
+
+
+def test_host_counters() -> None:
+    store = TelemetryStore()
+    store.on_event(LineIO("A", 1.0, Direction.IN, b"INIT\t4"))
+    store.on_event(LineIO("A", 1.0, Direction.OUT, b"CONFIG\tCS 1"))
+    store.on_event(LineIO("A", 1.0, Direction.OUT, b"POS\tCS 1"))
+    for reason in (BadLineReason.CHECKSUM, BadLineReason.CHECKSUM, BadLineReason.MALFORMED):
+        store.on_event(BadLineReceived("A", 1.0, BadLine(b"x", reason)))
+    store.on_event(MessageReceived("A", 1.0, Unknown("WHAT")))
+    snap = store.snapshot("A")
+    assert (snap.lines_in, snap.lines_out) == (1, 2)
+    assert (snap.bytes_in, snap.bytes_out) == (7, 12 + 9)
+    assert snap.bad_lines == {"checksum": 2, "malformed": 1} and snap.bad_total == 3
+    assert snap.checksum_failures == 2 and snap.unknown_types == {"WHAT": 1}
+
+
+def test_link_rtt_and_lost() -> None:
+    store = TelemetryStore()
+    store.on_event(LinkStateChanged("A", 1.0, LinkState.READY, "", 4))
+    for rtt in (0.002, 0.004, 0.003):
+        store.on_event(PingMeasured("A", 2.0, rtt))
+    store.on_event(ModuleLost("A", 5.0, True, 3.0))
+    snap = store.snapshot("A")
+    assert (snap.state, snap.version, snap.lost) == ("READY", 4, True)
+    assert snap.rtt.last == 0.003 and snap.rtt.worst == 0.004
+    assert abs(snap.rtt.mean - 0.003) < 1e-12  # type: ignore[operator]
+
+
+def test_offline_dynamixel_zeros_are_not_readings() -> None:
+    store = TelemetryStore()
+    offline = DynamixelReading(0.0, 0, 0, 0, False)
+    online = DynamixelReading(90.0, -12, 7300, 2048, True)
+    store.on_event(MessageReceived("A", 1.0, DynamixelSensors({"D1": offline, "D2": online})))
+    series = store.snapshot("A").series
+    assert "D1.temp" not in series and series["D1.online"][-1] == (1.0, 0.0)
+    assert series["D2.load"][-1] == (1.0, -12) and series["D2.pos"][-1] == (1.0, 2048)
+
+
+# ---------------------------------------------------------------- against the simulator
+def test_live_telemetry_from_a_sim_url() -> None:
+    url = "sim://?bsense-period=0.1&msense-period=0.05&dsense-period=0.05&stats-period=0.3"
+    session = Session(DEMO, {"A": url})
+    session.start()
+    try:
+        wait_until(lambda: session.telemetry.snapshot("A").stats_delta, timeout=10)
+        wait_until(lambda: len(session.telemetry.snapshot("A").series.get("temp", ())) >= 3)
+        snap = session.telemetry.snapshot("A")
+    finally:
+        session.stop()
+    assert {"BoardSensors", "MotorSensors", "DynamixelSensors", "Stats", "Init"} <= set(
+        snap.last_seen
+    )
+    assert snap.board is not None and snap.motors is not None and snap.dynamixels is not None
+    assert snap.stats_delta["USB_MRECV"] >= 0 and "HEAP_FREE" in snap.stats
+    assert "M0.pos" in snap.series and "D1.temp" in snap.series
+    assert snap.lines_in > 5 and snap.lines_out >= 1 and snap.bad_total == 0
+    assert max(snap.last_seen.values()) <= snap.series["temp"][-1][0] + 1.0
+
+
+def test_live_bad_lines_are_counted_by_reason(
+    board_factory: Callable[..., BoardPeer],
+) -> None:
+    peer = board_factory("pty", SimOptions(init_period=0.2))
+    session = Session(DEMO, {"A": peer.url}, SessionOptions())
+    session.start()
+    try:
+        wait_until(lambda: session.telemetry.snapshot("A").state == "READY")
+        peer.send_raw(b"PONG\tCS 1\n")  # the checksum is wrong
+        peer.send_raw(b"WHAT\t1 2\n")  # a type this host does not know
+        peer.send_raw(b"BSENSE\tTEMP hot\n")  # not a number
+        peer.board.inject("overlong")  # and its 5000-character line
+
+        def counted() -> Any:
+            snap = session.telemetry.snapshot("A")
+            return snap.checksum_failures and snap.unknown_types and snap.bad_total >= 3 and snap
+
+        wait_until(counted)
+        snap = session.telemetry.snapshot("A")
+    finally:
+        session.stop()
+    assert snap.checksum_failures == 1 and snap.unknown_types == {"WHAT": 1}
+    assert snap.bad_lines.get("too_long") == 1 and snap.bad_lines.get("malformed", 0) >= 1
