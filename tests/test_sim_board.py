@@ -300,7 +300,13 @@ def test_telemetry_periods_and_shape() -> None:
     assert len(msense) == 10 and set(msense[0].motors) == {"M0", "M1"}
     dsense = of(msgs, DynamixelSensors)
     assert len(dsense) == 10 and dsense[0].servos["D5"].online is True
-    assert set(board.body.bsense().rails) == {"VBUS", "MP_IN", "3V3"}
+    assert set(of(msgs, BoardSensors)[0].rails) == {"VBUS", "MP_IN", "3V3"}
+
+
+def test_version_3_boards_add_a_5v_rail() -> None:
+    board = SimBoard(SimOptions(board_version=3))
+    board.open(0.0)
+    assert set(of(decode(board.poll(1.0)), BoardSensors)[0].rails) == {"VBUS", "MP_IN", "3V3", "5V"}
 
 
 def test_positions_follow_with_lag_and_load_rises_while_moving() -> None:

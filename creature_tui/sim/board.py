@@ -172,7 +172,7 @@ class SimBoard(FirmwareReceiver):
 
     def _advance(self, now: float) -> None:
         self._now = max(self._now, now)
-        for _ in range(MAX_CATCH_UP * len(self._due or "x")):
+        for _ in range(MAX_CATCH_UP * max(1, len(self._due))):
             if self.state is BoardState.CLOSED or not self._due:
                 break
             name, when = min(self._due.items(), key=lambda kv: kv[1])
@@ -202,7 +202,7 @@ class SimBoard(FirmwareReceiver):
         if name == "init":
             self.out.send(Init(o.board_version))
         elif name == "bsense":
-            self.out.send(self.body.bsense())
+            self.out.send(self.body.bsense(with_5v=o.board_version == 3))
         elif name == "msense" and self.body.pwm:
             self.out.send(self.body.msense())
         elif name == "dsense" and self.body.dxl and o.board_version >= 4:
@@ -226,7 +226,7 @@ class SimBoard(FirmwareReceiver):
         ms = self.board_ms(now)
         for _ in range(min(due - self._flood_sent, 100_000)):
             self._flood_sent += 1
-            self.out.send(flood_message(self.rng, self._flood_sent, ms, self._stats_message()))
+            self.out.send(flood_message(self.rng, self._flood_sent, ms, self._stats_message))
         self._flood_sent = due
 
     def _fault(self, fault: str, now: float) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+from collections.abc import Callable
 
 from creature_tui.protocol import encode_board
 from creature_tui.protocol.messages import (
@@ -66,7 +67,9 @@ def overlong_line(board_ms: int) -> bytes:
     return encode_board(Log(board_ms, LogLevel.DEBUG, filler))
 
 
-def flood_message(rng: random.Random, n: int, board_ms: int, stats: BoardMessage) -> BoardMessage:
+def flood_message(
+    rng: random.Random, n: int, board_ms: int, stats: Callable[[], BoardMessage]
+) -> BoardMessage:
     """One of the flood's mixed lines: mostly LOG, some BSENSE/DSENSE/STATS."""
     pick = rng.random()
     if pick < 0.80:
@@ -78,4 +81,4 @@ def flood_message(rng: random.Random, n: int, board_ms: int, stats: BoardMessage
         temp, load = round(95 + rng.uniform(-1, 1), 1), rng.randint(-50, 50)
         reading = DynamixelReading(temp, load, 7390, 2048, True)
         return DynamixelSensors({"D1": reading})
-    return stats
+    return stats()

@@ -140,19 +140,16 @@ class Body:
     def _noise(self, scale: float) -> float:
         return self.rng.gauss(0.0, scale)
 
-    def bsense(self) -> BoardSensors:
+    def bsense(self, with_5v: bool = False) -> BoardSensors:
+        """Board temperature and rails; version 3 boards also report their 5V regulator."""
         vbus, ibus = 5.02 + self._noise(0.005), 0.18 + abs(self._noise(0.01))
         volts = self.rail_volts() + self._noise(0.005)
         amps = max(0.0, self.current + self._noise(0.005))
         v33, i33 = 3.30 + self._noise(0.003), 0.05 + abs(self._noise(0.002))
-        return BoardSensors(
-            temperature=round(self.board_temp + self._noise(0.05), 2),
-            rails={
-                "VBUS": _rail(vbus, ibus),
-                "MP_IN": _rail(volts, amps),
-                "3V3": _rail(v33, i33),
-            },
-        )
+        rails = {"VBUS": _rail(vbus, ibus), "MP_IN": _rail(volts, amps), "3V3": _rail(v33, i33)}
+        if with_5v:
+            rails["5V"] = _rail(5.01 + self._noise(0.004), 0.12 + abs(self._noise(0.005)))
+        return BoardSensors(round(self.board_temp + self._noise(0.05), 2), rails)
 
     def msense(self) -> MotorSensors:
         motors = {}
