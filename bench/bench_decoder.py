@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 import statistics
+import sys
 import time
 from collections.abc import Callable
 
@@ -118,41 +119,91 @@ def _naive(chunks: list[bytes]) -> int:
     return len(naive_decode(b"".join(chunks)))
 
 
-def _median_rate(fn: Callable[[list[bytes]], int], chunks: list[bytes], n: int, runs: int) -> float:
-    rates = []
+def number_tokens(data: bytes) -> tuple[list[str], list[str]]:
+    """Every value of the traffic once, as text: (those int() takes, the rest for float())."""
+    ints: list[str] = []
+    floats: list[str] = []
+    for line in data.decode("ascii").split("\n"):
+        if line.startswith("LOG\t"):
+            ints.append(line.split("\t")[1])
+            continue
+        for tok in line.replace("\t", " ").split(" ")[1:]:
+            if tok.lstrip("-").isdigit():
+                ints.append(tok)
+            elif tok.lstrip("-").replace(".", "", 1).isdigit():  # not a name such as 3V3
+                floats.append(tok)
+    return ints, floats
+
+
+def _floor(tokens: tuple[list[str], list[str]]) -> int:
+    ints, floats = tokens
+    return len(list(map(int, ints))) + len(list(map(float, floats)))
+
+
+def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, float]:
+    """Median lines/s of each job; the jobs take turns in every round, so that a noisy
+    neighbour on this shared machine slows all of them alike rather than one."""
+    rates: dict[str, list[float]] = {name: [] for name in jobs}
     for _ in range(runs):
-        start = time.perf_counter()
-        got = fn(chunks)
-        elapsed = time.perf_counter() - start
-        assert got == n, (got, n)
-        rates.append(n / elapsed)
-    return statistics.median(rates)
+        for name, job in jobs.items():
+            start = time.perf_counter()
+            job()
+            rates[name].append(n / (time.perf_counter() - start))
+    return {name: statistics.median(r) for name, r in rates.items()}
 
 
 def run(quick: bool = False) -> list[dict[str, object]]:
     """Measure figure 1; `quick` is a smaller, shorter run for CI smoke checks."""
-    n, runs = (20_000, 3) if quick else (200_000, 7)
+    n, runs = (20_000, 3) if quick else (100_000, 9)
     data = traffic(n)
     chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
-    ours = _median_rate(_ours, chunks, n, runs)
-    base = _median_rate(_naive, chunks, n, runs)
+    assert _ours(chunks) == _naive(chunks) == n
+    tokens = number_tokens(data)
+    rates = _rates(
+        n,
+        runs,
+        {
+            "ours": lambda: _ours(chunks),
+            "naive": lambda: _naive(chunks),
+            "floor": lambda: _floor(tokens),
+        },
+    )
+    ours, base, floor = rates["ours"], rates["naive"], rates["floor"]
+    note = f"{n:,} lines, {len(data) / n:.0f} bytes/line, median of {runs} interleaved runs"
+    naive = (
+        "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
+        "float() of every value into dicts, no validation"
+    )
     return [
         {
-            "figure": "decoder throughput, mixed board traffic, 4 KiB chunks, one core",
+            "figure": "1 decoder throughput, mixed board traffic, 4 KiB chunks, one core",
             "value": ours,
             "unit": "lines/s",
-            "baseline": "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
-            "float() of every value into dicts, no validation",
+            "baseline": naive,
             "baseline_value": base,
             "ratio": ours / base,
             "target": f">= {TARGET:,.0f} lines/s",
             "met": ours >= TARGET,
-        }
+            "note": note,
+        },
+        {
+            "figure": "1 (context) int()/float() of every value of the same traffic, nothing else",
+            "value": floor,
+            "unit": "lines/s",
+            "baseline": "our decoder",
+            "baseline_value": ours,
+            "ratio": floor / ours,
+            "target": f">= {TARGET:,.0f} lines/s would leave room for a typed decoder",
+            "met": floor >= TARGET,
+            "note": f"{len(tokens[0]) + len(tokens[1]):,} values: "
+            "no decoder that converts every value can beat this",
+        },
     ]
 
 
 if __name__ == "__main__":
-    for row in run():
+    for row in run(quick="--quick" in sys.argv):
         for key, value in row.items():
             shown = f"{value:,.2f}" if isinstance(value, float) else value
             print(f"{key:>15}: {shown}")
+        print()

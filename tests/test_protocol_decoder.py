@@ -175,3 +175,30 @@ def test_random_mixes_of_vector_lines(picks: list[bytes], seed: int) -> None:
     cuts = [rnd.randrange(len(data) + 1) for _ in range(rnd.randrange(10))]
     expected = [m for line in picks for m in Decoder().feed(line)]
     assert feed_chunks(split_at(data, cuts)) == expected
+
+
+def model(data: bytes, limit: int) -> list[Decoded]:
+    """What the stream must give: each line on its own, an over-long one as one TOO_LONG."""
+    *lines, rest = data.split(b"\n")
+    out: list[Decoded] = []
+    for line in lines:
+        if len(line) > limit:
+            out.append(BadLine(line[:limit], BadLineReason.TOO_LONG, f"over {limit} bytes"))
+        elif (msg := decode_line(line)) is not None:
+            out.append(msg)
+    if len(rest) > limit:
+        out.append(BadLine(rest[:limit], BadLineReason.TOO_LONG, f"over {limit} bytes"))
+    return out
+
+
+NOISY = st.lists(
+    st.sampled_from([*LINES, b"\xff\xfe\n", b"\t\t\n", b"\r\n", b"LOG\t1\t[I]\t" + b"y" * 90]),
+    max_size=12,
+).map(b"".join)
+
+
+@settings(max_examples=300)
+@given(NOISY | st.binary(max_size=400), st.lists(st.integers(min_value=0), max_size=30))
+def test_stream_equals_line_by_line_model(data: bytes, cuts: list[int]) -> None:
+    out = feed_chunks(split_at(data, cuts), Decoder(max_line_bytes=80))
+    assert repr(out) == repr(model(data, 80))

@@ -154,7 +154,11 @@ def _stats(rest: str) -> BoardMessage:
         raise ValueError("not <NAME> <value> per field")
     t = rest.replace("\t", " ").split(" ")
     msg = _new(Stats)
-    _ST_VALUES(msg, dict(zip(t[0::2], map(number, t[1::2]), strict=False)))
+    # number() tries int() and falls back on float(); a digits-only value skips the try
+    values = {
+        k: int(v) if v.isdigit() else number(v) for k, v in zip(t[0::2], t[1::2], strict=True)
+    }
+    _ST_VALUES(msg, values)
     return msg
 
 
