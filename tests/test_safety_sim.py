@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+import json
 import threading
 from collections.abc import Iterator
 from typing import Any
@@ -10,6 +12,7 @@ import pytest
 from conftest import wait_until
 
 from creature_tui.config import Creature, parse_creature
+from creature_tui.headless import run_headless
 from creature_tui.protocol import BoardSensors, DynamixelSensors, LinkState
 from creature_tui.session import (
     ArmedChanged,
@@ -233,3 +236,22 @@ def test_the_latch_stops_a_rearmed_board_until_reset(make_rig: Any) -> None:
         if isinstance(e, MessageReceived) and isinstance(e.message, BoardSensors)
     )
     assert third.t - hot.t >= HOLD_S  # the hold ran again from the first reading after reset
+
+
+def test_headless_arms_on_ready_and_prints_the_watchdogs_events(no_leaks: None) -> None:
+    server = PtyBoardServer(SimOptions(seed=1, bsense_period=0.1, overpower_after=0.5)).start()
+    try:
+        c = creature(motor_power_w={"warning": 25, "limit": 30, "hold_s": HOLD_S})
+        session = Session(c, {"A": server.path}, SessionOptions(mode="thread"))
+        install_safety(session)
+        out = io.StringIO()
+        run_headless(session, duration=3.0, out=out)
+    finally:
+        server.stop()
+    rows = [json.loads(line) for line in out.getvalue().splitlines()]
+    kinds = [(r["event"], r.get("armed", r.get("severity"))) for r in rows]
+    wanted = [("armed", True), ("safety", "warning"), ("safety", "limit"), ("armed", False)]
+    assert [k for k in kinds if k in wanted] == wanted
+    estop = next(r for r in rows if r["event"] == "estop")
+    assert estop["reason"].startswith("watchdog: module A motor power in (MP_IN) ")
+    assert estop["modules"] == ["A"]
