@@ -240,6 +240,7 @@ def test_pause_resume_and_seek_with_an_injected_clock(tmp_path: Path) -> None:
         replay.seek(7.0)  # forward: rows up to 7 s at once
         wait_for(lambda: count() == 8)
         assert replay.position == pytest.approx(7.0)
+        assert replay.now() == pytest.approx(replay.t0 + 7.0)  # the console's clock in replay
         replay.seek(1.0)  # back: telemetry restarts from the file's start
         wait_for(lambda: len(got.notices("replay-seek")) == 1 and count() == 10)
         assert got.lines()[-2:] == [b"PONG\t0", b"PONG\t1"]

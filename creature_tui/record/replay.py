@@ -111,6 +111,11 @@ class ReplaySession(InertIntents):
     def paused(self) -> bool:
         return self._timeline.paused
 
+    @property
+    def t0(self) -> float:
+        """The recorded monotonic clock when the recording started (event times count from it)."""
+        return self._t0
+
     def now(self) -> float:
         """The recorded clock at the current position (compare event times with this)."""
         return self._t0 + self.position
@@ -120,8 +125,11 @@ class ReplaySession(InertIntents):
         """Add a listener; every event from now on reaches it."""
         self._listeners.append(listener)
 
-    def start(self) -> None:
-        """Start playing on a thread of its own (from where a seek left it, else the start)."""
+    def start(self, wait_open: bool = True) -> None:
+        """Start playing on a thread of its own (from where a seek left it, else the start).
+
+        `wait_open` is Session's; a replay has no port to wait for.
+        """
         if self._thread is not None:
             return
         with self._cond:
