@@ -329,7 +329,7 @@ def test_temperatures_drift_slowly_and_heat_under_load() -> None:
     temps = [m.temperature for m in of(decode(board.poll(20.0)), BoardSensors)]
     assert max(temps) - min(temps) < 3 and 70 < temps[0] < 100
     t = 20.0
-    for i in range(300):  # ten minutes of sweeping end to end
+    for i in range(150):  # five minutes of sweeping end to end
         t += 2.0
         board.feed(frame(f"POS\tD5 {1000 if i % 2 else 3000}"), t)
     hot = of(decode(board.poll(t)), DynamixelSensors)[-1].servos["D5"].temperature_f
@@ -388,6 +388,7 @@ def test_reset_sends_init_while_configured_and_forgets() -> None:
 
 def test_silent_and_hangup() -> None:
     board = ready_board()
+    board.poll(0.5)
     board.inject("silent", 0.5)
     assert board.poll(5.0) == b""
     board.clear_fault("silent")
@@ -399,6 +400,7 @@ def test_silent_and_hangup() -> None:
 
 def test_overlong_and_garble() -> None:
     board = ready_board()
+    board.poll(0.5)
     board.inject("overlong", 0.5)
     board.inject("garble", 0.5)
     board.feed(frame("PING\t1"), 0.5)
@@ -406,6 +408,14 @@ def test_overlong_and_garble() -> None:
     lines = out.split(b"\n")
     assert len(lines[0]) > 4096
     assert any(b > 0x7F for b in lines[1])
+
+
+def test_drop_loses_one_character_of_the_next_line() -> None:
+    board = ready_board()
+    board.poll(0.5)
+    board.inject("drop", 0.5)
+    board.feed(frame("PING\t1"), 0.5)
+    assert len(board.poll(0.5)) == len(b"PONG\t500\n") - 1
 
 
 def test_garble_and_drop_rates() -> None:

@@ -15,7 +15,8 @@ from creature_tui.sim.physics import Body
 from creature_tui.sim.receive import COUNTERS, BoardState, FirmwareReceiver
 
 FAULTS = (
-    "garble", "overlong", "reset", "silent", "hangup", "dxl_offline", "overpower", "overheat",
+    "garble", "drop", "overlong", "reset", "silent", "hangup",
+    "dxl_offline", "overpower", "overheat",
 )  # fmt: skip
 MAX_CATCH_UP = 1000  # events of one kind per poll, so a long stall cannot hang the thread
 
@@ -104,6 +105,8 @@ class SimBoard(FirmwareReceiver):
         with self.lock:
             if fault not in FAULTS:
                 raise ValueError(f"unknown fault {fault!r}; known: {', '.join(FAULTS)}")
+            if now is not None and self.state is not BoardState.CLOSED:
+                self._advance(now)  # what was due before `now` happens before the fault
             self._fault(fault, self._now if now is None else now)
 
     def clear_fault(self, fault: str) -> None:
@@ -232,6 +235,8 @@ class SimBoard(FirmwareReceiver):
     def _fault(self, fault: str, now: float) -> None:
         if fault == "garble":
             self.out.garble_next += 1
+        elif fault == "drop":
+            self.out.drop_next += 1
         elif fault == "overlong":
             self.out.send_raw(overlong_line(self.board_ms(now)))
         elif fault == "reset":

@@ -26,6 +26,7 @@ class Outbox:
         self.garble_rate = garble_rate
         self.drop_rate = drop_rate
         self.garble_next = 0  # lines to garble whatever the rate (inject("garble"))
+        self.drop_next = 0  # lines to lose one character from (inject("drop"))
         self.silent = False
         self.sent_lines = 0
         self._chunks: list[bytes] = []
@@ -39,6 +40,10 @@ class Outbox:
         if self.garble_next or (self.garble_rate and self.rng.random() < self.garble_rate):
             self.garble_next = max(0, self.garble_next - 1)
             line = self._garble(line)
+        if self.drop_next:
+            self.drop_next -= 1
+            i = self.rng.randrange(len(line))
+            line = line[:i] + line[i + 1 :]
         if self.drop_rate:
             line = bytes(b for b in line if self.rng.random() >= self.drop_rate)
         self._chunks.append(line)
