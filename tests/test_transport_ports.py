@@ -194,3 +194,22 @@ def test_explain_turns_a_real_permission_error_into_one_line(tmp_path: Any) -> N
     assert isinstance(explained, PortPermissionError)
     assert "group" in one_line(explained)
     assert stat.S_IMODE(os.stat(path).st_mode) == 0o640
+
+
+def test_socket_urls_turn_nagle_off() -> None:
+    import socket
+
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    try:
+        p = open_port(f"socket://127.0.0.1:{server.getsockname()[1]}")
+        conn, _ = server.accept()
+        try:
+            sock = p._socket  # type: ignore[attr-defined]
+            assert sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
+        finally:
+            p.close()
+            conn.close()
+    finally:
+        server.close()

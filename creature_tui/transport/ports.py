@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import grp
 import os
+import socket
 import stat
 from dataclasses import dataclass
 
@@ -107,9 +109,19 @@ def open_port(url: str, *, exclusive: bool = True) -> serial.SerialBase:
             port = serial.Serial(timeout=0, write_timeout=0.5, exclusive=exclusive)
             port.port = url
         port.open()
-        return port
     except (serial.SerialException, OSError, ValueError) as err:
         raise _explain(url, err) from err
+    _no_delay(port)
+    return port
+
+
+def _no_delay(port: serial.SerialBase) -> None:
+    # pyserial's socket:// leaves Nagle on (rfc2217:// turns it off): a 50 Hz POS line
+    # would wait for the previous segment's ACK. Best effort; the attribute is private.
+    sock = getattr(port, "_socket", None)
+    if isinstance(sock, socket.socket) and sock.family in (socket.AF_INET, socket.AF_INET6):
+        with contextlib.suppress(OSError):
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
 
 def _explain(url: str, err: Exception) -> TransportError:
