@@ -243,6 +243,12 @@ def test_field_over_39_chars_is_cut_short() -> None:
     ]
 
 
+def test_a_nul_ends_the_line_as_in_c() -> None:
+    board = ready_board()
+    board.feed(frame("PING\t1")[:-1] + b"\0junk\n", 0.1)
+    assert of(decode(board.poll(0.1)), Pong)
+
+
 def test_checksum_mismatch_wording_and_count() -> None:
     board = ready_board()
     board.feed(b"PING\t1\tCS 1\n", 0.1)

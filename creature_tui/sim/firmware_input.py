@@ -120,6 +120,7 @@ Parsed = Fields | ChecksumMismatch | Unparseable
 
 def split_fields(raw: bytes) -> Parsed:
     """Tokenise like the firmware: strtok on tabs, at most 29 fields, each cut at 39 chars."""
+    raw = raw.split(b"\0", 1)[0]  # a C string ends at its first NUL: the rest is unseen
     matches = list(_TOKEN.finditer(raw))[: limits.MAX_FIELDS]
     if len(matches) < 2:
         return Unparseable()
