@@ -14,6 +14,7 @@ from textual.widgets import Input, Label, Log, Select, Switch
 
 from creature_tui.ui.bridge import LogLine
 
+WRITE_MAX = 1_000  # lines rendered per batch at most
 SCROLLBACK = 20_000  # lines kept for re-filtering; the Log widget holds as many
 LEVELS = [("V verbose", 0), ("D debug", 1), ("I info", 2), ("W warning", 3), ("E error", 4),
           ("F fatal", 5)]  # fmt: skip
@@ -91,7 +92,9 @@ class LogPane(Vertical):
         """Append a batch: one write for all the lines that pass the filter."""
         batch = list(batch)
         self.lines.extend(batch)
-        visible = [line.render() for line in batch if self.shown(line)]
+        # In a flood only the newest lines can be read anyway: render at most a screenful
+        # or two per batch (the rest stay in the scrollback and return on a refilter).
+        visible = [line.render() for line in batch[-WRITE_MAX:] if self.shown(line)]
         if dropped:
             self.dropped += dropped
             visible.append(f"{'':10} host [W] {dropped} log lines dropped in a flood")
