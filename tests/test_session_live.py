@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -172,6 +173,28 @@ def test_estop_is_immediate_and_rearm_handshakes_again(
     assert_never_early(peer, events)
 
 
+@pytest.mark.parametrize("mode", ["thread", "process"])
+def test_estop_goes_ahead_of_a_queue_of_commands(
+    mode: str, board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
+) -> None:
+    peer = board_factory("pty", FAST)
+    session, _events = start(DEMO, {"A": peer.url}, mode=mode)
+    flood = threading.Thread(
+        target=lambda: [session.set_target("A", "0", 1100 + i % 800) for i in range(5000)]
+    )
+    flood.start()
+    try:
+        time.sleep(0.05)  # let the queue build up
+        pressed = time.monotonic()
+        session.estop("flood")
+        wait_until(lambda: peer.lines(b"ESTOP"), timeout=3.0)
+        latency = peer.timed(b"ESTOP")[0] - pressed
+    finally:
+        flood.join()
+    assert latency < 0.2, f"ESTOP took {latency * 1000:.0f} ms behind the queue"
+    wait_until(lambda: not session.armed)
+
+
 @pytest.mark.parametrize("kind", ["pty", "tcp"])
 def test_reconnects_after_the_board_hangs_up(
     kind: str, board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
@@ -184,10 +207,13 @@ def test_reconnects_after_the_board_hangs_up(
     wait_until(lambda: events.states()[-1] is LinkState.DISCONNECTED)
     assert not session.armed, "a lost link disarms"
     sent_while_gone = len(peer.raw)
-    time.sleep(0.3)  # it keeps trying with a backoff while the port is gone
+    time.sleep(0.6)  # it keeps trying with a backoff while the port is gone
     assert len(peer.raw) == sent_while_gone
-    failures = [n for n in events.of(Notice) if n.kind == "open-failed"]
-    assert kind == "tcp" or failures, "retries are reported"
+    tries = [n.t for n in events.of(Notice) if n.kind == "open-failed"]
+    assert len(tries) >= 3, "retries are reported"
+    gaps = [b - a for a, b in itertools.pairwise(tries)]
+    # lower bounds only (a loaded machine makes gaps longer, never shorter)
+    assert min(gaps) >= 0.09 and gaps[-1] >= 0.19, f"backoff 0.05, 0.1, 0.2 s: {gaps}"
     peer.replug()
     wait_ready(session, events, count=2)
     assert len(peer.lines(b"CONFIG")) == 2, "the handshake runs again"

@@ -244,11 +244,7 @@ class Engine:
             if self.estop_conn in ready:
                 self._estop_channel(now)
             if self.ctrl in ready:
-                try:
-                    while self.running and self.ctrl.poll():
-                        self._command(self.ctrl.recv(), now)
-                except (EOFError, OSError):
-                    self.running = False  # the session is gone: stop frames, close ports
+                self._drain_commands(now)
             for m in self.modules.values():
                 if m.port is not None and (m.fd is None or m.fd in ready):
                     self._read(m, now)
@@ -259,6 +255,15 @@ class Engine:
                 self.overruns += missed
                 tick += 1 + missed
             self._flush(now)
+
+    def _drain_commands(self, now: float) -> None:
+        try:
+            while self.running and self.ctrl.poll():
+                if self.estop_conn.poll():  # ESTOP never waits behind a long queue
+                    self._estop_channel(time.monotonic())
+                self._command(self.ctrl.recv(), now)
+        except (EOFError, OSError):
+            self.running = False  # the session is gone: stop frames, close ports
 
     def _estop_channel(self, now: float) -> None:
         try:
