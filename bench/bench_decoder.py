@@ -9,6 +9,7 @@ import time
 from collections.abc import Callable
 
 from creature_tui.protocol import Decoder
+from creature_tui.protocol.board_parsers import decode_reference
 
 CHUNK = 4096
 TARGET = 500_000.0
@@ -135,20 +136,27 @@ def number_tokens(data: bytes) -> tuple[list[str], list[str]]:
     return ints, floats
 
 
+def _reference(chunks: list[bytes]) -> int:
+    # the lead's first decoder, kept as the fast paths' fallback: its rate shows what they gain
+    lines = b"".join(chunks).split(b"\n")
+    return sum(decode_reference(line) is not None for line in lines)
+
+
 def _floor(tokens: tuple[list[str], list[str]]) -> int:
     ints, floats = tokens
     return len(list(map(int, ints))) + len(list(map(float, floats)))
 
 
 def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, float]:
-    """Median lines/s of each job; the jobs take turns in every round, so that a noisy
-    neighbour on this shared machine slows all of them alike rather than one."""
+    """Median lines/s of each job, by this process's CPU time: on a shared machine a busy
+    neighbour then does not count as our time. The jobs take turns in every round, so that
+    what noise is left (caches, a shared core) falls on all of them alike."""
     rates: dict[str, list[float]] = {name: [] for name in jobs}
     for _ in range(runs):
         for name, job in jobs.items():
-            start = time.perf_counter()
+            start = time.process_time()
             job()
-            rates[name].append(n / (time.perf_counter() - start))
+            rates[name].append(n / (time.process_time() - start))
     return {name: statistics.median(r) for name, r in rates.items()}
 
 
@@ -157,7 +165,7 @@ def run(quick: bool = False) -> list[dict[str, object]]:
     n, runs = (20_000, 3) if quick else (100_000, 9)
     data = traffic(n)
     chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
-    assert _ours(chunks) == _naive(chunks) == n
+    assert _ours(chunks) == _naive(chunks) == _reference(chunks) == n
     tokens = number_tokens(data)
     rates = _rates(
         n,
@@ -166,10 +174,14 @@ def run(quick: bool = False) -> list[dict[str, object]]:
             "ours": lambda: _ours(chunks),
             "naive": lambda: _naive(chunks),
             "floor": lambda: _floor(tokens),
+            "reference": lambda: _reference(chunks),
         },
     )
     ours, base, floor = rates["ours"], rates["naive"], rates["floor"]
-    note = f"{n:,} lines, {len(data) / n:.0f} bytes/line, median of {runs} interleaved runs"
+    note = (
+        f"{n:,} lines of {len(data) / n:.0f} bytes, median of {runs} interleaved runs, CPU time; "
+        f"the reference parser alone (the first decoder): {rates['reference']:,.0f} lines/s"
+    )
     naive = (
         "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
         "float() of every value into dicts, no validation"

@@ -2,14 +2,15 @@
 
 Each parser takes the text after the type and its tab, and raises (anything) when the line
 is not on its fast path; the caller then asks the reference parser, which has the last word
-on every odd line. So a fast path may refuse too much, never accept differently; the tests
-compare both on every vector and on fuzzed lines.
+on every odd line (strtok's empty fields, checksums, odd numbers). So a fast path may refuse
+too much, never accept differently; the tests compare both on every vector and on fuzzed
+lines. The speed comes from no call layers per field and from building the frozen
+dataclasses through their slot descriptors.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from itertools import repeat
 from typing import Any
 
 from creature_tui.protocol.board_parsers import LEVELS, number
@@ -19,6 +20,7 @@ from creature_tui.protocol.messages import (
     DynamixelReading,
     DynamixelSensors,
     Log,
+    MotorReading,
     MotorSensors,
     Pong,
     Rail,
@@ -27,8 +29,6 @@ from creature_tui.protocol.messages import (
 
 _Setter = Callable[[object, Any], None]
 _new = object.__new__
-_count = str.count
-_FLAGS = frozenset(("0", "1"))
 
 
 def _setters(cls: type, *names: str) -> tuple[_Setter, ...]:
@@ -83,81 +83,52 @@ def _bsense(rest: str) -> BoardMessage:
     return msg
 
 
-def _spaces_each(rest: str, spaces: int) -> bool:
-    """Whether every tab-separated field holds exactly `spaces` spaces: then a flat split
-    of the whole text lines up, field by field, with a split of each field."""
-    fields = rest.split("\t")
-    return list(map(_count, fields, repeat(" "))).count(spaces) == len(fields)
-
-
-def _flat(rest: str, step: int, initial: str) -> list[str] | None:
-    """All the values of a line of `<name> <v>…` fields in one flat list, or None.
-
-    The flat split lines up with a field-by-field one exactly when every field starts with
-    `initial` and there are `step` tokens per tab-separated field: a value slot holding a
-    name (which starts with a letter) would fail int()/float() on the way, so the tabs can
-    only sit before the names.
-    """
-    t = rest.replace("\t", " ").split(" ")
-    fields = rest.count("\t") + 1
-    if len(t) != step * fields or ("\t" + rest).count("\t" + initial) != fields:
-        return None
-    return t
-
-
 def _msense(rest: str) -> BoardMessage:
-    t = _flat(rest, 5, "M")
-    if t is None:
-        raise ValueError("not M<n> with 4 values each")
-    # int() first: a position that is not an int takes the reference path (int, else float)
-    pos, v, a, w = map(int, t[1::5]), map(float, t[2::5]), map(float, t[3::5]), map(float, t[4::5])
+    motors: dict[str, MotorReading] = {}
+    for f in rest.split("\t"):
+        name, pos, v, a, w = f.split(" ")
+        if name[:1] != "M":
+            raise ValueError(name)
+        motors[name] = (int(pos) if pos.isdigit() else number(pos), float(v), float(a), float(w))
     msg = _new(MotorSensors)
-    _MS_MOTORS(msg, dict(zip(t[0::5], zip(pos, v, a, w, strict=False), strict=False)))
+    _MS_MOTORS(msg, motors)
     return msg
 
 
 def _dsense(rest: str) -> BoardMessage:
-    positions: Any
-    online: Any
-    t = _flat(rest, 6, "D")  # new firmware: temp load mV position online
-    if t is not None:
-        flags = t[5::6]
-        if not _FLAGS.issuperset(flags):
-            raise ValueError("online flag is not 0 or 1")
-        positions, online, step = map(int, t[4::6]), map("1".__eq__, flags), 6
-    else:
-        t = _flat(rest, 4, "D")  # old firmware: temp load mV
-        if t is None:
-            raise ValueError("mixed or odd value counts: the reference path decides")
-        positions, online, step = repeat(None), repeat(None), 4
-    temps, loads, mvs = map(float, t[1::step]), map(int, t[2::step]), map(int, t[3::step])
     servos: dict[str, DynamixelReading] = {}
     new, set_t, set_load, set_mv, set_pos, set_on = _new, _DR_T, _DR_LOAD, _DR_MV, _DR_POS, _DR_ON
-    # one loop, no call per servo: this is the heaviest line the board sends
-    for name, temp, load, mv, pos, on in zip(
-        t[0::step], temps, loads, mvs, positions, online, strict=False
-    ):
+    # no call per servo: this is the heaviest line the board sends
+    for f in rest.split("\t"):
+        vals = f.split(" ")
+        n = len(vals)
+        if vals[0][:1] != "D" or not 4 <= n <= 6:
+            raise ValueError(f)
         r = new(DynamixelReading)
-        set_t(r, temp)
-        set_load(r, load)
-        set_mv(r, mv)
-        set_pos(r, pos)
-        set_on(r, on)
-        servos[name] = r
+        set_t(r, float(vals[1]))
+        set_load(r, int(vals[2]))
+        set_mv(r, int(vals[3]))
+        set_pos(r, int(vals[4]) if n > 4 else None)
+        if n > 5:
+            flag = vals[5]
+            if flag != "1" and flag != "0":
+                raise ValueError(flag)
+            set_on(r, flag == "1")
+        else:
+            set_on(r, None)
+        servos[vals[0]] = r
     msg = _new(DynamixelSensors)
     _DS_SERVOS(msg, servos)
     return msg
 
 
 def _stats(rest: str) -> BoardMessage:
-    if not _spaces_each(rest, 1):
-        raise ValueError("not <NAME> <value> per field")
-    t = rest.replace("\t", " ").split(" ")
+    values: dict[str, int | float] = {}
+    for f in rest.split("\t"):
+        name, value = f.split(" ")
+        # number() tries int() and falls back on float(); a digits-only value skips the try
+        values[name] = int(value) if value.isdigit() else number(value)
     msg = _new(Stats)
-    # number() tries int() and falls back on float(); a digits-only value skips the try
-    values = {
-        k: int(v) if v.isdigit() else number(v) for k, v in zip(t[0::2], t[1::2], strict=True)
-    }
     _ST_VALUES(msg, values)
     return msg
 
