@@ -213,3 +213,18 @@ def test_socket_urls_turn_nagle_off() -> None:
             conn.close()
     finally:
         server.close()
+
+
+def test_refused_sockets_and_non_serial_files_are_one_line() -> None:
+    import socket
+
+    probe = socket.socket()
+    probe.bind(("127.0.0.1", 0))
+    free = probe.getsockname()[1]
+    probe.close()  # nothing listens there now
+    cases = [(f"socket://127.0.0.1:{free}", "connection refused"), ("/dev/null", "not a serial")]
+    for url, words in cases:
+        with pytest.raises(TransportError) as info:
+            open_port(url)
+        text = one_line(info.value)
+        assert text.startswith(url + ": ") and words in text and text.count(url) == 1

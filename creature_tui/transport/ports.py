@@ -134,4 +134,11 @@ def _explain(url: str, err: Exception) -> TransportError:
         return PortPermissionError(f"{url}: permission denied: {_group_hint(url)}")
     if code in (errno.EBUSY, errno.EAGAIN) or "exclusively" in text or "busy" in text.lower():
         return PortBusyError(f"{url}: port busy: another program has it open")
-    return TransportError(f"{url}: {text}")
+    if code == errno.ENOTTY or "Inappropriate ioctl" in text:
+        return TransportError(f"{url}: not a serial port")
+    if "Connection refused" in text:
+        return TransportError(f"{url}: connection refused: nothing is listening there")
+    # pyserial repeats the port in its own words; keep only what went wrong
+    for prefix in (f"Could not open port {url}: ", f"could not open port {url}: "):
+        text = text.replace(prefix, "")
+    return TransportError(f"{url}: {' '.join(text.split())}")
