@@ -22,48 +22,47 @@ _LOGS = [
 ]
 
 
+_STATS = (  # noqa: SIM905 - one line of names reads better than thirteen
+    "HEAP_FREE USB_CRECV USB_MRECV USB_SENT MP_RECV MP_SENT S_PARSE F_PARSE "
+    "CHKFAIL OUT_DROP IN_DROP POS_PROC PWM_WRAPS"
+).split()
+
+
+def _dsense(rnd: random.Random) -> str:
+    return "DSENSE\t" + "\t".join(
+        f"D{i} {rnd.uniform(80, 120):.1f} {rnd.randint(-300, 300)} "
+        f"{rnd.randint(7200, 7500)} {rnd.randint(0, 4095)} 1"
+        for i in range(1, 7)
+    )
+
+
+def _bsense(rnd: random.Random) -> str:
+    rails = "\t".join(
+        f"{n} {rnd.uniform(3, 8):.3f} {rnd.random():.3f} {rnd.uniform(0, 9):.3f}"
+        for n in ("VBUS", "MP_IN", "3V3")
+    )
+    return f"BSENSE\tTEMP {rnd.uniform(80, 100):.2f}\t{rails}"
+
+
+def _msense(rnd: random.Random) -> str:
+    return "MSENSE\t" + "\t".join(
+        f"M{i} {rnd.randint(0, 1023)} {rnd.uniform(4.9, 5.1):.2f} "
+        f"{rnd.random():.2f} {rnd.random():.2f}"
+        for i in range(8)
+    )
+
+
+def _stats(rnd: random.Random) -> str:
+    vals = "\t".join(f"{n} {rnd.randint(0, 10**6)}" for n in _STATS)
+    return f"STATS\t{vals}\tTEMP {rnd.uniform(80, 100):.2f}"
+
+
 def _line(kind: str, rnd: random.Random, ms: int) -> str:
     if kind == "LOG":
         return f"LOG\t{ms}\t[{rnd.choice('DIWE')}]\t{rnd.choice(_LOGS)}"
-    if kind == "DSENSE":
-        servos = [
-            f"D{i} {rnd.uniform(80, 120):.1f} {rnd.randint(-300, 300)} "
-            f"{rnd.randint(7200, 7500)} {rnd.randint(0, 4095)} 1"
-            for i in range(1, 7)
-        ]
-        return "DSENSE\t" + "\t".join(servos)
-    if kind == "BSENSE":
-        rails = [
-            f"{n} {rnd.uniform(3, 8):.3f} {rnd.random():.3f} {rnd.uniform(0, 9):.3f}"
-            for n in ("VBUS", "MP_IN", "3V3")
-        ]
-        return f"BSENSE\tTEMP {rnd.uniform(80, 100):.2f}\t" + "\t".join(rails)
-    if kind == "MSENSE":
-        motors = [
-            f"M{i} {rnd.randint(0, 1023)} {rnd.uniform(4.9, 5.1):.2f} "
-            f"{rnd.random():.2f} {rnd.random():.2f}"
-            for i in range(8)
-        ]
-        return "MSENSE\t" + "\t".join(motors)
-    if kind == "STATS":
-        names = [
-            "HEAP_FREE",
-            "USB_CRECV",
-            "USB_MRECV",
-            "USB_SENT",
-            "MP_RECV",
-            "MP_SENT",
-            "S_PARSE",
-            "F_PARSE",
-            "CHKFAIL",
-            "OUT_DROP",
-            "IN_DROP",
-            "POS_PROC",
-            "PWM_WRAPS",
-        ]
-        vals = [f"{n} {rnd.randint(0, 10**6)}" for n in names]
-        return "STATS\t" + "\t".join(vals) + f"\tTEMP {rnd.uniform(80, 100):.2f}"
-    return f"PONG\t{ms}"
+    if kind == "PONG":
+        return f"PONG\t{ms}"
+    return {"DSENSE": _dsense, "BSENSE": _bsense, "MSENSE": _msense, "STATS": _stats}[kind](rnd)
 
 
 MIX = {"LOG": 40, "DSENSE": 20, "BSENSE": 15, "MSENSE": 15, "STATS": 5, "PONG": 5}
@@ -160,6 +159,39 @@ def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, f
     return {name: statistics.median(r) for name, r in rates.items()}
 
 
+NAIVE = (
+    "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
+    "float() of every value into dicts, no validation"
+)
+
+
+def _rows(rates: dict[str, float], note: str, values: int) -> list[dict[str, object]]:
+    ours, base, floor = rates["ours"], rates["naive"], rates["floor"]
+    figure = {
+        "figure": "1 decoder throughput, mixed board traffic, 4 KiB chunks, one core",
+        "value": ours,
+        "unit": "lines/s",
+        "baseline": NAIVE,
+        "baseline_value": base,
+        "ratio": ours / base,
+        "target": f">= {TARGET:,.0f} lines/s",
+        "met": ours >= TARGET,
+        "note": note,
+    }
+    context = {
+        "figure": "1 (context) int()/float() of every value of the same traffic, nothing else",
+        "value": floor,
+        "unit": "lines/s",
+        "baseline": "our decoder",
+        "baseline_value": ours,
+        "ratio": floor / ours,
+        "target": f">= {TARGET:,.0f} lines/s would leave room for a typed decoder",
+        "met": floor >= TARGET,
+        "note": f"{values:,} values: no decoder that converts every value can beat this",
+    }
+    return [figure, context]
+
+
 def run(quick: bool = False) -> list[dict[str, object]]:
     """Measure figure 1; `quick` is a smaller, shorter run for CI smoke checks."""
     n, runs = (20_000, 3) if quick else (100_000, 9)
@@ -167,50 +199,18 @@ def run(quick: bool = False) -> list[dict[str, object]]:
     chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
     assert _ours(chunks) == _naive(chunks) == _reference(chunks) == n
     tokens = number_tokens(data)
-    rates = _rates(
-        n,
-        runs,
-        {
-            "ours": lambda: _ours(chunks),
-            "naive": lambda: _naive(chunks),
-            "floor": lambda: _floor(tokens),
-            "reference": lambda: _reference(chunks),
-        },
-    )
-    ours, base, floor = rates["ours"], rates["naive"], rates["floor"]
+    jobs: dict[str, Callable[[], int]] = {
+        "ours": lambda: _ours(chunks),
+        "naive": lambda: _naive(chunks),
+        "floor": lambda: _floor(tokens),
+        "reference": lambda: _reference(chunks),
+    }
+    rates = _rates(n, runs, jobs)
     note = (
         f"{n:,} lines of {len(data) / n:.0f} bytes, median of {runs} interleaved runs, CPU time; "
         f"the reference parser alone (the first decoder): {rates['reference']:,.0f} lines/s"
     )
-    naive = (
-        "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
-        "float() of every value into dicts, no validation"
-    )
-    return [
-        {
-            "figure": "1 decoder throughput, mixed board traffic, 4 KiB chunks, one core",
-            "value": ours,
-            "unit": "lines/s",
-            "baseline": naive,
-            "baseline_value": base,
-            "ratio": ours / base,
-            "target": f">= {TARGET:,.0f} lines/s",
-            "met": ours >= TARGET,
-            "note": note,
-        },
-        {
-            "figure": "1 (context) int()/float() of every value of the same traffic, nothing else",
-            "value": floor,
-            "unit": "lines/s",
-            "baseline": "our decoder",
-            "baseline_value": ours,
-            "ratio": floor / ours,
-            "target": f">= {TARGET:,.0f} lines/s would leave room for a typed decoder",
-            "met": floor >= TARGET,
-            "note": f"{len(tokens[0]) + len(tokens[1]):,} values: "
-            "no decoder that converts every value can beat this",
-        },
-    ]
+    return _rows(rates, note, len(tokens[0]) + len(tokens[1]))
 
 
 if __name__ == "__main__":
