@@ -202,3 +202,10 @@ NOISY = st.lists(
 def test_stream_equals_line_by_line_model(data: bytes, cuts: list[int]) -> None:
     out = feed_chunks(split_at(data, cuts), Decoder(max_line_bytes=80))
     assert repr(out) == repr(model(data, 80))
+
+
+def test_bytearray_and_memoryview_chunks() -> None:
+    dec = Decoder()
+    assert dec.feed(bytearray(b"INIT\t3\nPON")) == [Init(3)]
+    assert type(dec.pending) is bytes
+    assert dec.feed(memoryview(b"G\t1\n")) == [Pong(1)]

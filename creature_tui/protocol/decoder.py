@@ -56,9 +56,11 @@ class Decoder:
         self._max = max_line_bytes
         self._discarding = False
 
-    def feed(self, data: bytes) -> list[Decoded]:
+    def feed(self, data: bytes | bytearray | memoryview) -> list[Decoded]:
         """Decode every line completed by `data`; keep the unfinished rest for next time."""
         out: list[Decoded] = []
+        if type(data) is not bytes:  # a bytearray or memoryview from a reader: own a copy
+            data = bytes(data)
         if self._partial:
             data = self._partial + data
         end = data.rfind(b"\n")
