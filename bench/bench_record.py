@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import statistics
 import tempfile
 import threading
 import time
@@ -88,12 +89,14 @@ def _count(path: Path) -> int:
         return sum(1 for line in f if b'"d":' in line)
 
 
-def replay_rates(path: Path) -> tuple[float, float]:
-    """Rows/s of a whole ReplaySession (speed 0) and of the bare work it wraps, same file."""
+def _replay_once(path: Path) -> float:
     replay = ReplaySession(path, speed=0)
     start = time.perf_counter()
     replay.play_all()
-    ours = replay.telemetry.snapshot("A").lines_in / (time.perf_counter() - start)
+    return replay.telemetry.snapshot("A").lines_in / (time.perf_counter() - start)
+
+
+def _bare_once(path: Path) -> float:
     store, ingest, n = TelemetryStore(), Ingest("A"), 0
     start = time.perf_counter()
     for _number, r in iter_rows(path, 0.0):
@@ -101,7 +104,19 @@ def replay_rates(path: Path) -> tuple[float, float]:
             n += 1
             for event in ingest.received(r.t, r.raw + b"\n"):
                 store.on_event(event)
-    return ours, n / (time.perf_counter() - start)
+    return n / (time.perf_counter() - start)
+
+
+def replay_rates(path: Path, runs: int = 3) -> tuple[float, float]:
+    """Median rows/s of a whole ReplaySession (speed 0) and of the bare work it wraps.
+
+    Runs alternate, so that a burst of load on the shared machine hits both alike.
+    """
+    ours, bare = [], []
+    for _ in range(runs):
+        ours.append(_replay_once(path))
+        bare.append(_bare_once(path))
+    return statistics.median(ours), statistics.median(bare)
 
 
 def measure(seconds: float, workdir: Path) -> dict[str, float]:
