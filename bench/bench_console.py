@@ -22,7 +22,7 @@ from common import Ledger, frame_figures, frame_intervals, percentile, realtime,
 from console_run import ConsoleRun
 
 FULL = {"phase1": 60.0, "estops": 20}
-QUICK = {"phase1": 4.0, "estops": 3}
+QUICK = {"phase1": 3.0, "estops": 2}
 
 
 def readline_baseline(quick: bool) -> Ledger:

@@ -23,7 +23,7 @@ from common import (
     spawn_sim,
 )
 
-FULL_S, QUICK_S = 60.0, 3.0
+FULL_S, QUICK_S = 60.0, 2.0
 TARGET = "p99 <= 1 ms, max <= 3 ms, 0 missed"
 
 

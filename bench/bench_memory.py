@@ -14,7 +14,7 @@ from common import median, realtime, row, spawn_sim, tree_rss_kib
 from console_run import ConsoleRun
 
 FULL = (60.0, 600.0)
-QUICK = (2.0, 8.0)
+QUICK = (2.0, 6.0)
 TARGET_MB = 20.0
 
 

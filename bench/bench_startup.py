@@ -68,6 +68,11 @@ def time_to_word(
                 break
     finally:
         _quit(proc, master)
+    if found == float("inf"):
+        tail = _ESCAPES.sub(b" ", buf).decode(errors="replace").split()
+        raise RuntimeError(
+            f"{' '.join(cmd[-2:])}: no READY on screen; it showed: " + " ".join(tail[-40:])
+        )
     return first, found
 
 

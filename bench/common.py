@@ -266,7 +266,26 @@ def machine() -> dict[str, str]:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "load": " ".join(f"{x:.2f}" for x in os.getloadavg()),
+        "cpu_pressure": _cpu_pressure(),
     }
+
+
+def _cpu_pressure() -> str:
+    """Linux PSI: the share of time runnable tasks waited for a CPU (the machine is shared)."""
+    try:
+        some = dict(f.split("=") for f in Path("/proc/pressure/cpu").read_text().split()[1:4])
+    except (OSError, ValueError):
+        return "unknown"
+    return f"{float(some['avg10']):.0f} % (10 s), {float(some['avg60']):.0f} % (60 s)"
+
+
+def cpu_pressure_total() -> float:
+    """Seconds, since boot, that some runnable task waited for a CPU (PSI `some total`)."""
+    try:
+        text = Path("/proc/pressure/cpu").read_text().split()
+        return int(next(f for f in text if f.startswith("total=")).split("=")[1]) / 1e6
+    except (OSError, StopIteration, ValueError):
+        return math.nan
 
 
 # ---------------------------------------------------------------------- counting lines

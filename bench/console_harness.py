@@ -54,7 +54,10 @@ def main() -> int:
     p.add_argument("--duration", type=float, required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--status", required=True, help="file to append 'ready' lines to")
+    p.add_argument("--experiment", action="append", default=[], choices=sorted(EXPERIMENTS))
     args = p.parse_args()
+    for name in args.experiment:
+        EXPERIMENTS[name]()
 
     from creature_tui.config import load_creature
     from creature_tui.session import Session, SessionOptions
@@ -93,6 +96,29 @@ def main() -> int:
     }
     Path(args.out).write_text(json.dumps(report))
     return 0
+
+
+def _switch_1ms() -> None:
+    # The GIL is handed over every 1 ms instead of 5 ms: the UI loop waits less for it.
+    sys.setswitchinterval(0.001)
+
+
+def _log_tail() -> None:
+    # Only the lines the log pane can keep are written to it; the rest are only counted.
+    from creature_tui.ui.logpane import LogPane
+
+    add = LogPane.add
+
+    def add_tail(self: Any, batch: Any, dropped: int = 0) -> None:
+        batch = list(batch)
+        keep = 200
+        add(self, batch[-keep:], dropped + max(0, len(batch) - keep))
+
+    LogPane.add = add_tail  # type: ignore[method-assign]
+
+
+# Proposed changes tried from the bench without touching the console's code.
+EXPERIMENTS = {"switch-1ms": _switch_1ms, "log-tail": _log_tail}
 
 
 class ReadyNotes(Watcher):

@@ -32,6 +32,8 @@ class ConsoleRun:
         cmd = [sys.executable, str(BENCH / "console_harness.py"), "--port", port]
         cmd += ["--duration", str(duration), "--out", str(self.out), "--status", str(self.status)]
         cmd += ["--baseline-port", baseline_port] if baseline_port else []
+        for name in os.environ.get("BENCH_CONSOLE_EXPERIMENTS", "").split(","):
+            cmd += ["--experiment", name] if name else []
         master, slave = os.openpty()
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", ROWS, COLS, 0, 0))
         env = {k: v for k, v in os.environ.items() if k not in ("NO_COLOR", "TEXTUAL_THEME")}

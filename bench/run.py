@@ -26,6 +26,7 @@ sys.path.insert(0, str(BENCH))
 import common  # noqa: E402  (bench/ is not a package: its modules import each other flat)
 
 QUICK_TIMEOUT = 120.0
+NO_RUN = 3  # the child's exit status for a module without run(quick)
 FULL_TIMEOUT = 1500.0
 
 
@@ -54,6 +55,8 @@ def _wanted(names: list[str], only: list[str]) -> list[str]:
 def _child(name: str, quick: bool, out: str) -> int:
     """In the child process: import one module, run it, write its rows as JSON."""
     module = importlib.import_module(name)
+    if not callable(getattr(module, "run", None)):
+        return NO_RUN  # a standalone script that shares the prefix
     rows = module.run(quick=quick)
     Path(out).write_text(json.dumps(rows, default=_jsonable))
     return 0
@@ -73,6 +76,8 @@ def run_module(name: str, quick: bool, timeout: float) -> tuple[list[dict[str, A
     cmd += ["--quick"] if quick else []
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=common.ROOT)
+        if proc.returncode == NO_RUN:
+            return [], "skipped: no run(quick) in it"
         if proc.returncode != 0:
             tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
             return [], f"exit {proc.returncode}: " + " / ".join(tail)
@@ -123,12 +128,13 @@ def main(argv: list[str] | None = None) -> int:
         print("\n".join(names))
         return 0
     started = time.monotonic()
+    waited = common.cpu_pressure_total()
     when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     info = common.machine()
     mode = "QUICK (scaled down)" if args.quick else "full"
     print(
         f"# creature-tui bench, {mode}, {when}; {info['nproc']} cores, {info['cpu']}, "
-        f"Python {info['python']}, load {info['load']}",
+        f"Python {info['python']}, load {info['load']}, cpu pressure {info['cpu_pressure']}",
         flush=True,
     )
     results: list[dict[str, Any]] = []
@@ -143,7 +149,9 @@ def main(argv: list[str] | None = None) -> int:
         for r in rows:
             r["module"] = name
             print(format_row(r), flush=True)
-        if error:
+        if error.startswith("skipped"):
+            print(f"{name}: {error}", flush=True)
+        elif error:
             failed += 1
             print(f"{name}: FAILED ({error})", flush=True)
             results.append({"module": name, "error": error})
@@ -151,9 +159,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"#   {name}: {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
     shared.cleanup()
     total = time.monotonic() - started
-    print(f"# {len(names)} modules in {total:.1f} s", flush=True)
+    pressure = (common.cpu_pressure_total() - waited) / total * 100
+    print(
+        f"# {len(names)} modules in {total:.1f} s; tasks waited for a CPU {pressure:.0f} % "
+        "of that time (other users of this shared machine included)",
+        flush=True,
+    )
     if args.json:
         doc = {"date": when, "quick": args.quick, "machine": info, "seconds": total}
+        doc["cpu_pressure_during_run_percent"] = pressure
         doc["rows"] = results
         Path(args.json).write_text(json.dumps(doc, indent=2, default=_jsonable) + "\n")
     return 1 if failed else 0  # a missed target is a finding to report, not a crash
