@@ -133,7 +133,9 @@ def test_host_messages_survive_the_wire(msg: HostMessage) -> None:
     assert parse_host_line(line[:-1] + b"\r") == msg
 
 
-@given(st.lists(st.tuples(st.integers(0, 7).map(str), st.integers(1, 20000)), min_size=27))
+@given(
+    st.lists(st.tuples(st.integers(0, 7).map(str), st.integers(1, 20000)), min_size=27, max_size=27)
+)
 def test_pwm_only_frames_of_27_always_fit(positions: list[tuple[str, int]]) -> None:
-    pos = Pos(tuple(positions[:27]))
+    pos = Pos(tuple(positions))
     assert parse_host_line(encode(pos)[:-1]) == pos
