@@ -11,18 +11,20 @@ from pathlib import Path
 from typing import IO, Any
 
 from bench_decoder import traffic
-from common import row
+from common import demo_config, row, spawn_sim
 
-from creature_tui.record import Recorder, ReplaySession
+from creature_tui.config.load import load_creature
+from creature_tui.record import Recorder, RecordingControl, ReplaySession
 from creature_tui.record.format import LineRow
 from creature_tui.record.reader import iter_rows
-from creature_tui.session import Direction, Event, LineIO, TelemetryStore
+from creature_tui.session import Direction, Event, LineIO, Session, TelemetryStore
 from creature_tui.session.ingest import Ingest
 
 RATE = 20_000  # lines/s, the issue's figure
 TICK = 0.001  # the feeder hands over a batch every millisecond, as the engine's batches do
 FULL_S, QUICK_S = 10.0, 2.0
 FLUSH_LIMIT = 0.100
+FLOOD = 20_200  # as figure 2: 1 % over the target
 
 
 class NaiveRecorder:
@@ -119,6 +121,38 @@ def replay_rates(path: Path, runs: int = 3) -> tuple[float, float]:
     return statistics.median(ours), statistics.median(bare)
 
 
+class LineCounter:
+    """Counts the LineIO events a session emits, both ways."""
+
+    def __init__(self) -> None:
+        self.lines = 0
+
+    def on_event(self, event: Event) -> None:
+        if isinstance(event, LineIO):
+            self.lines += 1
+
+
+def live(seconds: float, path: Path | None) -> tuple[int, int]:
+    """A real Session on a flooding `creature-sim` pty, recording to `path` if given.
+
+    Returns (lines the session emitted, line rows in the file or 0).
+    """
+    creature = load_creature(Path(demo_config()))
+    with spawn_sim("--flood", str(FLOOD), timing=False) as sim:
+        session = Session(creature, {"A": sim.pty})
+        counter = LineCounter()
+        session.subscribe(counter)
+        control = RecordingControl(session, path=path) if path is not None else None
+        try:
+            session.start()
+            time.sleep(seconds)
+        finally:
+            session.stop()
+            if control is not None:
+                control.close()
+    return counter.lines, _count(path) if path is not None else 0
+
+
 def measure(seconds: float, workdir: Path) -> dict[str, float]:
     lines = _lines(5_000)
     ours_path, naive_path = workdir / "ours.jsonl", workdir / "naive.jsonl"
@@ -145,11 +179,18 @@ def measure(seconds: float, workdir: Path) -> dict[str, float]:
     }
 
 
+def measure_live(seconds: float, workdir: Path) -> dict[str, float]:
+    plain, _ = live(seconds, None)
+    emitted, recorded = live(seconds, workdir / "live.jsonl")
+    return {"emitted": emitted, "recorded": recorded, "plain": plain}
+
+
 def run(quick: bool = False) -> list[dict[str, Any]]:
     """Measure figure 8; `quick` records 2 s instead of 10 s."""
     seconds = QUICK_S if quick else FULL_S
     with tempfile.TemporaryDirectory() as tmp:
         m = measure(seconds, Path(tmp))
+        lv = measure_live(seconds, Path(tmp))
     naive = "naive recorder: json.dumps + write + flush per line on the dispatch thread"
     fed = f"{m['fed']:,.0f} lines fed at {m['rate']:,.0f} lines/s for {seconds:g} s"
     return [
@@ -168,6 +209,14 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
             "rows/s", f">= {RATE:,} rows/s (a 20k lines/s recording replays at real speed)",
             m["replay"] >= RATE, "the bare work it wraps: json rows -> Ingest -> TelemetryStore",
             m["replay_bare"]),
+        row(f"recording a live Session on a {FLOOD:,} lines/s simulator flood: lines missing "
+            "from the file", lv["emitted"] - lv["recorded"], "lines",
+            "0 (every line the session emitted is in the file)",
+            lv["emitted"] == lv["recorded"], "the same session not recording: lines/s it handled",
+            lv["plain"] / seconds,
+            note=f"{lv['emitted']:,.0f} lines emitted = {lv['emitted'] / seconds:,.0f} lines/s "
+            f"while recording, in {seconds:g} s (the session's own rate on this machine, "
+            "see figure 2; the flood's excess is dropped by the board, not by the recorder)"),
     ]  # fmt: skip
 
 
