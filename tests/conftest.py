@@ -100,6 +100,7 @@ class BoardPeer:
         self.arrivals: list[tuple[float, bytes]] = []  # (monotonic, complete host line)
         self.raw = bytearray()  # every byte the host sent, bells and partial lines included
         self._inject: list[bytes] = []
+        self.stalled = False  # True: the board stops reading (its input backs up to the host)
         self._partial = b""
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -222,6 +223,9 @@ class BoardPeer:
             fd = self._master
         if fd is None:
             return
+        if self.stalled:
+            self._stop.wait(0.005)
+            return
         poller = select.poll()
         poller.register(fd, select.POLLIN)
         try:
@@ -272,6 +276,9 @@ class BoardPeer:
             self._stop.wait(0.02)  # as on the pty: the host flushes its input after opening
             self.board.open(time.monotonic())
         conn = self._conn
+        if self.stalled:
+            self._stop.wait(0.005)
+            return
         if self.board.hung_up:
             self.unplug()  # the port-closing fault: the server is gone until replug()
             return

@@ -263,6 +263,40 @@ def test_reconnect_prefers_the_same_usb_serial_number(
     assert listed[0] in opened[-1]
 
 
+def test_a_board_that_stops_reading_holds_up_no_other(
+    board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
+) -> None:
+    import os
+
+    peers = {m: board_factory("pty", SimOptions(board_version=3, init_period=0.2)) for m in "AB"}
+    engine = EngineOptions(ping_period=0.1, lost_after=0.5)
+    session, events = start(HERON, {m: p.url for m, p in peers.items()}, arm=False, engine=engine)
+    wait_ready(session, events, "B")
+    session.arm("test")
+    wait_until(lambda: len(peers["B"].lines(b"POS")) >= 3)
+    peers["A"].stalled = True  # board A stops reading: its port's buffer fills up
+    fd = os.open(os.readlink(peers["A"].link), os.O_WRONLY | os.O_NONBLOCK | os.O_NOCTTY)
+    try:
+        while True:
+            os.write(fd, b"\x07" * 4096)
+    except BlockingIOError:
+        pass  # full: from now on every write to A would block
+    finally:
+        os.close(fd)
+    wait_until(lambda: [e for e in events.of(ModuleLost) if e.module == "A" and e.lost])
+    n = len(peers["B"].lines(b"POS"))
+    wait_until(lambda: len(peers["B"].lines(b"POS")) >= n + 50, timeout=10)
+    # A blocking write would hold the engine for its 0.5 s write timeout each time
+    times = peers["B"].timed(b"POS")[n - 1 :]
+    worst = max(b - a for a, b in itertools.pairwise(times))
+    assert worst < 0.45, f"B waited {worst:.2f} s behind A"
+    assert not [e for e in events.of(LinkStateChanged) if "write failed" in e.detail]
+    pressed = time.monotonic()
+    session.estop("stuck A")
+    wait_until(lambda: peers["B"].lines(b"ESTOP"), timeout=2)
+    assert peers["B"].timed(b"ESTOP")[0] - pressed < 0.2
+
+
 def test_silent_board_is_reported_lost_and_found(
     board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
 ) -> None:

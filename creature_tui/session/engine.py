@@ -17,10 +17,11 @@ from typing import Any
 
 import serial
 
-from creature_tui.errors import CreatureError
+from creature_tui.errors import CreatureError, LinkLostError
 from creature_tui.protocol import BadLine, LinkState, decode_line, limits
 from creature_tui.session.events import EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ModuleLink
+from creature_tui.session.outq import WriteQueue
 from creature_tui.session.plan import EngineOptions, ModulePlan
 from creature_tui.transport.ports import device_with_serial, open_port, serial_number_of
 
@@ -39,6 +40,7 @@ class _Module:
     wanted: bool = True  # the operator wants it connected
     ever_opened: bool = False
     serial: str | None = None  # USB serial number seen at the first open, to find it again
+    queue: WriteQueue | None = None  # non-blocking writes, for ports with a descriptor
 
 
 class Engine:
@@ -62,6 +64,7 @@ class Engine:
         self.running = True
         self._last_flush = 0.0
         self.overruns = 0
+        self.frames_skipped = 0  # frames not sent because the port had not taken the last
 
     # ------------------------------------------------------------------ plumbing
     def _emit(self, item: Any) -> None:
@@ -74,16 +77,30 @@ class Engine:
             self._last_flush = now
             self.out.send(batch)
 
-    def _write(self, m: _Module, data: bytes, now: float) -> bool:
+    def _write(self, m: _Module, data: bytes, now: float, first: bool = False) -> bool:
+        """Queue `data` for the port without blocking (`first`: ahead of what waits)."""
         if not data or m.port is None:
             return False
         try:
-            m.port.write(data)
-        except (serial.SerialException, OSError) as err:
+            if m.queue is None:
+                m.port.write(data)  # a URL without a descriptor: pyserial's own write
+            elif first:
+                m.queue.write_first(data)
+            else:
+                m.queue.write(data)
+        except (serial.SerialException, OSError, LinkLostError) as err:
             self._lose(m, now, f"write failed: {err}")
             return False
         self._emit(("tx", m.link.plan.module, now, data))
         return True
+
+    def _flush_writes(self, writable: list[Any], now: float) -> None:
+        for m in self.modules.values():
+            if m.queue is not None and m.fd in writable:
+                try:
+                    m.queue.flush()
+                except OSError as err:
+                    self._lose(m, now, f"write failed: {err}")
 
     # ------------------------------------------------------------------ ports
     def _open(self, m: _Module, now: float) -> None:
@@ -104,6 +121,7 @@ class Engine:
             m.fd = m.port.fileno()
         except (AttributeError, NotImplementedError, OSError, serial.SerialException):
             m.fd = None  # a URL without a descriptor: polled
+        m.queue = WriteQueue(m.fd) if m.fd is not None else None
         m.partial = b""
         m.attempts = 0
         if not m.ever_opened and "://" not in url:
@@ -123,7 +141,7 @@ class Engine:
         if m.port is not None:
             with contextlib.suppress(serial.SerialException, OSError):
                 m.port.close()
-        m.port, m.fd = None, None
+        m.port, m.fd, m.queue = None, None, None
         m.link.closed(now, detail)
 
     def _lose(self, m: _Module, now: float, detail: str) -> None:
@@ -141,7 +159,9 @@ class Engine:
         """ESTOP to every open module, before anything else; disarms."""
         sent = []
         for m in self.modules.values():
-            if m.port is not None and self._write(m, m.link.estop(now, reason), now):
+            if m.port is None:
+                continue
+            if self._write(m, m.link.estop(now, reason), now, first=True):
                 sent.append(m.link.plan.module)
         self._set_armed(False, now, "ESTOP")
         self._emit(EstopSent(now, tuple(sent), reason))
@@ -233,16 +253,12 @@ class Engine:
                 if m.port is None and m.wanted and now >= m.retry_at:
                     self._open(m, now)
             deadline = start + tick * period
-            fds: list[Any] = [self.estop_conn, self.ctrl]
-            fds += [m.fd for m in self.modules.values() if m.fd is not None]
-            polled = any(m.port is not None and m.fd is None for m in self.modules.values())
-            timeout = max(0.0, deadline - time.monotonic())
-            if polled:
-                timeout = min(timeout, 0.002)
-            ready, _, _ = select.select(fds, [], [], timeout)
+            ready, writable = self._wait(deadline)
             now = time.monotonic()
             if self.estop_conn in ready:
                 self._estop_channel(now)
+            if writable:
+                self._flush_writes(writable, now)
             if self.ctrl in ready:
                 self._drain_commands(now)
             for m in self.modules.values():
@@ -255,6 +271,18 @@ class Engine:
                 self.overruns += missed
                 tick += 1 + missed
             self._flush(now)
+
+    def _wait(self, deadline: float) -> tuple[list[Any], list[Any]]:
+        """Until the deadline or something to read (or a port that can take what waits)."""
+        fds: list[Any] = [self.estop_conn, self.ctrl]
+        fds += [m.fd for m in self.modules.values() if m.fd is not None]
+        waiting: list[Any] = [m.fd for m in self.modules.values() if m.queue and m.queue.waiting]
+        polled = any(m.port is not None and m.fd is None for m in self.modules.values())
+        timeout = max(0.0, deadline - time.monotonic())
+        if polled:
+            timeout = min(timeout, 0.002)
+        ready, writable, _ = select.select(fds, waiting, [], timeout)
+        return ready, writable
 
     def _drain_commands(self, now: float) -> None:
         try:
@@ -278,6 +306,8 @@ class Engine:
         for m in self.modules.values():
             if m.port is None:
                 continue
-            if self.armed:
+            if self.armed and m.queue is not None and m.queue.waiting:
+                self.frames_skipped += 1  # a stale frame helps no one: the next one is fresh
+            elif self.armed:
                 self._write(m, m.link.frame(), now)
             self._write(m, m.link.due(now, epoch), now)
