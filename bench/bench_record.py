@@ -212,11 +212,11 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
         row(f"recording a live Session on a {FLOOD:,} lines/s simulator flood: lines missing "
             "from the file", lv["emitted"] - lv["recorded"], "lines",
             "0 (every line the session emitted is in the file)",
-            lv["emitted"] == lv["recorded"], "the same session not recording: lines/s it handled",
-            lv["plain"] / seconds,
-            note=f"{lv['emitted']:,.0f} lines emitted = {lv['emitted'] / seconds:,.0f} lines/s "
-            f"while recording, in {seconds:g} s (the session's own rate on this machine, "
-            "see figure 2; the flood's excess is dropped by the board, not by the recorder)"),
+            lv["emitted"] == lv["recorded"],
+            note=f"{lv['emitted']:,.0f} lines emitted in {seconds:g} s = "
+            f"{lv['emitted'] / seconds:,.0f} lines/s while recording, "
+            f"{lv['plain'] / seconds:,.0f} lines/s by the same session not recording (the "
+            "session's own rate on this machine, figure 2; what it cannot take the board drops)"),
     ]  # fmt: skip
 
 
