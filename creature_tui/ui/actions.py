@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from textual import work
+from textual.widgets import Static
 
 from creature_tui.errors import CreatureError
 from creature_tui.ui.estop import ESTOP_TEXT, ArmedIndicator, Banner
@@ -76,8 +77,9 @@ class ConsoleActions(_Base):
         else:
             alert.hide()
         self.main.query_one(SlidersPanel).update_locks(view.ready, view.estopped)
-        title = self.main.query_one("#safety-title")
-        title.update(view.last_notice)  # type: ignore[attr-defined]
+        title = self.main.query_one("#safety-title", Static)
+        if str(title.content) != view.last_notice:
+            title.update(view.last_notice, layout=False)
 
     # ------------------------------------------------------------------ links
     def action_connect(self) -> None:
@@ -139,7 +141,7 @@ class ConsoleActions(_Base):
             return
         on = bool(getattr(recorder, "active", path is not None))
         self.notify(f"recording to {path}" if on else "recording stopped")
-        self.main.query_one("#safety-title").update("● REC" if on else "")  # type: ignore[attr-defined]
+        self.main.query_one("#safety-title", Static).update("● REC" if on else "", layout=False)
 
     def action_screenshot(self) -> None:
         path = self.save_screenshot(path=str(self.screenshot_dir))

@@ -30,8 +30,9 @@ if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.session import Session
 
-LOG_HZ = 15  # log pane and control events
-TABLE_HZ = 4  # telemetry, tables and graphs
+LOG_HZ = 10  # log pane and control events
+TABLE_HZ = 4  # telemetry and graphs
+STATS_EVERY = 4  # telemetry refreshes per STATS table refresh (boards report every 20 s)
 
 CSS = """
 #main { height: 1fr; }
@@ -99,6 +100,7 @@ class CreatureApp(ConsoleActions, App[int]):
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
         self.screenshot_dir = Path.cwd()
+        self._refreshes = 0
 
     # ------------------------------------------------------------------ composition
     def compose(self) -> ComposeResult:
@@ -178,9 +180,11 @@ class CreatureApp(ConsoleActions, App[int]):
         snaps = [self.session.telemetry.snapshot(m) for m in self.session.modules]
         self.main.query_one(ConnectionPanel).show(snaps, self.ports())
         sliders = self.main.query_one(SlidersPanel)
+        self._refreshes += 1
         for snap in snaps:
             dashboard.show(snap, now, self.view.stale.get(snap.module, ()))
-            stats.show(snap)
+            if self._refreshes % STATS_EVERY == 1 or not self.live:
+                stats.show(snap)
             if snap.motors or snap.dynamixels:
                 sliders.show_sensed(snap)
 

@@ -121,7 +121,8 @@ class Row(Horizontal):
             self._first = {name: _points(snap, name) for name in view.graphs}
             return
         if view != self.view:
-            self.query_one(".row-text", Static).update(view.text)
+            # Fixed size: repaint only. A layout per update costs a whole-screen reflow.
+            self.query_one(".row-text", Static).update(view.text, layout=False)
             self.view = view
         for name in view.graphs:
             data = _points(snap, name)
@@ -144,7 +145,7 @@ class ModuleDashboard(Vertical):
 
     DEFAULT_CSS = """
     ModuleDashboard { height: auto; }
-    ModuleDashboard > .module-title { text-style: bold; color: $accent; }
+    ModuleDashboard > .module-title { text-style: bold; color: $accent; height: 1; }
     """
 
     def __init__(self, module: str, safety: Safety, **kwargs: object) -> None:
@@ -152,6 +153,7 @@ class ModuleDashboard(Vertical):
         self.module = module
         self.safety = safety
         self._rows: dict[str, Row] = {}
+        self._title = ""
 
     def compose(self) -> ComposeResult:
         yield Static(f"module {self.module}: no telemetry yet", classes="module-title")
@@ -161,9 +163,11 @@ class ModuleDashboard(Vertical):
         title = f"module {self.module}  board v{snap.version or '?'}  {snap.state}"
         if stale:
             title += "  STALE: " + ", ".join(sorted(stale))
-        self.query_one(".module-title", Static).update(title)
-        previous: Row | None = None
         title_widget = self.query_one(".module-title", Static)
+        if title != self._title:
+            self._title = title
+            title_widget.update(title, layout=False)
+        previous: Row | None = None
         for view in module_rows(snap, self.safety):
             kind = _KIND_OF[view.key.split("-")[0]]
             if kind in stale and view.level != "offline":

@@ -10,7 +10,7 @@ from rich.highlighter import Highlighter
 from rich.text import Text
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
-from textual.widgets import Input, Label, Log, Select, Switch
+from textual.widgets import Input, Log, Select, Static
 
 from creature_tui.ui.bridge import LogLine
 
@@ -45,6 +45,25 @@ def compile_filter(text: str) -> re.Pattern[str] | None:
         return re.compile(re.escape(text), re.IGNORECASE)
 
 
+class FollowToggle(Static):
+    """`follow` or `paused`; a click toggles. (A Switch repaints at frame rate: too dear here.)"""
+
+    DEFAULT_CSS = (
+        "FollowToggle { width: 10; padding: 0 1; } FollowToggle.-paused { color: $warning; }"
+    )
+
+    def on_mount(self) -> None:
+        self.show(True)
+
+    def show(self, follow: bool) -> None:
+        self.update("follow ✓" if follow else "paused", layout=False)
+        self.set_class(not follow, "-paused")
+
+    def on_click(self) -> None:
+        pane = self.query_ancestor(LogPane)
+        pane.set_follow(not pane.follow)
+
+
 class LogPane(Vertical):
     """Keeps its own bounded scrollback so that a filter change is one clear and one write."""
 
@@ -54,8 +73,6 @@ class LogPane(Vertical):
     LogPane #log-level { width: 16; }
     LogPane #log-filter { width: 1fr; border: none; height: 1; padding: 0 1; }
     LogPane Select > SelectCurrent { border: none; height: 1; padding: 0 1; }
-    LogPane #log-follow { border: none; height: 1; padding: 0; }
-    LogPane Label { padding: 0 1; }
     LogPane > Log { height: 1fr; }
     """
 
@@ -65,7 +82,7 @@ class LogPane(Vertical):
         self.min_level = 1  # debug and up; verbose is opt-in
         self.pattern: re.Pattern[str] | None = None
         self.dropped = 0
-        self.border_title = "Log"
+        self.border_title = self._shown_title = "Log"
 
     def compose(self) -> ComposeResult:
         with Horizontal(id="log-controls"):
@@ -73,8 +90,7 @@ class LogPane(Vertical):
                          compact=True)  # fmt: skip
             yield Input(placeholder="filter (regex; \\s for a space)", id="log-filter",
                         compact=True)  # fmt: skip
-            yield Label("follow")
-            yield Switch(value=True, id="log-follow")
+            yield FollowToggle(id="log-follow")
         log = Log(max_lines=self.lines.maxlen, highlight=True, id="log")
         log.highlighter = LevelHighlighter()
         yield log
@@ -108,7 +124,11 @@ class LogPane(Vertical):
         log.write_lines([line.render() for line in self.lines if self.shown(line)])
 
     def set_follow(self, follow: bool) -> None:
-        self.query_one("#log-follow", Switch).value = follow
+        self.log_widget.auto_scroll = follow
+        if follow:
+            self.log_widget.scroll_end(animate=False)
+        self.query_one(FollowToggle).show(follow)
+        self._title()
 
     @property
     def follow(self) -> bool:
@@ -117,7 +137,10 @@ class LogPane(Vertical):
     def _title(self) -> None:
         level = "VDIWEF"[self.min_level]
         state = "" if self.follow else "  PAUSED"
-        self.border_title = f"Log  ≥{level}{state}"
+        title = f"Log  ≥{level}{state}"
+        if title != self._shown_title:
+            self._shown_title = title
+            self.border_title = title
 
     def on_select_changed(self, event: Select.Changed) -> None:
         if event.select.id == "log-level" and isinstance(event.value, int):
@@ -129,10 +152,3 @@ class LogPane(Vertical):
         if event.input.id == "log-filter":
             self.pattern = compile_filter(event.value)
             self.refilter()
-
-    def on_switch_changed(self, event: Switch.Changed) -> None:
-        if event.switch.id == "log-follow":
-            self.log_widget.auto_scroll = event.value
-            if event.value:
-                self.log_widget.scroll_end(animate=False)
-            self._title()

@@ -86,8 +86,10 @@ class SlidersPanel(VerticalScroll):
             note = "Locked until a module is READY."
         else:
             note = ""
-        self.query_one("#motors-lock", Static).update(note)
-        self.query_one("#motors-lock").display = bool(note)
+        lock = self.query_one("#motors-lock", Static)
+        if str(lock.content) != note:  # only on a change: each update reflows the panel
+            lock.update(note)
+            lock.display = bool(note)
 
 
 def _slider_id(spec: MotorSpec) -> str:
