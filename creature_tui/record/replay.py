@@ -84,6 +84,7 @@ class ReplaySession(InertIntents):
         self._thread: threading.Thread | None = None
         self._ingest: dict[str, Ingest] = {}
         self._played = 0.0
+        self._next_due = float("inf")  # time of the row the replay thread waits to play
 
     # ------------------------------------------------------------------ what the UI reads
     @property
@@ -101,7 +102,8 @@ class ReplaySession(InertIntents):
         with self._cond:
             if self.finished:
                 return self.duration
-            return min(max(self._timeline.position(), 0.0), self.duration)
+            # Never ahead of the row waiting to be played (a slow machine lags, it never skips).
+            return min(max(self._timeline.position(), 0.0), self._next_due, self.duration)
 
     @property
     def speed(self) -> float:
@@ -271,6 +273,7 @@ class ReplaySession(InertIntents):
                     continue
                 row = pending[1]
                 due = self._played if isinstance(row, RowError) else row.t
+                self._next_due = due
                 delay = self._timeline.delay_until(due)
                 if delay is not None and delay <= _EARLY:
                     return "play"
@@ -281,6 +284,9 @@ class ReplaySession(InertIntents):
     ) -> tuple[Iterator[Numbered], Numbered | None]:
         with self._cond:
             target, self._seek_to = self._seek_to or 0.0, None
+            # At the target from now on for every reader, while the rows up to it play.
+            self._timeline.jump(target)
+            self._next_due = float("inf")
         if target < self._played:
             rows, pending = self._rewind(rows), None
         while True:
@@ -294,7 +300,7 @@ class ReplaySession(InertIntents):
             self._play(row)
             pending = None
         with self._cond:
-            self._timeline.jump(target)
+            self._timeline.jump(target)  # again: playing up to it took clock time
             if pending is not None:
                 self.finished = False
         return rows, pending
