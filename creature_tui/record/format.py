@@ -47,7 +47,7 @@ EVENT_NAMES: dict[type, str] = {
     SessionError: "error",
 }
 EVENT_TYPES: dict[str, type] = {name: cls for cls, name in EVENT_NAMES.items()}
-RECORDED: tuple[type, ...] = (LineIO, *EVENT_NAMES)
+RECORDED: frozenset[type] = frozenset((LineIO, *EVENT_NAMES))
 _FIELDS: dict[type, frozenset[str]] = {
     cls: frozenset(f.name for f in fields(cls) if f.name != "t") for cls in EVENT_NAMES
 }

@@ -71,7 +71,7 @@ class Recorder:
                 self._error_reported = True
                 raise self.error
             return
-        if isinstance(event, fmt.RECORDED) and not self._closed:
+        if type(event) in fmt.RECORDED and not self._closed:  # a set: O(1) for every event
             self._queue.append(event)
 
     def close(self) -> None:
