@@ -116,15 +116,19 @@ def _run(args: argparse.Namespace) -> int:
     else:
         session = _session(args, creature, "thread" if args.headless else "process")
     recorder = None
-    if args.record and not args.replay:
-        from creature_tui.record import open_recorder
+    safety = None
+    if not args.replay:
+        from creature_tui.record import RecordingControl
+        from creature_tui.session.safety import install_safety
 
-        recorder = open_recorder(
-            args.record,
+        safety = install_safety(session)
+        # Subscribed once; --record starts it at once, the console's key toggles it.
+        recorder = RecordingControl(
+            session,
             creature_name=creature.name if creature else None,
             ports=_plan_ports(session),
+            path=args.record,
         )
-        session.subscribe(recorder)
     try:
         if args.headless:
             from creature_tui.headless import run_headless
@@ -134,7 +138,11 @@ def _run(args: argparse.Namespace) -> int:
             )
         from creature_tui.ui import run_console
 
-        return int(run_console(session, creature=creature, theme=args.theme, recorder=recorder))
+        return int(
+            run_console(
+                session, creature=creature, theme=args.theme, recorder=recorder, safety=safety
+            )
+        )
     finally:
         if recorder is not None:
             recorder.close()

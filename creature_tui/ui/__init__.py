@@ -19,6 +19,7 @@ def run_console(
     creature: Creature | None,
     theme: str | None,
     recorder: Any = None,
+    safety: Any = None,
     settings_dir: Path | None = None,
 ) -> int:
     """Run the console over `session` until the operator quits; returns the exit status.
@@ -30,7 +31,12 @@ def run_console(
     from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
 
     app = CreatureApp(
-        session, creature=creature, theme=theme, recorder=recorder, settings_dir=settings_dir
+        session,
+        creature=creature,
+        theme=theme,
+        recorder=recorder,
+        watchdog=safety,
+        settings_dir=settings_dir,
     )
     try:
         if not session.running:

@@ -58,6 +58,9 @@ class ConsoleActions(_Base):
         self.session.disarm("operator (console)")
 
     def action_rearm(self) -> None:
+        watchdog: Any = getattr(self, "watchdog", None)
+        if watchdog is not None:
+            watchdog.reset()  # the operator's re-arm is the explicit answer to a tripped limit
         self.session.rearm()
         self.view.rearmed()
         self.show_safety()

@@ -82,6 +82,7 @@ class CreatureApp(ConsoleActions, App[int]):
         creature: Creature | None = None,
         theme: str | None = None,
         recorder: Any = None,
+        watchdog: Any = None,
         settings_dir: Path | None = None,
         clock: Callable[[], float] = time.monotonic,
         live: bool = True,
@@ -91,6 +92,7 @@ class CreatureApp(ConsoleActions, App[int]):
         self.session = session
         self.creature = creature if creature is not None else session.creature
         self.recorder = recorder
+        self.watchdog = watchdog  # a session.safety.SafetyHandle: re-arm resets its latch
         self.clock = clock
         self.live = live
         self.bridge = Bridge(t0=clock() if t0 is None else t0)  # log times count from here
@@ -159,7 +161,7 @@ class CreatureApp(ConsoleActions, App[int]):
     def refresh_now(self) -> None:
         """Drain the bridge and redraw everything once (tests and snapshots call this)."""
         self.drain()
-        self.refresh_telemetry()
+        self.refresh_telemetry(with_stats=True)
 
     def drain(self) -> None:
         if not self._ready_to_draw():
@@ -172,7 +174,8 @@ class CreatureApp(ConsoleActions, App[int]):
         if batch.events:
             self.show_safety()
 
-    def refresh_telemetry(self) -> None:
+    def refresh_telemetry(self, with_stats: bool = False) -> None:
+        """Redraw from telemetry snapshots; the STATS table only every STATS_EVERY calls."""
         if not self._ready_to_draw():
             return
         now = self.clock()
@@ -183,7 +186,7 @@ class CreatureApp(ConsoleActions, App[int]):
         self._refreshes += 1
         for snap in snaps:
             dashboard.show(snap, now, self.view.stale.get(snap.module, ()))
-            if self._refreshes % STATS_EVERY == 1 or not self.live:
+            if with_stats or self._refreshes % STATS_EVERY == 1:
                 stats.show(snap)
             if snap.motors or snap.dynamixels:
                 sliders.show_sensed(snap)
