@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from test_ui_support import T0, demo_creature, dsense, make_app, script, unstarted_session
-from textual.widgets import Input, Log, Select, Sparkline
+from textual.widgets import Input, Log, Select
 
-from creature_tui.protocol import BoardSensors, LinkState
+from creature_tui.protocol import BoardSensors, DynamixelReading, DynamixelSensors, LinkState
 from creature_tui.session import (
     ArmedChanged,
     EstopSent,
@@ -20,6 +20,7 @@ from creature_tui.session import (
 from creature_tui.ui.connection import ModuleTable
 from creature_tui.ui.dashboard import Row
 from creature_tui.ui.estop import ArmedIndicator, Banner
+from creature_tui.ui.graph import Graph, bars
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import NO_CREATURE, SlidersPanel
@@ -41,11 +42,11 @@ async def test_connection_panel_shows_state_version_rtt_and_counts(tmp_path: Pat
         await pilot.pause()
         table = app.query_one(ModuleTable)
         row = [str(c) for c in table.get_row("A")]
-        assert row[0] == "A" and row[2] == "READY" and row[3] == "4"
-        assert row[4].startswith("4 ")  # last PING round trip, ms
+        assert row[:3] == ["A", "READY", "4"]
+        assert row[3].startswith("4 ")  # last PING round trip, ms
         session.emit(ModuleLost("A", T0 + 3, True, 3.0))
         app.refresh_now()
-        assert str(table.get_row("A")[2]) == "lost"
+        assert table.get_row("A")[1] == "lost"
 
 
 async def test_dashboard_rails_temperature_motors_dynamixels(tmp_path: Path) -> None:
@@ -58,9 +59,9 @@ async def test_dashboard_rails_temperature_motors_dynamixels(tmp_path: Path) -> 
         for key in ("temp", "rail-VBUS", "rail-MP_IN", "rail-3V3", "motor-M0", "dxl-D1"):
             assert _row(app, "A", key).view.level == "ok", key
         assert "MP_IN" in _row(app, "A", "rail-MP_IN").view.text
-        graph = _row(app, "A", "rail-MP_IN").query_one(Sparkline)
-        assert list(graph.data or []) == [2.7 + i * 0.1 for i in range(10)]
-        assert len(_row(app, "A", "dxl-D1").query(Sparkline)) == 2  # temperature and load
+        graph = _row(app, "A", "rail-MP_IN").query_one(Graph)
+        assert graph.data == tuple(2.7 + i * 0.1 for i in range(10))
+        assert len(_row(app, "A", "dxl-D1").query(Graph)) == 2  # temperature and load
 
 
 async def test_thresholds_colour_warning_and_limit(tmp_path: Path) -> None:
@@ -89,6 +90,12 @@ async def test_offline_servo_is_offline_not_zeros(tmp_path: Path) -> None:
         row = _row(app, "A", "dxl-D2")
         assert row.has_class("-offline") and "OFFLINE" in row.view.text
         assert "0.0" not in row.view.text
+        only_d1 = DynamixelSensors({"D1": DynamixelReading(90.0, 10, 7400, 2048, True)})
+        session.emit(MessageReceived("A", T0 + 1.95, only_d1))
+        app.refresh_now()
+        assert _row(app, "A", "dxl-D3").has_class("-stale")  # left out: not frozen
+        assert "not in the last report" in _row(app, "A", "dxl-D3").view.text
+        assert not _row(app, "A", "dxl-D1").has_class("-stale")
 
 
 async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> None:
@@ -235,3 +242,11 @@ async def test_estop_event_banner_locks_and_alert_banner(tmp_path: Path) -> None
         session.emit(SafetyAlert(T0 + 2, "board_temp_f", 170, 180, "clear", "cooled"))
         app.refresh_now()
         assert not alert.shown
+
+
+def test_graph_bars_scale_and_bucket() -> None:
+    assert bars([], 10) == "" and bars([1.0, 2.0], 0) == ""
+    assert bars([5.0, 5.0, 5.0], 10) == "▁▁▁"  # flat: the floor, not noise
+    assert bars([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], 8) == "▁▂▃▄▅▆▇█"
+    wide = bars([0.0] * 99 + [9.0], 10)  # a spike in the last bucket stays visible
+    assert len(wide) == 10 and wide[-1] == "█" and set(wide[:-1]) == {"▁"}

@@ -6,13 +6,15 @@ from rich.text import Text
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
-from textual.widgets import Button, DataTable, Input, Select
+from textual.widgets import Button, Input, Select, Static
 
 from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.transport.ports import list_serial_ports
 
 PORT_WIDTH = 22
-COLUMNS = ("mod", "port", "state", "ver", "rtt ms", "in", "out", "bad")
+# The port goes last: it is the longest and the picker above shows it in full.
+COLUMNS = ("mod", "state", "ver", "rtt ms", "in", "out", "bad", "port")
+WIDTHS = (3, 16, 3, 11, 7, 7, 4, PORT_WIDTH)
 _STATE_STYLE = {"READY": "bold green", "ESTOP": "bold white on red", "lost": "bold red",
                 "disconnected": "dim"}  # fmt: skip
 
@@ -30,37 +32,46 @@ def rtt_text(snap: ModuleTelemetry) -> str:
     return f"{r.last * 1000:.0f} ({mean * 1000:.0f}/{r.worst * 1000:.0f})"
 
 
-class ModuleTable(DataTable[str | Text]):
-    """One row per module, keyed by its letter."""
+class ModuleTable(Static):
+    """One line per module in fixed columns (a DataTable cost ~13 ms per repaint here)."""
 
     def __init__(self, **kwargs: object) -> None:
-        super().__init__(cursor_type="row", **kwargs)  # type: ignore[arg-type]
-        self._shown: dict[str, tuple[str, ...]] = {}
+        super().__init__(**kwargs)  # type: ignore[arg-type]
+        self._rows: dict[str, tuple[str, ...]] = {}
 
     def on_mount(self) -> None:
-        for name in COLUMNS:
-            self.add_column(name, key=name)
+        self._draw()
+
+    def get_row(self, module: str) -> tuple[str, ...]:
+        """The cells shown for a module, in COLUMNS order."""
+        return self._rows[module]
 
     def show(self, snap: ModuleTelemetry, port: str) -> None:
         state = state_word(snap)
         if len(port) > PORT_WIDTH:  # keep state and counters in view on a narrow terminal
             port = port[: PORT_WIDTH - 1] + "…"
-        cells = (snap.module, port, state, str(snap.version or "-"), rtt_text(snap),
-                 str(snap.lines_in), str(snap.lines_out), str(snap.bad_total))  # fmt: skip
-        old = self._shown.get(snap.module)
-        if old == cells:
-            return
-        self._shown[snap.module] = cells
-        styled: list[str | Text] = list(cells)
-        styled[2] = Text(state, style=_STATE_STYLE.get(state, "yellow"))
-        if snap.bad_total:
-            styled[7] = Text(cells[7], style="bold yellow")
-        if old is None:
-            self.add_row(*styled, key=snap.module)
-            return
-        for name, new, before in zip(COLUMNS, styled, old, strict=True):
-            if str(new) != before:
-                self.update_cell(snap.module, name, new)
+        cells = (snap.module, state, str(snap.version or "-"), rtt_text(snap),
+                 str(snap.lines_in), str(snap.lines_out), str(snap.bad_total), port)  # fmt: skip
+        if self._rows.get(snap.module) != cells:
+            self._rows[snap.module] = cells
+            self._draw()
+
+    def _draw(self) -> None:
+        text = Text(no_wrap=True, overflow="ellipsis")
+        text.append(_line(COLUMNS), "bold")
+        for cells in self._rows.values():
+            text.append("\n")
+            line = _line(cells)
+            text.append(line)
+            state = cells[1]
+            at = len(_line(cells[:1])) + 1
+            text.stylize(_STATE_STYLE.get(state, "yellow"), len(text) - len(line) + at,
+                         len(text) - len(line) + at + len(state))  # fmt: skip
+        self.update(text, layout=len(self._rows) + 1 != self.size.height)
+
+
+def _line(cells: tuple[str, ...]) -> str:
+    return " ".join(c.ljust(w) for c, w in zip(cells, WIDTHS, strict=False)).rstrip()
 
 
 class ConnectionPanel(Vertical):
@@ -73,7 +84,8 @@ class ConnectionPanel(Vertical):
     ConnectionPanel #port-url { width: 1fr; }
     ConnectionPanel #module-choice { width: 10; }
     ConnectionPanel Button { min-width: 8; margin: 0 1 0 0; }
-    ConnectionPanel ModuleTable { height: auto; max-height: 6; }
+    ConnectionPanel ModuleTable { height: auto; max-height: 6; padding: 0 1;
+                                  text-wrap: nowrap; text-overflow: ellipsis; }
     """
 
     class PortChosen(Message):

@@ -7,11 +7,13 @@ from dataclasses import dataclass
 
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical, VerticalScroll
-from textual.widgets import Sparkline, Static
+from textual.widgets import Static
 
 from creature_tui.config.model import Safety, Threshold
 from creature_tui.session.telemetry import ModuleTelemetry
+from creature_tui.ui.graph import Graph
 
+_MISSING = " (not in the last report)"
 GRAPH_POINTS = 120  # the newest points a graph shows (a graph is ~20-40 cells wide)
 # A periodic reading counts as stale after missing about three of its periods.
 STALE_AFTER = {"BoardSensors": 3.5, "MotorSensors": 3.5, "DynamixelSensors": 1.5}
@@ -90,12 +92,14 @@ class Row(Horizontal):
     DEFAULT_CSS = """
     Row { height: 1; }
     Row > .row-text { width: 44; }
-    Row > Sparkline { width: 1fr; margin: 0 1 0 0; }
+    Row > Graph { width: 1fr; margin: 0 1 0 0; }
     Row.-warning > .row-text { color: $warning; text-style: bold; }
     Row.-limit > .row-text { color: $error; text-style: bold reverse; }
     Row.-stale > .row-text { color: $stale-foreground; text-style: italic; }
     Row.-offline > .row-text { color: $error; }
-    Row.-offline > Sparkline, Row.-stale > Sparkline { opacity: 50%; }
+    Row.-warning > Graph { color: $warning; }
+    Row.-limit > Graph { color: $error; }
+    Row.-offline > Graph, Row.-stale > Graph { color: $stale-foreground; }
     """
 
     def __init__(self, view: RowView, snap: ModuleTelemetry, **kwargs: object) -> None:
@@ -109,7 +113,7 @@ class Row(Horizontal):
         self._composed = True
         yield Static(self.view.text, classes="row-text")
         for name in self.view.graphs:
-            yield Sparkline(self._first[name], summary_function=max, id=f"g-{_css_id(name)}")
+            yield Graph(self._first[name], id=f"g-{_css_id(name)}")
 
     _composed = False
 
@@ -126,14 +130,14 @@ class Row(Horizontal):
             self.view = view
         for name in view.graphs:
             data = _points(snap, name)
-            graph = self.query_one(f"#g-{_css_id(name)}", Sparkline)
-            if list(graph.data or []) != data:
+            graph = self.query_one(f"#g-{_css_id(name)}", Graph)
+            if graph.data != data:
                 graph.data = data
 
 
-def _points(snap: ModuleTelemetry, name: str) -> list[float]:
+def _points(snap: ModuleTelemetry, name: str) -> tuple[float, ...]:
     series = snap.series.get(name)
-    return [v for _t, v in list(series)[-GRAPH_POINTS:]] if series else []
+    return tuple(v for _t, v in list(series)[-GRAPH_POINTS:]) if series else ()
 
 
 def _css_id(name: str) -> str:
@@ -168,6 +172,7 @@ class ModuleDashboard(Vertical):
             self._title = title
             title_widget.update(title, layout=False)
         previous: Row | None = None
+        seen: set[str] = set()
         for view in module_rows(snap, self.safety):
             kind = _KIND_OF[view.key.split("-")[0]]
             if kind in stale and view.level != "offline":
@@ -184,6 +189,12 @@ class ModuleDashboard(Vertical):
             else:
                 row.show(view, snap)
             previous = row
+            seen.add(view.key)
+        for key, row in self._rows.items():
+            if key not in seen and not row.view.text.endswith(_MISSING):
+                # e.g. a servo the last DSENSE left out: say so rather than freeze its values
+                old = row.view
+                row.show(RowView(key, old.text + _MISSING, "stale", old.graphs), snap)
 
 
 class Dashboard(VerticalScroll):

@@ -52,7 +52,9 @@ class SlidersPanel(VerticalScroll):
         if not self.specs:
             yield Static(NO_CREATURE, classes="motors-note", id="no-creature")
             return
-        yield Static("", classes="motors-note", id="motors-lock")
+        lock = Static("", classes="motors-note", id="motors-lock")
+        lock.display = False
+        yield lock
         for spec in self.specs:
             yield MotorSlider(spec, disabled=True, id=_slider_id(spec))
 
