@@ -263,6 +263,21 @@ def test_reconnect_prefers_the_same_usb_serial_number(
     assert listed[0] in opened[-1]
 
 
+def _keep_full(path: str, stop: threading.Event) -> None:
+    """Keep a pty's buffer to the board full, as a board that stopped reading leaves it."""
+    import os
+
+    fd = os.open(path, os.O_WRONLY | os.O_NONBLOCK | os.O_NOCTTY)
+    try:
+        while not stop.is_set():
+            try:
+                os.write(fd, b"\x07" * 512)
+            except BlockingIOError:
+                stop.wait(0.001)  # full; the tty frees room in steps, take it again
+    finally:
+        os.close(fd)
+
+
 def test_a_board_that_stops_reading_holds_up_no_other(
     board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
 ) -> None:
@@ -275,22 +290,24 @@ def test_a_board_that_stops_reading_holds_up_no_other(
     session.arm("test")
     wait_until(lambda: len(peers["B"].lines(b"POS")) >= 3)
     peers["A"].stalled = True  # board A stops reading: its port's buffer fills up
-    fd = os.open(os.readlink(peers["A"].link), os.O_WRONLY | os.O_NONBLOCK | os.O_NOCTTY)
+    stop = threading.Event()
+    filler = threading.Thread(target=_keep_full, args=(os.readlink(peers["A"].link), stop))
+    filler.start()
     try:
-        while True:
-            os.write(fd, b"\x07" * 4096)
-    except BlockingIOError:
-        pass  # full: from now on every write to A would block
+        wait_until(lambda: [e for e in events.of(ModuleLost) if e.module == "A" and e.lost])
+        wait_until(lambda: [n for n in events.of(Notice) if n.kind == "port-full"])
+        n = len(peers["B"].lines(b"POS"))
+        wait_until(lambda: len(peers["B"].lines(b"POS")) >= n + 50, timeout=10)
     finally:
-        os.close(fd)
-    wait_until(lambda: [e for e in events.of(ModuleLost) if e.module == "A" and e.lost])
-    n = len(peers["B"].lines(b"POS"))
-    wait_until(lambda: len(peers["B"].lines(b"POS")) >= n + 50, timeout=10)
+        stop.set()
+        filler.join()
     # A blocking write would hold the engine for its 0.5 s write timeout each time
     times = peers["B"].timed(b"POS")[n - 1 :]
     worst = max(b - a for a, b in itertools.pairwise(times))
     assert worst < 0.45, f"B waited {worst:.2f} s behind A"
     assert not [e for e in events.of(LinkStateChanged) if "write failed" in e.detail]
+    held = [n for n in events.of(Notice) if n.kind == "port-full"]
+    assert held[0].module == "A" and "not taking data" in held[0].text
     pressed = time.monotonic()
     session.estop("stuck A")
     wait_until(lambda: peers["B"].lines(b"ESTOP"), timeout=2)

@@ -41,6 +41,7 @@ class _Module:
     ever_opened: bool = False
     serial: str | None = None  # USB serial number seen at the first open, to find it again
     queue: WriteQueue | None = None  # non-blocking writes, for ports with a descriptor
+    held: bool = False  # frames are being held back: the port has not taken the last ones
 
 
 class Engine:
@@ -101,6 +102,19 @@ class Engine:
                     m.queue.flush()
                 except OSError as err:
                     self._lose(m, now, f"write failed: {err}")
+                    continue
+                if m.held and not m.queue.waiting:
+                    m.held = False
+                    self._port_full(m, now, False)
+
+    def _port_full(self, m: _Module, now: float, full: bool) -> None:
+        module = m.link.plan.module
+        if full:
+            text = f"module {module} is not taking data: frames held back until it does"
+        else:
+            text = f"module {module} is taking data again"
+        level = Level.WARNING if full else Level.INFO
+        self._emit(Notice(module, now, level, text, "port-full"))
 
     # ------------------------------------------------------------------ ports
     def _open(self, m: _Module, now: float) -> None:
@@ -141,7 +155,7 @@ class Engine:
         if m.port is not None:
             with contextlib.suppress(serial.SerialException, OSError):
                 m.port.close()
-        m.port, m.fd, m.queue = None, None, None
+        m.port, m.fd, m.queue, m.held = None, None, None, False
         m.link.closed(now, detail)
 
     def _lose(self, m: _Module, now: float, detail: str) -> None:
@@ -308,6 +322,9 @@ class Engine:
                 continue
             if self.armed and m.queue is not None and m.queue.waiting:
                 self.frames_skipped += 1  # a stale frame helps no one: the next one is fresh
+                if not m.held:
+                    m.held = True
+                    self._port_full(m, now, True)
             elif self.armed:
                 self._write(m, m.link.frame(), now)
             self._write(m, m.link.due(now, epoch), now)
