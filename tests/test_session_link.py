@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from creature_tui.config import example_path, load_creature
+from creature_tui.errors import CreatureError
 from creature_tui.protocol import (
     TRANSITIONS,
     Config,
@@ -140,6 +141,23 @@ def test_dynamixel_creature_on_version_3_board_is_refused() -> None:
     text = notices(link, "refused")[0].text
     assert "version 4 hardware" in text and "version 3" in text
     assert link.on_message(Init(4), 1.0) == CONFIG  # a version-4 board is fine
+
+
+def test_a_board_other_than_the_creature_file_declares_is_refused() -> None:
+    plan = ModulePlan("B", "/dev/null", SERVOS[:2], CONFIG, False, (3, 4), None, 3)
+    link = ModuleLink(plan, EngineOptions())
+    link.opened(0.0)
+    assert link.on_message(Init(4), 0.0) == b""
+    text = notices(link, "refused")[0].text
+    assert text.startswith("module B: the board reports version 4") and "says version 3" in text
+    assert link.on_message(Init(3), 1.0) == CONFIG
+
+
+def test_build_plans_refuses_a_declared_version_the_host_does_not_accept() -> None:
+    with pytest.raises(CreatureError, match="says board version 3, but this host accepts 4"):
+        build_plans(HERON, {"A": "a", "B": "b"}, (4,))
+    plans = build_plans(HERON, {"A": "a", "B": "b"}, (3, 4))
+    assert [p.declared_version for p in plans] == [3, 3]
 
 
 def test_config_resent_when_ready_does_not_follow() -> None:

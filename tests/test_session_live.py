@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import threading
 import time
 from collections.abc import Callable, Iterator
+from types import MappingProxyType
 from typing import Any
 
 import pytest
@@ -31,6 +33,7 @@ from creature_tui.sim import SimOptions
 
 DEMO = load_creature(demo_creature_path())  # one version-4 board: servos and Dynamixels
 HERON = load_creature(example_path("heron.yaml"))  # two version-3 boards
+HERON_ANY = dataclasses.replace(HERON, board_versions=MappingProxyType({}))  # none declared
 FAST = SimOptions(init_period=0.2)
 EARLY_POS = "dropping position message"  # the board's warning for a POS before READY
 
@@ -334,7 +337,8 @@ def test_silent_board_is_reported_lost_and_found(
     ("creature", "board_version", "accepted", "words"),
     [
         (DEMO, 3, (3, 4), "needs version 4 hardware"),  # Dynamixels on a version-3 board
-        (HERON, 3, (4,), "board version 3 is not supported"),
+        (HERON_ANY, 3, (4,), "board version 3 is not supported"),
+        (HERON, 4, (3, 4), "creature file says version 3"),  # board_version: {A: 3, ...}
     ],
 )
 def test_refused_board_gets_nothing_but_the_bell(
@@ -346,11 +350,12 @@ def test_refused_board_gets_nothing_but_the_bell(
     start: Callable[..., Any],
 ) -> None:
     peer = board_factory("pty", SimOptions(board_version=board_version, init_period=0.1))
-    ports = {"A": peer.url, "B": board_factory("pty").url} if creature is HERON else {"A": peer.url}
+    two = creature is not DEMO
+    ports = {"A": peer.url, "B": board_factory("pty").url} if two else {"A": peer.url}
     _session, events = start(creature, ports, arm=False, accepted_versions=accepted)
     wait_until(lambda: [n for n in events.of(Notice) if n.kind == "refused"])
     refusal = next(n for n in events.of(Notice) if n.kind == "refused" and n.module == "A")
-    assert words in refusal.text and "version 3" in refusal.text
+    assert words in refusal.text and f"version {board_version}" in refusal.text
     time.sleep(0.35)  # several more INITs arrive and are refused
     assert bytes(peer.raw) == b"\x07", "nothing but the bell on open"
     assert peer.board.state.value == "waiting_config"

@@ -68,7 +68,17 @@ def build_plans(
             )
             config_line = encode(creature.config_for(module))
             needs_dxl = creature.needs_dynamixel(module)
-        plans.append(ModulePlan(module, ports[module], motors, config_line, needs_dxl, accepted))
+        declared = creature.board_versions.get(module) if creature is not None else None
+        if declared is not None and declared not in accepted:
+            raise CreatureError(
+                f"module {module}: the creature file says board version {declared}, "
+                f"but this host accepts {', '.join(map(str, accepted))} (--board-version)"
+            )
+        plans.append(
+            ModulePlan(
+                module, ports[module], motors, config_line, needs_dxl, accepted, None, declared
+            )
+        )
     return plans
 
 

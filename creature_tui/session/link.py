@@ -134,19 +134,25 @@ class ModuleLink:
         return self.plan.config_line
 
     def _refusal(self, version: int) -> str:
-        accepted = self.plan.accepted_versions
+        """Why this board must get nothing, in words naming its version; "" if it is fine."""
+        module, accepted = self.plan.module, self.plan.accepted_versions
+        declared = self.plan.declared_version
         if version not in accepted:
             span = "-".join(str(v) for v in (min(accepted), max(accepted)))
-            return (
-                f"module {self.plan.module}: board version {version} is not supported "
-                f"(this host speaks versions {span}); nothing sent"
+            why = f"board version {version} is not supported (this host speaks versions {span})"
+        elif self.plan.needs_dynamixel and version < limits.DYNAMIXEL_MIN_BOARD_VERSION:
+            why = (
+                "this creature needs version 4 hardware (Dynamixel motors), "
+                f"the board reports version {version}"
             )
-        if self.plan.needs_dynamixel and version < limits.DYNAMIXEL_MIN_BOARD_VERSION:
-            return (
-                f"module {self.plan.module}: this creature needs version 4 hardware "
-                f"(Dynamixel motors), the board reports version {version}; nothing sent"
+        elif declared is not None and version != declared:
+            why = (
+                f"the board reports version {version}, the creature file says version "
+                f"{declared} (board_version)"
             )
-        return ""
+        else:
+            return ""
+        return f"module {module}: {why}; nothing sent"
 
     # ------------------------------------------------------------------ timers
     def due(self, now: float, epoch: float) -> bytes:

@@ -49,6 +49,7 @@ class ModulePlan:
     needs_dynamixel: bool = False
     accepted_versions: tuple[int, ...] = (3, 4)
     prefer_serial: str | None = field(default=None)  # USB serial number to prefer on reconnect
+    declared_version: int | None = None  # the creature file's board_version for this module
 
 
 @dataclass(frozen=True, slots=True)
