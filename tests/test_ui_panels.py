@@ -33,38 +33,40 @@ def _row(app, module: str, key: str) -> Row:  # type: ignore[no-untyped-def]
     return app.query_one(f"#row-{module}-{key}", Row)
 
 
-async def test_connection_panel_shows_state_version_rtt_and_counts(tmp_path: Path) -> None:
+async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path: Path) -> None:
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
         script(session)
         app.refresh_now()
         await pilot.pause()
+        # Connection: state, version, PING round trip, line counts.
         table = app.query_one(ModuleTable)
-        row = [str(c) for c in table.get_row("A")]
+        row = list(table.get_row("A"))
         assert row[:3] == ["A", "READY", "4"]
         assert row[3].startswith("4 ")  # last PING round trip, ms
-        session.emit(ModuleLost("A", T0 + 3, True, 3.0))
-        app.refresh_now()
-        assert table.get_row("A")[1] == "lost"
-
-
-async def test_dashboard_rails_temperature_motors_dynamixels(tmp_path: Path) -> None:
-    session = unstarted_session(demo_creature())
-    app = make_app(session, tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
-        script(session)
-        app.refresh_now()
-        await pilot.pause()
+        # Dashboard: every rail, the temperature, motors and Dynamixels, with graphs.
         for key in ("temp", "rail-VBUS", "rail-MP_IN", "rail-3V3", "motor-M0", "dxl-D1"):
             assert _row(app, "A", key).view.level == "ok", key
         assert "MP_IN" in _row(app, "A", "rail-MP_IN").view.text
         graph = _row(app, "A", "rail-MP_IN").query_one(Graph)
         assert graph.data == tuple(2.7 + i * 0.1 for i in range(10))
         assert len(_row(app, "A", "dxl-D1").query(Graph)) == 2  # temperature and load
+        # STATS: every counter, unknown names too, the change, and the trouble mark.
+        stats = app.query_one(StatsTable)
+        cells = {str(stats.get_row(k)[1]): [str(c) for c in stats.get_row(k)]
+                 for k in stats.rows}  # fmt: skip
+        assert set(cells) == {"HEAP_FREE", "CHKFAIL", "TEMP", "NEW_ONE"}
+        assert cells["HEAP_FREE"][2:] == ["990", "-10", ""]
+        assert cells["CHKFAIL"][2:] == ["2", "+2", "⚠ moved"]
+        assert cells["NEW_ONE"][2:4] == ["7", ""]  # no earlier report: no change to show
+        assert stats.trouble() == ["A:CHKFAIL"]
+        session.emit(ModuleLost("A", T0 + 3, True, 3.0))
+        app.refresh_now()
+        assert table.get_row("A")[1] == "lost"
 
 
-async def test_thresholds_colour_warning_and_limit(tmp_path: Path) -> None:
+async def test_thresholds_colour_and_offline_servos(tmp_path: Path) -> None:
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
@@ -77,13 +79,7 @@ async def test_thresholds_colour_warning_and_limit(tmp_path: Path) -> None:
         assert _row(app, "A", "temp").has_class("-warning")  # 185 °F: over 180, under 200
         assert _row(app, "A", "rail-MP_IN").has_class("-limit")  # 31 W: over the 30 W limit
         assert _row(app, "A", "dxl-D1").has_class("-limit")  # load 96 %: over 95 %
-
-
-async def test_offline_servo_is_offline_not_zeros(tmp_path: Path) -> None:
-    session = unstarted_session(demo_creature())
-    app = make_app(session, tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
-        script(session)
+        # An offline servo shows as offline, not as zeros.
         session.emit(MessageReceived("A", T0 + 1.9, dsense(online=False)))
         app.refresh_now()
         await pilot.pause()
@@ -112,27 +108,18 @@ async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> 
         assert _row(app, "A", "dxl-D1").has_class("-stale")
         assert "stale" in _row(app, "A", "temp").view.text
         now[0] = T0 + 2.0
-        session.emit(StaleChanged("A", T0 + 2, "MotorSensors", True, 4.0))
+        session.emit(StaleChanged("A", T0 + 2, "BSENSE", True, 4.0))  # the session's word
         app.refresh_now()
-        assert _row(app, "A", "motor-M0").has_class("-stale")
+        assert _row(app, "A", "rail-VBUS").has_class("-stale")
         assert not _row(app, "A", "dxl-D1").has_class("-stale")
-
-
-async def test_stats_table_every_counter_delta_and_trouble_mark(tmp_path: Path) -> None:
-    session = unstarted_session(demo_creature())
-    app = make_app(session, tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
-        script(session)
+        session.emit(StaleChanged("A", T0 + 2, "STATS", True, 61.0))
         app.refresh_now()
-        await pilot.pause()
-        table = app.query_one(StatsTable)
-        cells = {str(table.get_row(k)[1]): [str(c) for c in table.get_row(k)]
-                 for k in table.rows}  # fmt: skip
-        assert set(cells) == {"HEAP_FREE", "CHKFAIL", "TEMP", "NEW_ONE"}
-        assert cells["HEAP_FREE"][2:] == ["990", "-10", ""]
-        assert cells["CHKFAIL"][2:] == ["2", "+2", "⚠ moved"]
-        assert cells["NEW_ONE"][2:4] == ["7", ""]  # no earlier report: no change to show
-        assert table.trouble() == ["A:CHKFAIL"]
+        assert "stale" in str(app.query_one(StatsTable).border_title)
+        session.emit(StaleChanged("A", T0 + 2, "BSENSE", False, 0.1))
+        session.emit(StaleChanged("A", T0 + 2, "STATS", False, 0.1))
+        app.refresh_now()
+        assert not _row(app, "A", "rail-VBUS").has_class("-stale")
+        assert "stale" not in str(app.query_one(StatsTable).border_title)
 
 
 async def test_log_pane_levels_text_filter_and_follow(tmp_path: Path) -> None:

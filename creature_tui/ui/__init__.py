@@ -25,8 +25,10 @@ def run_console(
     """Run the console over `session` until the operator quits; returns the exit status.
 
     Starts the session unless it is already running (`session.running`), and always
-    stops it on the way out, however the app ends. A port that cannot be opened at
-    start is reported on stderr as one line and gives status 1.
+    stops it on the way out, however the app ends (and the session that replaced it,
+    if the operator chose another port). A port that cannot be opened at start is
+    reported on stderr as one line and gives status 1. `settings_dir` holds the
+    remembered theme (default `$XDG_CONFIG_HOME/creature-tui`); tests must pass one.
     """
     from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
 
@@ -48,6 +50,7 @@ def run_console(
     try:
         result = app.run()
     finally:
+        app.session.stop()  # the one running now: choosing another port replaces it
         session.stop()
     return result if isinstance(result, int) else 0
 

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from textual import work
+from textual.app import App
+from textual.screen import Screen
 from textual.widgets import Static
 
 from creature_tui.errors import CreatureError
@@ -15,15 +18,24 @@ from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import SlidersPanel
 
 if TYPE_CHECKING:
-    from creature_tui.ui.app import CreatureApp
-
-    _Base = CreatureApp
-else:
-    _Base = object
+    from creature_tui.session import Session
+    from creature_tui.ui.bridge import Bridge
+    from creature_tui.ui.view_state import ViewState
 
 
-class ConsoleActions(_Base):
-    """Mixed into CreatureApp; keeps app.py to composition and refreshing."""
+class ConsoleActions(App[int]):
+    """CreatureApp's actions, kept apart so that app.py stays composition and refreshing."""
+
+    session: Session
+    view: ViewState
+    bridge: Bridge
+    recorder: Any
+    screenshot_dir: Path
+
+    @property
+    def main(self) -> Screen[Any]:
+        """The console's screen, even while help or the palette is on top of it."""
+        return self.screen_stack[0]
 
     # (title, help, action name): the command palette lists each of these.
     PALETTE = [
@@ -146,8 +158,9 @@ class ConsoleActions(_Base):
         self.notify(f"recording to {path}" if on else "recording stopped")
         self.main.query_one("#safety-title", Static).update("● REC" if on else "", layout=False)
 
-    def action_screenshot(self) -> None:
-        path = self.save_screenshot(path=str(self.screenshot_dir))
+    def action_screenshot(self, filename: str | None = None, path: str | None = None) -> None:
+        """Save an SVG of the screen (by default into `screenshot_dir`) and say where."""
+        path = self.save_screenshot(filename, path or str(self.screenshot_dir))
         self.notify(f"screenshot saved: {path}")
 
     async def action_quit(self) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from textual import events
-from textual.app import App, ComposeResult, SystemCommand
+from textual.app import ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
@@ -53,7 +53,7 @@ SlidersPanel { width: 50; }
 """
 
 
-class CreatureApp(ConsoleActions, App[int]):
+class CreatureApp(ConsoleActions):
     """The console. It never starts the session; `run_console` does (and stops it)."""
 
     TITLE = "creature-tui"
@@ -145,11 +145,6 @@ class CreatureApp(ConsoleActions, App[int]):
             name = DEFAULT_THEME
         self.theme = name
 
-    @property
-    def main(self) -> Screen[Any]:
-        """The console's screen, even while help or the palette is on top of it."""
-        return self.screen_stack[0]
-
     def _ready_to_draw(self) -> bool:
         # A timer can fire while the app is closing and its widgets are going away.
         return self.is_running and bool(self.screen_stack) and self.main.is_mounted
@@ -190,6 +185,8 @@ class CreatureApp(ConsoleActions, App[int]):
                 stats.show(snap)
             if snap.motors or snap.dynamixels:
                 sliders.show_sensed(snap)
+        stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
+        stats.mark_stale(stale)
 
     async def on_event(self, event: events.Event) -> None:
         # ESTOP must win over whatever has focus. A priority binding is not enough:

@@ -17,6 +17,8 @@ _MISSING = " (not in the last report)"
 GRAPH_POINTS = 120  # the newest points a graph shows (a graph is ~20-40 cells wide)
 # A periodic reading counts as stale after missing about three of its periods.
 STALE_AFTER = {"BoardSensors": 3.5, "MotorSensors": 3.5, "DynamixelSensors": 1.5}
+# The session's StaleChanged speaks wire names; last_seen uses message class names.
+_BY_WIRE_NAME = {"BSENSE": "BoardSensors", "MSENSE": "MotorSensors", "DSENSE": "DynamixelSensors"}
 _KIND_OF = {"temp": "BoardSensors", "rail": "BoardSensors", "motor": "MotorSensors",
             "dxl": "DynamixelSensors"}  # fmt: skip
 
@@ -69,16 +71,16 @@ def module_rows(snap: ModuleTelemetry, safety: Safety) -> list[RowView]:
             pct = safety.load_pct(r.load)
             level = _worst(level_of(r.temperature_f, safety.dynamixel_temp_f),
                            level_of(pct, safety.dynamixel_load_pct))  # fmt: skip
-            pos = "-" if r.position is None else str(r.position)
+            at = "-" if r.position is None else str(r.position)
             text = (f"{name:<4}{r.temperature_f:5.1f} °F load {pct:5.1f} % "
-                    f"{r.voltage_mv / 1000:5.2f} V pos {pos:>4}")  # fmt: skip
+                    f"{r.voltage_mv / 1000:5.2f} V pos {at:>4}")  # fmt: skip
             rows.append(RowView(key, text, level, graphs))
     return rows
 
 
 def stale_kinds(snap: ModuleTelemetry, now: float, flagged: Iterable[str] = ()) -> dict[str, float]:
     """Message types overdue at `now` (by age), plus any the session flagged as stale."""
-    out = {kind: 0.0 for kind in flagged}
+    out = {_BY_WIRE_NAME.get(kind, kind): 0.0 for kind in flagged}
     for kind, limit in STALE_AFTER.items():
         seen = snap.last_seen.get(kind)
         if seen is not None and now - seen > limit:

@@ -57,6 +57,12 @@ class StatsTable(DataTable[str | Text]):
             for column, cell in zip(("value", "change", "mark"), styled, strict=True):
                 self.update_cell(key, column, cell)
 
+    def mark_stale(self, modules: list[str]) -> None:
+        """Say in the title which modules' STATS are overdue (the values are then old)."""
+        title = "STATS" + (f"  (stale: {', '.join(modules)})" if modules else "")
+        if title != self.border_title:
+            self.border_title = title
+
     def trouble(self) -> list[str]:
         """Keys of the rows whose trouble counter moved in the last report."""
         return [k for k, cells in self._shown.items() if cells[2]]
