@@ -17,6 +17,7 @@ from creature_tui.session import (
     SafetyAlert,
     StaleChanged,
 )
+from creature_tui.session.safety import install_safety
 from creature_tui.ui.connection import ModuleTable
 from creature_tui.ui.dashboard import Row
 from creature_tui.ui.estop import ArmedIndicator, Banner
@@ -237,3 +238,24 @@ def test_graph_bars_scale_and_bucket() -> None:
     assert bars([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], 8) == "▁▂▃▄▅▆▇█"
     wide = bars([0.0] * 99 + [9.0], 10)  # a spike in the last bucket stays visible
     assert len(wide) == 10 and wide[-1] == "█" and set(wide[:-1]) == {"▁"}
+
+
+async def test_a_tripped_watchdog_shows_until_re_arm_resets_it(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    now = [T0]
+    handle = install_safety(session, clock=lambda: now[0])
+    app = make_app(session, tmp_path, watchdog=handle)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        for t in (T0 + 1, T0 + 12):  # 205 °F held past the 200 °F limit's 10 s
+            session.emit(MessageReceived("A", t, BoardSensors(205.0, {"VBUS": (5, 0.2, 1)})))
+        now[0] = T0 + 12
+        handle.check(now[0])
+        assert handle.tripped is not None
+        app.refresh_now()
+        await pilot.pause()
+        banner = app.query_one("#estop-banner", Banner)
+        assert banner.shown and "watchdog" in str(banner.render())
+        assert app.query_one("#alert-banner", Banner).has_class("-limit")
+        await pilot.press("r")
+        assert handle.tripped is None and not banner.shown

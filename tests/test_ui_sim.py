@@ -7,6 +7,7 @@ from pathlib import Path
 from test_ui_support import demo_creature, make_app, sim_session, wait_until
 from textual.widgets import Input
 
+from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
 from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.estop import Banner
@@ -155,3 +156,32 @@ async def test_recording_without_a_recorder_says_so(tmp_path: Path) -> None:
         await pilot.pause()
         assert any("not available" in n.message for n in app._notifications)
     session.stop()
+
+
+async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: Path) -> None:
+    live = sim_session(demo_creature())
+    recorder = RecordingControl(live, directory=tmp_path)
+    live.start()
+    try:
+        path = recorder.start(tmp_path / "run.jsonl")
+        await wait_until(lambda: live.telemetry.snapshot("A").board is not None)
+        await wait_until(lambda: live.telemetry.snapshot("A").state == "READY")
+    finally:
+        recorder.stop()
+        live.stop()
+    replay = ReplaySession(path, speed=0, creature=demo_creature())
+    app = make_app(replay, tmp_path)  # type: ignore[arg-type]
+    replay.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            await wait_until(lambda: replay.telemetry.snapshot("A").board is not None)
+            app.refresh_now()
+            await pilot.pause()
+            assert app.query_one("#row-A-temp") is not None
+            assert all(s.disabled for s in app.query(MotorSlider))
+            assert "REPLAY" in app.view.last_notice
+            app.switch_port("A", "sim://?seed=3")  # refused: a replay has no ports
+            await app.workers.wait_for_complete()
+            assert app.session is replay
+    finally:
+        replay.stop()

@@ -84,3 +84,9 @@ async def test_builtin_textual_theme_still_renders(tmp_path: Path) -> None:
     async with app.run_test(headless=True, size=(80, 24)) as pilot:
         await pilot.pause()
         assert app.theme == "textual-light"
+
+
+async def test_theme_short_names(tmp_path: Path) -> None:
+    app = make_app(unstarted_session(), tmp_path, theme="high-contrast")
+    async with app.run_test(headless=True, size=(80, 24)):
+        assert app.theme == "creature-contrast"

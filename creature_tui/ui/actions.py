@@ -30,6 +30,7 @@ class ConsoleActions(App[int]):
     view: ViewState
     bridge: Bridge
     recorder: Any
+    watchdog: Any  # a session.safety.SafetyHandle (tripped, reset()), or None
     screenshot_dir: Path
 
     @property
@@ -70,9 +71,8 @@ class ConsoleActions(App[int]):
         self.session.disarm("operator (console)")
 
     def action_rearm(self) -> None:
-        watchdog: Any = getattr(self, "watchdog", None)
-        if watchdog is not None:
-            watchdog.reset()  # the operator's re-arm is the explicit answer to a tripped limit
+        if self.watchdog is not None:
+            self.watchdog.reset()  # the operator's re-arm is the explicit answer to a tripped limit
         self.session.rearm()
         self.view.rearmed()
         self.show_safety()
@@ -82,8 +82,10 @@ class ConsoleActions(App[int]):
         view = self.view
         self.main.query_one(ArmedIndicator).armed = view.armed
         banner = self.main.query_one("#estop-banner", Banner)
-        if view.estopped:
-            banner.show(f"{ESTOP_TEXT}  ({view.estop_reason})", "estop")
+        tripped = self.watchdog.tripped if self.watchdog is not None else None
+        if view.estopped or tripped:
+            reason = tripped or view.estop_reason  # the watchdog's reason names itself
+            banner.show(f"{ESTOP_TEXT}  ({reason})", "estop")
         else:
             banner.hide()
         alert = self.main.query_one("#alert-banner", Banner)
@@ -91,7 +93,7 @@ class ConsoleActions(App[int]):
             alert.show(f"SAFETY: {view.alert.text}", view.alert.severity)
         else:
             alert.hide()
-        self.main.query_one(SlidersPanel).update_locks(view.ready, view.estopped)
+        self.main.query_one(SlidersPanel).update_locks(view.ready, view.estopped, view.replay)
         title = self.main.query_one("#safety-title", Static)
         if str(title.content) != view.last_notice:
             title.update(view.last_notice, layout=False)
@@ -120,6 +122,11 @@ class ConsoleActions(App[int]):
         stop, ports close) and a new one started on the same creature and options.
         """
         old = self.session
+        if getattr(old, "replay", False):
+            self.call_from_thread(
+                self.notify, "a replay has no ports to change", severity="warning"
+            )
+            return
         ports = {p.module: p.port for p in old.plans} | {module: url}
         old.stop()
         new = type(old)(old.creature, ports, old.options)

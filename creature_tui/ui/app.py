@@ -23,7 +23,7 @@ from creature_tui.ui.estop import Banner, SafetyBar
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
 from creature_tui.ui.stats import StatsTable
-from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes
+from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
 from creature_tui.ui.view_state import ViewState
 
 if TYPE_CHECKING:
@@ -131,15 +131,20 @@ class CreatureApp(ConsoleActions):
         self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
         self.sub_title = self.creature.name if self.creature else "no creature file"
         self.view.last_notice = self.sub_title
+        if getattr(self.session, "replay", False):
+            self.view.replay = True
+            self.view.last_notice = f"REPLAY  {getattr(self.session, 'path', '')}"
         for module in self.session.modules:
             self.view.states[module] = self.session.telemetry.snapshot(module).state
         self.refresh_now()
+        self.show_safety()
         if self.live:
             self.set_interval(1 / LOG_HZ, self.drain)
             self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
+        name = resolve_theme_name(name)
         if name not in self.available_themes:
             self.notify(f"no theme {name!r}; using {DEFAULT_THEME}", severity="warning")
             name = DEFAULT_THEME

@@ -76,13 +76,15 @@ class SlidersPanel(VerticalScroll):
             if s.spec.module == snap.module and s.spec.wire_pin in sensed:
                 s.sensed = sensed[s.spec.wire_pin]
 
-    def update_locks(self, ready: dict[str, bool], estopped: bool) -> None:
-        """Enable the sliders of READY modules; lock them all after ESTOP."""
+    def update_locks(self, ready: dict[str, bool], estopped: bool, replay: bool = False) -> None:
+        """Enable the sliders of READY modules; lock them all after ESTOP and in a replay."""
         if not self.specs:
             return
         for s in self.sliders():
-            s.disabled = estopped or not ready.get(s.spec.module, False)
-        if estopped:
+            s.disabled = replay or estopped or not ready.get(s.spec.module, False)
+        if replay:
+            note = "Replay: the motors are as recorded."
+        elif estopped:
             note = "Locked: ESTOP. Re-arm (r) to reconnect."
         elif not any(ready.values()):
             note = "Locked until a module is READY."

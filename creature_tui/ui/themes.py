@@ -13,6 +13,16 @@ from textual.theme import Theme
 import creature_tui
 
 DEFAULT_THEME = "creature-dark"
+# Short names for --theme (the CLI's help says "dark, light, high-contrast").
+ALIASES = {"dark": "creature-dark", "light": "creature-light",
+           "high-contrast": "creature-contrast", "contrast": "creature-contrast"}  # fmt: skip
+
+
+def resolve_theme_name(name: str) -> str:
+    """A theme's full name from a short one; other names pass unchanged."""
+    return ALIASES.get(name.strip().lower(), name)
+
+
 SETTINGS_FILE = "settings.json"
 
 

@@ -29,6 +29,7 @@ class ViewState:
     stale: dict[str, set[str]] = field(default_factory=dict)
     last_notice: str = ""
     errors: list[str] = field(default_factory=list)
+    replay: bool = False  # a recording plays: nothing the operator does reaches a board
 
     @property
     def ready(self) -> dict[str, bool]:
