@@ -100,18 +100,10 @@ def rows_for(
     q = "; QUICK run" if quick else ""
     since, until = keys["since"], keys["until"]
     seconds = (until - since) / 1e9
-    ours = Ledger(
-        received=report["lines_in"],
-        lost=report["lost"],
-        out_drop=report["out_drop"],
-        stats_seen=report["stats_seen"],
-    )
-    q_sent = f"; board sent {report['sent_rate']:,.0f} lines/s" + q
-    ingest = ingest_row("console running (engine process)", ours, base_ingest, seconds, q_sent)
-    ingest["note"] = ingest["note"].replace("; board sent nan lines/s", "")
-    ingest["value"] = report["received_rate"]
-    ingest["ratio"] = report["received_rate"] / base_ingest.received_rate
-    ingest["met"] = ingest["met"] and report["received_rate"] >= 20_000
+    # Only phase 1: each ESTOP's reconnect throws away what the board had queued (by design).
+    full = Ledger(points=[(p[0], p[1], p[2]) for p in report["points"]])
+    ours = full.window(since / 1e9, until / 1e9)
+    ingest = ingest_row("console running (engine process)", ours, base_ingest, seconds, q)
     window = [(ns, k) for ns, k in log_a if ns <= until]
     frames = frame_figures(frame_intervals(window, since))
     base_frames = frame_figures(frame_intervals([(ns, k) for ns, k in log_b if ns <= until], since))

@@ -19,6 +19,7 @@ from common import (
     demo_lines,
     frame_figures,
     frame_intervals,
+    realtime,
     row,
     spawn_sim,
 )
@@ -53,17 +54,33 @@ def frame_row(
     )
 
 
-def measure(mode: str, seconds: float) -> tuple[dict[str, float], dict[str, float]]:
-    """Frame figures of the session in `mode` and of the sleep loop, measured together."""
+class PosWrites(Watcher):
+    """Also notes when the engine wrote each POS (its own clock): the host's half of the story."""
+
+    def __init__(self, session: Any) -> None:
+        super().__init__(session)
+        self.writes: list[int] = []
+
+    def on_event(self, event: Any) -> None:
+        super().on_event(event)
+        raw = getattr(event, "raw", None)
+        if raw is not None and raw.startswith(b"POS") and event.direction.value == "out":
+            self.writes.append(int(event.t * 1e9))
+
+
+def measure(mode: str, seconds: float) -> tuple[dict[str, float], ...]:
+    """Frame figures at the board of the session in `mode` and of the sleep loop, measured
+    together, and of the session's own write times."""
     from creature_tui.config import load_creature
     from creature_tui.session import Session, SessionOptions
 
     config_line, pos_line = demo_lines()
     with spawn_sim() as ours_sim, spawn_sim() as base_sim:
+        realtime(ours_sim.pid), realtime(base_sim.pid)  # the boards' clocks are timed
         session = Session(
             load_creature(demo_config()), {"A": ours_sim.pty}, SessionOptions(mode=mode)
         )
-        watcher = Watcher(session)
+        watcher = PosWrites(session)
         session.subscribe(watcher)
         session.start()
         sender = SleepLoopSender(base_sim.pty, config_line, pos_line).start()
@@ -79,7 +96,8 @@ def measure(mode: str, seconds: float) -> tuple[dict[str, float], dict[str, floa
                 session.stop()
     ours = frame_figures(_window(ours_sim.timing, since, until))
     base = frame_figures(_window(base_sim.timing, since, until))
-    return ours, base
+    host = frame_figures(_window([(t, "POS") for t in watcher.writes], since, until))
+    return ours, base, host
 
 
 def _window(log: list[tuple[int, str]], since: int, until: int) -> list[int]:
@@ -95,8 +113,9 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
         ("thread", "idle, engine thread (headless)"),
         ("process", "idle, engine process (console)"),
     ):
-        ours, base = measure(mode, seconds)
-        rows.append(frame_row(label, ours, base, note))
+        ours, base, host = measure(mode, seconds)
+        written = f"{note}; as written by the engine: {describe(host)}"
+        rows.append(frame_row(label, ours, base, written))
     return rows
 
 

@@ -48,6 +48,8 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
         finally:
             report = console.finish()
     first, last = near(samples, early), near(samples, late)
+    marks = [early + (late - early) * k / 4 for k in range(5)]
+    trend = " -> ".join(f"{near(samples, m):.1f}" for m in marks)
     peak = max(samples.values()) / 1024
     growth = last - first
     scale = f"QUICK run: {early:.0f} s vs {late:.0f} s, not 1 vs 10 minutes; " if quick else ""
@@ -58,7 +60,8 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
             "MB",
             f"<= {TARGET_MB:.0f} MB",
             growth <= TARGET_MB,
-            note=f"{scale}{first:.1f} MB -> {last:.1f} MB (peak {peak:.1f}); console + engine "
+            note=f"{scale}{first:.1f} MB -> {last:.1f} MB (peak {peak:.1f}; at quarters: {trend}); "
+            "console + engine "
             f"processes; {report['lines_in']:,} lines received, {report['lost']:,} lost",
         )
     ]

@@ -303,6 +303,7 @@ class Ledger:
     out_drop: int = 0  # the board's own count of lines it could not deliver
     first: tuple[float, int, int] | None = None  # (host time, USB_SENT, received): 1st STATS
     last: tuple[float, int, int] | None = None
+    points: list[tuple[float, int, int]] = field(default_factory=list)  # every 0.1 s at most
 
     def stats(self, t: float, values: dict[str, Any]) -> None:
         """Call with a STATS line's counters *before* counting that line as received."""
@@ -312,6 +313,17 @@ class Ledger:
         self.out_drop = max(self.out_drop, int(values.get("OUT_DROP", 0)))
         self.first = self.first or (t, sent, self.received)
         self.last = (t, sent, self.received)
+        if not self.points or t - self.points[-1][0] >= 0.1:
+            self.points.append(self.last)
+
+    def window(self, t0: float, t1: float) -> Ledger:
+        """The same ledger over host times [t0, t1] only: lines lost there, rates there."""
+        inside = [p for p in self.points if t0 <= p[0] <= t1]
+        if len(inside) < 2:
+            return Ledger()
+        (_, s0, r0), (_, s1, r1) = inside[0], inside[-1]
+        lost = max(0, (s1 - r1) - (s0 - r0))
+        return Ledger(r1 - r0, len(inside), lost, 0, inside[0], inside[-1], inside)
 
     def rate(self, which: int) -> float:
         if self.first is None or self.last is None or self.last[0] <= self.first[0]:
