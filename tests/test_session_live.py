@@ -317,6 +317,42 @@ def test_a_board_that_stops_reading_holds_up_no_other(
     assert peers["B"].timed(b"ESTOP")[0] - pressed < 0.2
 
 
+def test_a_slow_open_holds_up_no_other_module(board_factory: Callable[..., BoardPeer]) -> None:
+    import socket
+
+    # A listener whose accept queue is full: a connect to it hangs (pyserial waits 5 s).
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(0)
+    host, port = listener.getsockname()
+    fillers = [socket.socket() for _ in range(3)]
+    for f in fillers:
+        f.setblocking(False)
+        f.connect_ex((host, port))
+    peer = board_factory("pty", SimOptions(board_version=3, init_period=0.2))
+    session = Session(HERON, {"A": peer.url, "B": f"socket://{host}:{port}"})
+    events = Events()
+    session.subscribe(events)
+    session.start(wait_open=False)
+    try:
+        wait_ready(session, events, "A")
+        session.arm("test")
+        wait_until(lambda: len(peer.lines(b"POS")) >= 50)
+        times = peer.timed(b"POS")
+        worst = max(b - a for a, b in itertools.pairwise(times))
+        assert worst < 0.45, f"A waited {worst:.2f} s behind B's open"
+        assert not [n for n in events.of(Notice) if n.module == "B"], "B is still opening"
+        pressed = time.monotonic()
+        session.estop("test")
+        wait_until(lambda: peer.lines(b"ESTOP"), timeout=2)
+        assert peer.timed(b"ESTOP")[0] - pressed < 0.2
+    finally:
+        for sock in [*fillers, listener]:
+            sock.close()  # B's connect now fails at its next SYN
+        wait_until(lambda: [n for n in events.of(Notice) if n.module == "B"], timeout=8)
+        session.stop()
+
+
 def test_silent_board_is_reported_lost_and_found(
     board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
 ) -> None:

@@ -17,13 +17,13 @@ from typing import Any
 
 import serial
 
-from creature_tui.errors import CreatureError, LinkLostError
+from creature_tui.errors import LinkLostError
 from creature_tui.protocol import BadLine, LinkState, decode_line, limits
 from creature_tui.session.events import EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ModuleLink
+from creature_tui.session.opener import Opened, PortOpener
 from creature_tui.session.outq import WriteQueue
 from creature_tui.session.plan import EngineOptions, ModulePlan
-from creature_tui.transport.ports import device_with_serial, open_port, serial_number_of
 
 READ_MAX = 16384  # bytes per read: bounds how long one read can delay a frame
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
@@ -66,6 +66,7 @@ class Engine:
         self._last_flush = 0.0
         self.overruns = 0
         self.frames_skipped = 0  # frames not sent because the port had not taken the last
+        self.opener = PortOpener()
 
     # ------------------------------------------------------------------ plumbing
     def _emit(self, item: Any) -> None:
@@ -117,20 +118,25 @@ class Engine:
         self._emit(Notice(module, now, level, text, "port-full"))
 
     # ------------------------------------------------------------------ ports
-    def _open(self, m: _Module, now: float) -> None:
-        plan = m.link.plan
-        url = plan.port
-        wanted_serial = m.serial or plan.prefer_serial
-        if m.ever_opened and wanted_serial:
-            # a board that reset or was replugged may come back under another device name
-            url = device_with_serial(wanted_serial) or url
-        try:
-            m.port = open_port(url)
-        except CreatureError as err:
-            m.port = None
-            self._emit(("open-failed", plan.module, now, str(err), type(err).__name__))
+    def _open_due(self, now: float) -> None:
+        """Start opening every wanted port whose retry time has come."""
+        for key, m in self.modules.items():
+            if m.port is None and m.wanted and now >= m.retry_at and not self.opener.busy(key):
+                plan = m.link.plan
+                serial_number = m.serial or plan.prefer_serial
+                self.opener.start(key, plan.port, serial_number, not m.ever_opened)
+
+    def _opened(self, result: Opened, now: float) -> None:
+        m = self.modules[result.key]
+        if result.port is None:
+            self._emit(("open-failed", result.key, now, result.error, result.kind))
             self._schedule_retry(m, now)
             return
+        if not m.wanted or m.port is not None:  # disconnected while it was opening
+            with contextlib.suppress(serial.SerialException, OSError):
+                result.port.close()
+            return
+        m.port = result.port
         try:
             m.fd = m.port.fileno()
         except (AttributeError, NotImplementedError, OSError, serial.SerialException):
@@ -138,10 +144,9 @@ class Engine:
         m.queue = WriteQueue(m.fd) if m.fd is not None else None
         m.partial = b""
         m.attempts = 0
-        if not m.ever_opened and "://" not in url:
-            m.serial = serial_number_of(url)
+        m.serial = m.serial or result.serial
         m.ever_opened = True
-        self._emit(("opened", plan.module, now, url))
+        self._emit(("opened", result.key, now, result.url))
         self._write(m, m.link.opened(now), now)
 
     def _schedule_retry(self, m: _Module, now: float) -> None:
@@ -254,6 +259,7 @@ class Engine:
             now = time.monotonic()
             for m in self.modules.values():
                 self._close(m, now, "session stopped")
+            self.opener.close()  # an open under way is waited for and closed again
             self._flush(now, force=True)
             self.out.send(None)  # end of stream
 
@@ -262,15 +268,15 @@ class Engine:
         start = time.monotonic()
         tick = 1
         while self.running:
-            now = time.monotonic()
-            for m in self.modules.values():
-                if m.port is None and m.wanted and now >= m.retry_at:
-                    self._open(m, now)
+            self._open_due(time.monotonic())
             deadline = start + tick * period
             ready, writable = self._wait(deadline)
             now = time.monotonic()
             if self.estop_conn in ready:
                 self._estop_channel(now)
+            if self.opener.fileno() in ready:
+                for result in self.opener.results():
+                    self._opened(result, now)
             if writable:
                 self._flush_writes(writable, now)
             if self.ctrl in ready:
@@ -288,7 +294,7 @@ class Engine:
 
     def _wait(self, deadline: float) -> tuple[list[Any], list[Any]]:
         """Until the deadline or something to read (or a port that can take what waits)."""
-        fds: list[Any] = [self.estop_conn, self.ctrl]
+        fds: list[Any] = [self.estop_conn, self.ctrl, self.opener.fileno()]
         fds += [m.fd for m in self.modules.values() if m.fd is not None]
         waiting: list[Any] = [m.fd for m in self.modules.values() if m.queue and m.queue.waiting]
         polled = any(m.port is not None and m.fd is None for m in self.modules.values())
