@@ -7,41 +7,20 @@ a busy UI can never delay a frame. It talks to the session only through connecti
 
 from __future__ import annotations
 
-import contextlib
-import os
 import select
 import time
-from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
-
-import serial
 
 from creature_tui.errors import LinkLostError
 from creature_tui.protocol import BadLine, LinkState, decode_line, limits
 from creature_tui.session.events import EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ModuleLink
-from creature_tui.session.opener import Opened, PortOpener
-from creature_tui.session.outq import WriteQueue
+from creature_tui.session.modport import ModulePort
+from creature_tui.session.opener import Opened, PortOpener, close_quietly
 from creature_tui.session.plan import EngineOptions, ModulePlan
 
-READ_MAX = 16384  # bytes per read: bounds how long one read can delay a frame
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
-
-
-@dataclass(slots=True)
-class _Module:
-    link: ModuleLink
-    partial: bytes = b""
-    port: Any = None
-    fd: int | None = None
-    retry_at: float = 0.0
-    attempts: int = 0
-    wanted: bool = True  # the operator wants it connected
-    ever_opened: bool = False
-    serial: str | None = None  # USB serial number seen at the first open, to find it again
-    queue: WriteQueue | None = None  # non-blocking writes, for ports with a descriptor
-    held: bool = False  # frames are being held back: the port has not taken the last ones
 
 
 class Engine:
@@ -57,7 +36,7 @@ class Engine:
     ) -> None:
         self.options = options
         self.outbox: list[Any] = []
-        self.modules = {p.module: _Module(ModuleLink(p, options)) for p in plans}
+        self.modules = {p.module: ModulePort(ModuleLink(p, options)) for p in plans}
         for m in self.modules.values():
             m.link.events = self.outbox  # one ordered stream for every module
         self.ctrl, self.estop_conn, self.out = ctrl, estop, out
@@ -79,37 +58,32 @@ class Engine:
             self._last_flush = now
             self.out.send(batch)
 
-    def _write(self, m: _Module, data: bytes, now: float, first: bool = False) -> bool:
+    def _write(self, m: ModulePort, data: bytes, now: float, first: bool = False) -> bool:
         """Queue `data` for the port without blocking (`first`: ahead of what waits)."""
         if not data or m.port is None:
             return False
         try:
-            if m.queue is None:
-                m.port.write(data)  # a URL without a descriptor: pyserial's own write
-            elif first:
-                m.queue.write_first(data)
-            else:
-                m.queue.write(data)
-        except (serial.SerialException, OSError, LinkLostError) as err:
-            self._lose(m, now, f"write failed: {err}")
+            m.write(data, first)
+        except LinkLostError as err:
+            self._lose(m, now, str(err))
             return False
-        self._emit(("tx", m.link.plan.module, now, data))
+        self._emit(("tx", m.module, now, data))
         return True
 
     def _flush_writes(self, writable: list[Any], now: float) -> None:
         for m in self.modules.values():
-            if m.queue is not None and m.fd in writable:
+            if m.fd is not None and m.fd in writable:
                 try:
-                    m.queue.flush()
-                except OSError as err:
-                    self._lose(m, now, f"write failed: {err}")
+                    m.flush()
+                except LinkLostError as err:
+                    self._lose(m, now, str(err))
                     continue
-                if m.held and not m.queue.waiting:
+                if m.held and not m.backed_up:
                     m.held = False
                     self._port_full(m, now, False)
 
-    def _port_full(self, m: _Module, now: float, full: bool) -> None:
-        module = m.link.plan.module
+    def _port_full(self, m: ModulePort, now: float, full: bool) -> None:
+        module = m.module
         if full:
             text = f"module {module} is not taking data: frames held back until it does"
         else:
@@ -130,43 +104,25 @@ class Engine:
         m = self.modules[result.key]
         if result.port is None:
             self._emit(("open-failed", result.key, now, result.error, result.kind))
-            self._schedule_retry(m, now)
-            return
-        if not m.wanted or m.port is not None:  # disconnected while it was opening
-            with contextlib.suppress(serial.SerialException, OSError):
-                result.port.close()
-            return
-        m.port = result.port
-        try:
-            m.fd = m.port.fileno()
-        except (AttributeError, NotImplementedError, OSError, serial.SerialException):
-            m.fd = None  # a URL without a descriptor: polled
-        m.queue = WriteQueue(m.fd) if m.fd is not None else None
-        m.partial = b""
-        m.attempts = 0
-        m.serial = m.serial or result.serial
-        m.ever_opened = True
-        self._emit(("opened", result.key, now, result.url))
-        self._write(m, m.link.opened(now), now)
+            self._retry(m, now)
+        elif not m.wanted or m.port is not None:  # disconnected while it was opening
+            close_quietly(result.port)
+        else:
+            m.attach(result)
+            self._emit(("opened", result.key, now, result.url))
+            self._write(m, m.link.opened(now), now)
 
-    def _schedule_retry(self, m: _Module, now: float) -> None:
-        backoff = self.options.reconnect_backoff
-        m.retry_at = now + backoff[min(m.attempts, len(backoff) - 1)]
-        m.attempts += 1
-        if not self.options.reconnect:
-            m.wanted = False
+    def _retry(self, m: ModulePort, now: float) -> None:
+        m.schedule_retry(now, self.options.reconnect_backoff, self.options.reconnect)
 
-    def _close(self, m: _Module, now: float, detail: str) -> None:
-        if m.port is not None:
-            with contextlib.suppress(serial.SerialException, OSError):
-                m.port.close()
-        m.port, m.fd, m.queue, m.held = None, None, None, False
+    def _close(self, m: ModulePort, now: float, detail: str) -> None:
+        m.close()
         m.link.closed(now, detail)
 
-    def _lose(self, m: _Module, now: float, detail: str) -> None:
+    def _lose(self, m: ModulePort, now: float, detail: str) -> None:
         self._close(m, now, f"link lost: {detail}")
-        self._schedule_retry(m, now)
-        self._set_armed(False, now, f"module {m.link.plan.module} link lost")
+        self._retry(m, now)
+        self._set_armed(False, now, f"module {m.module} link lost")
 
     def _set_armed(self, armed: bool, now: float, reason: str) -> None:
         if armed != self.armed:
@@ -181,7 +137,7 @@ class Engine:
             if m.port is None:
                 continue
             if self._write(m, m.link.estop(now, reason), now, first=True):
-                sent.append(m.link.plan.module)
+                sent.append(m.module)
         self._set_armed(False, now, "ESTOP")
         self._emit(EstopSent(now, tuple(sent), reason))
         self._flush(now, force=True)
@@ -218,26 +174,20 @@ class Engine:
             return
         self._set_armed(armed, now, reason)
 
-    def _selected(self, module: str | None) -> list[_Module]:
+    def _selected(self, module: str | None) -> list[ModulePort]:
         return [m for k, m in self.modules.items() if module in (None, k)]
 
     # ------------------------------------------------------------------ reading
-    def _read(self, m: _Module, now: float) -> None:
+    def _read(self, m: ModulePort, now: float) -> None:
         try:
-            data = m.port.read(m.port.in_waiting or 1) if m.fd is None else os.read(m.fd, READ_MAX)
-        except (serial.SerialException, OSError) as err:
+            data = m.read()
+        except LinkLostError as err:
             self._lose(m, now, str(err))
             return
         if not data:
-            if m.fd is not None:
-                self._lose(m, now, "the port closed")
             return
-        self._emit(("rx", m.link.plan.module, now, data))
-        lines = (m.partial + data).split(b"\n")
-        m.partial = lines.pop()
-        if len(m.partial) > limits.BOARD_LINE_MAX_BYTES:
-            m.partial = b""  # an over-long line: the session reports it; we only need handshakes
-        for line in lines:
+        self._emit(("rx", m.module, now, data))
+        for line in m.lines(data):
             # Only the handshake concerns the engine; the session decodes everything else.
             if line.startswith(_HANDSHAKE):
                 msg = decode_line(line)
@@ -246,7 +196,7 @@ class Engine:
                 before = m.link.state
                 self._write(m, m.link.on_message(msg, now), now)
                 if before is LinkState.READY and m.link.state is not LinkState.READY:
-                    self._set_armed(False, now, f"module {m.link.plan.module} reset")
+                    self._set_armed(False, now, f"module {m.module} reset")
 
     # ------------------------------------------------------------------ the loop
     def run(self) -> None:
@@ -296,7 +246,7 @@ class Engine:
         """Until the deadline or something to read (or a port that can take what waits)."""
         fds: list[Any] = [self.estop_conn, self.ctrl, self.opener.fileno()]
         fds += [m.fd for m in self.modules.values() if m.fd is not None]
-        waiting: list[Any] = [m.fd for m in self.modules.values() if m.queue and m.queue.waiting]
+        waiting: list[Any] = [m.fd for m in self.modules.values() if m.backed_up]
         polled = any(m.port is not None and m.fd is None for m in self.modules.values())
         timeout = max(0.0, deadline - time.monotonic())
         if polled:
@@ -326,7 +276,7 @@ class Engine:
         for m in self.modules.values():
             if m.port is None:
                 continue
-            if self.armed and m.queue is not None and m.queue.waiting:
+            if self.armed and m.backed_up:
                 self.frames_skipped += 1  # a stale frame helps no one: the next one is fresh
                 if not m.held:
                     m.held = True

@@ -76,7 +76,7 @@ class PortOpener:
         with self._lock:
             self._closed = True  # an open still under way closes its own port
             for result in self.results():
-                _close(result.port)
+                close_quietly(result.port)
             os.close(self._r)
             os.close(self._w)
 
@@ -93,7 +93,7 @@ class PortOpener:
             result = Opened(key, url, error=f"{url}: open failed: {err!r}", kind="TransportError")
         with self._lock:
             if self._closed:
-                _close(result.port)
+                close_quietly(result.port)
                 return
             self._results.put(result)
             os.write(self._w, b"x")
@@ -108,7 +108,8 @@ def _serial_of(url: str) -> str | None:
         return None
 
 
-def _close(port: Any) -> None:
+def close_quietly(port: Any) -> None:
+    """Close a port, ignoring errors: it is being dropped anyway."""
     if port is not None:
         with contextlib.suppress(serial.SerialException, OSError):
             port.close()
