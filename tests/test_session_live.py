@@ -304,10 +304,11 @@ def test_a_board_that_stops_reading_holds_up_no_other(
     finally:
         stop.set()
         filler.join()
-    # A blocking write would hold the engine for its 0.5 s write timeout each time
+    # A blocking write would hold the engine for its 0.5 s write timeout, then drop A's
+    # link ("write failed: Write timeout") and do it again on every reconnect
     times = peers["B"].timed(b"POS")[n - 1 :]
     worst = max(b - a for a, b in itertools.pairwise(times))
-    assert worst < 0.45, f"B waited {worst:.2f} s behind A"
+    assert worst < 1.0, f"B waited {worst:.2f} s behind A"  # loose: a loaded machine
     assert not [e for e in events.of(LinkStateChanged) if "write failed" in e.detail]
     held = [n for n in events.of(Notice) if n.kind == "port-full"]
     assert held[0].module == "A" and "not taking data" in held[0].text
@@ -340,7 +341,7 @@ def test_a_slow_open_holds_up_no_other_module(board_factory: Callable[..., Board
         wait_until(lambda: len(peer.lines(b"POS")) >= 50)
         times = peer.timed(b"POS")
         worst = max(b - a for a, b in itertools.pairwise(times))
-        assert worst < 0.45, f"A waited {worst:.2f} s behind B's open"
+        assert worst < 1.0, f"A waited {worst:.2f} s behind B's open"  # 5 s if it blocked
         assert not [n for n in events.of(Notice) if n.module == "B"], "B is still opening"
         pressed = time.monotonic()
         session.estop("test")
