@@ -19,9 +19,9 @@ from creature_tui.session import (
 )
 from creature_tui.session.safety import install_safety
 from creature_tui.ui.connection import ModuleTable
-from creature_tui.ui.dashboard import Row
+from creature_tui.ui.dashboard import ModuleDashboard, RowView
 from creature_tui.ui.estop import ArmedIndicator, Banner
-from creature_tui.ui.graph import Graph, bars
+from creature_tui.ui.graph import bars
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import NO_CREATURE, SlidersPanel
@@ -30,8 +30,8 @@ from creature_tui.ui.stats import StatsTable
 SIZE = (120, 40)
 
 
-def _row(app, module: str, key: str) -> Row:  # type: ignore[no-untyped-def]
-    return app.query_one(f"#row-{module}-{key}", Row)
+def _row(app, module: str, key: str) -> RowView:  # type: ignore[no-untyped-def]
+    return app.query_one(f"#dash-{module}", ModuleDashboard).rows[key]
 
 
 async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path: Path) -> None:
@@ -48,11 +48,14 @@ async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path
         assert row[3].startswith("4 ")  # last PING round trip, ms
         # Dashboard: every rail, the temperature, motors and Dynamixels, with graphs.
         for key in ("temp", "rail-VBUS", "rail-MP_IN", "rail-3V3", "motor-M0", "dxl-D1"):
-            assert _row(app, "A", key).view.level == "ok", key
-        assert "MP_IN" in _row(app, "A", "rail-MP_IN").view.text
-        graph = _row(app, "A", "rail-MP_IN").query_one(Graph)
-        assert graph.data == tuple(2.7 + i * 0.1 for i in range(10))
-        assert len(_row(app, "A", "dxl-D1").query(Graph)) == 2  # temperature and load
+            assert _row(app, "A", key).level == "ok", key
+        assert "MP_IN" in _row(app, "A", "rail-MP_IN").text
+        dash = app.query_one("#dash-A", ModuleDashboard)
+        assert dash.graphs["rail-MP_IN"] == (tuple(2.7 + i * 0.1 for i in range(10)),)
+        assert len(dash.graphs["dxl-D1"]) == 2  # temperature and load
+        order = list(dash.rows)
+        assert order[:4] == ["temp", "rail-VBUS", "rail-MP_IN", "rail-3V3"]
+        assert order.index("motor-M1") < order.index("dxl-D1")
         # STATS: every counter, unknown names too, the change, and the trouble mark.
         stats = app.query_one(StatsTable)
         cells = {str(stats.get_row(k)[1]): [str(c) for c in stats.get_row(k)]
@@ -77,22 +80,22 @@ async def test_thresholds_colour_and_offline_servos(tmp_path: Path) -> None:
         session.emit(MessageReceived("A", T0 + 1.9, dsense(145.0, 960)))
         app.refresh_now()
         await pilot.pause()
-        assert _row(app, "A", "temp").has_class("-warning")  # 185 °F: over 180, under 200
-        assert _row(app, "A", "rail-MP_IN").has_class("-limit")  # 31 W: over the 30 W limit
-        assert _row(app, "A", "dxl-D1").has_class("-limit")  # load 96 %: over 95 %
+        assert _row(app, "A", "temp").level == "warning"  # 185 °F: over 180, under 200
+        assert _row(app, "A", "rail-MP_IN").level == "limit"  # 31 W: over the 30 W limit
+        assert _row(app, "A", "dxl-D1").level == "limit"  # load 96 %: over 95 %
         # An offline servo shows as offline, not as zeros.
         session.emit(MessageReceived("A", T0 + 1.9, dsense(online=False)))
         app.refresh_now()
         await pilot.pause()
         row = _row(app, "A", "dxl-D2")
-        assert row.has_class("-offline") and "OFFLINE" in row.view.text
-        assert "0.0" not in row.view.text
+        assert row.level == "offline" and "OFFLINE" in row.text
+        assert "0.0" not in row.text
         only_d1 = DynamixelSensors({"D1": DynamixelReading(90.0, 10, 7400, 2048, True)})
         session.emit(MessageReceived("A", T0 + 1.95, only_d1))
         app.refresh_now()
-        assert _row(app, "A", "dxl-D3").has_class("-stale")  # left out: not frozen
-        assert "not in the last report" in _row(app, "A", "dxl-D3").view.text
-        assert not _row(app, "A", "dxl-D1").has_class("-stale")
+        assert _row(app, "A", "dxl-D3").level == "stale"  # left out: not frozen
+        assert "not in the last report" in _row(app, "A", "dxl-D3").text
+        assert _row(app, "A", "dxl-D1").level != "stale"
 
 
 async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> None:
@@ -102,24 +105,24 @@ async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> 
     async with app.run_test(headless=True, size=SIZE) as pilot:
         script(session)
         app.refresh_now()
-        assert not _row(app, "A", "dxl-D1").has_class("-stale")
+        assert _row(app, "A", "dxl-D1").level != "stale"
         now[0] = T0 + 10.0  # DSENSE and BSENSE last came ~9 s ago
         app.refresh_now()
         await pilot.pause()
-        assert _row(app, "A", "dxl-D1").has_class("-stale")
-        assert "stale" in _row(app, "A", "temp").view.text
+        assert _row(app, "A", "dxl-D1").level == "stale"
+        assert "stale" in _row(app, "A", "temp").text
         now[0] = T0 + 2.0
         session.emit(StaleChanged("A", T0 + 2, "BSENSE", True, 4.0))  # the session's word
         app.refresh_now()
-        assert _row(app, "A", "rail-VBUS").has_class("-stale")
-        assert not _row(app, "A", "dxl-D1").has_class("-stale")
+        assert _row(app, "A", "rail-VBUS").level == "stale"
+        assert _row(app, "A", "dxl-D1").level != "stale"
         session.emit(StaleChanged("A", T0 + 2, "STATS", True, 61.0))
         app.refresh_now()
         assert "stale" in str(app.query_one(StatsTable).border_title)
         session.emit(StaleChanged("A", T0 + 2, "BSENSE", False, 0.1))
         session.emit(StaleChanged("A", T0 + 2, "STATS", False, 0.1))
         app.refresh_now()
-        assert not _row(app, "A", "rail-VBUS").has_class("-stale")
+        assert _row(app, "A", "rail-VBUS").level != "stale"
         assert "stale" not in str(app.query_one(StatsTable).border_title)
 
 
@@ -203,7 +206,7 @@ async def test_no_creature_still_shows_telemetry_and_explains(tmp_path: Path) ->
         assert not app.query(MotorSlider)
         note = app.query_one("#no-creature")
         assert str(note.render()) == NO_CREATURE
-        assert _row(app, "A", "rail-VBUS").view.level == "ok"
+        assert _row(app, "A", "rail-VBUS").level == "ok"
         assert any("bell" in line for line in app.query_one("#log", Log).lines)
 
 

@@ -10,6 +10,7 @@ from textual.widgets import Input
 from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
 from creature_tui.ui.connection import ConnectionPanel
+from creature_tui.ui.dashboard import ModuleDashboard
 from creature_tui.ui.estop import Banner
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.slider import MotorSlider
@@ -177,7 +178,7 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
             await wait_until(lambda: replay.telemetry.snapshot("A").board is not None)
             app.refresh_now()
             await pilot.pause()
-            assert app.query_one("#row-A-temp") is not None
+            assert "temp" in app.query_one("#dash-A", ModuleDashboard).rows
             assert all(s.disabled for s in app.query(MotorSlider))
             assert "REPLAY" in app.view.last_notice
             app.switch_port("A", "sim://?seed=3")  # refused: a replay has no ports

@@ -49,7 +49,6 @@ SlidersPanel { width: 50; }
 .-narrow ArmedIndicator { height: 1; border: none; }
 .-narrow ConnectionPanel ModuleTable { max-height: 3; }
 .-narrow #bottom > StatsTable { width: 30; }
-.-narrow Row > .row-text { width: 36; }
 """
 
 

@@ -5,13 +5,14 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from rich.text import Text
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical, VerticalScroll
-from textual.widgets import Static
+from textual.containers import VerticalScroll
+from textual.widget import Widget
 
 from creature_tui.config.model import Safety, Threshold
 from creature_tui.session.telemetry import ModuleTelemetry
-from creature_tui.ui.graph import Graph
+from creature_tui.ui.graph import bars
 
 _MISSING = " (not in the last report)"
 GRAPH_POINTS = 120  # the newest points a graph shows (a graph is ~20-40 cells wide)
@@ -88,115 +89,95 @@ def stale_kinds(snap: ModuleTelemetry, now: float, flagged: Iterable[str] = ()) 
     return out
 
 
-class Row(Horizontal):
-    """A line of text and its graphs."""
-
-    DEFAULT_CSS = """
-    Row { height: 1; }
-    Row > .row-text { width: 44; }
-    Row > Graph { width: 1fr; margin: 0 1 0 0; }
-    Row.-warning > .row-text { color: $warning; text-style: bold; }
-    Row.-limit > .row-text { color: $error; text-style: bold reverse; }
-    Row.-stale > .row-text { color: $stale-foreground; text-style: italic; }
-    Row.-offline > .row-text { color: $error; }
-    Row.-warning > Graph { color: $warning; }
-    Row.-limit > Graph { color: $error; }
-    Row.-offline > Graph, Row.-stale > Graph { color: $stale-foreground; }
-    """
-
-    def __init__(self, view: RowView, snap: ModuleTelemetry, **kwargs: object) -> None:
-        super().__init__(**kwargs)  # type: ignore[arg-type]
-        self.view = view
-        self._first = {name: _points(snap, name) for name in view.graphs}
-        for level in ("warning", "limit", "stale", "offline"):
-            self.set_class(view.level == level, f"-{level}")
-
-    def compose(self) -> ComposeResult:
-        self._composed = True
-        yield Static(self.view.text, classes="row-text")
-        for name in self.view.graphs:
-            yield Graph(self._first[name], id=f"g-{_css_id(name)}")
-
-    _composed = False
-
-    def show(self, view: RowView, snap: ModuleTelemetry) -> None:
-        for level in ("warning", "limit", "stale", "offline"):
-            self.set_class(view.level == level, f"-{level}")
-        if not self._composed:  # mounted this very refresh: compose will use these
-            self.view = view
-            self._first = {name: _points(snap, name) for name in view.graphs}
-            return
-        if view != self.view:
-            # Fixed size: repaint only. A layout per update costs a whole-screen reflow.
-            self.query_one(".row-text", Static).update(view.text, layout=False)
-            self.view = view
-        for name in view.graphs:
-            data = _points(snap, name)
-            graph = self.query_one(f"#g-{_css_id(name)}", Graph)
-            if graph.data != data:
-                graph.data = data
-
-
 def _points(snap: ModuleTelemetry, name: str) -> tuple[float, ...]:
     series = snap.series.get(name)
     return tuple(v for _t, v in list(series)[-GRAPH_POINTS:]) if series else ()
 
 
-def _css_id(name: str) -> str:
-    return "".join(c if c.isalnum() or c == "-" else "_" for c in name)
+_ORDER = {"temp": 0, "rail": 1, "motor": 2, "dxl": 3}
+_LEVELS = ("warning", "limit", "stale", "offline")
 
 
-class ModuleDashboard(Vertical):
-    """One module's readings; rows appear as the board reports them."""
+class ModuleDashboard(Widget):
+    """One module's readings as a single rendered block: a title, then a line per reading.
 
+    One widget, not a widget per row and graph: under a flood every value changes at
+    each refresh, and forty small widgets repainting at once held the UI for tens of ms.
+    Rows appear as the board reports them and stay, in a fixed order.
+    """
+
+    COMPONENT_CLASSES = {
+        "dash--title", "dash--graph", *(f"dash--{level}" for level in _LEVELS),
+    }  # fmt: skip
     DEFAULT_CSS = """
     ModuleDashboard { height: auto; }
-    ModuleDashboard > .module-title { text-style: bold; color: $accent; height: 1; }
+    ModuleDashboard > .dash--title { text-style: bold; color: $accent; }
+    ModuleDashboard > .dash--graph { color: $primary; }
+    ModuleDashboard > .dash--warning { color: $warning; text-style: bold; }
+    ModuleDashboard > .dash--limit { color: $error; text-style: bold reverse; }
+    ModuleDashboard > .dash--stale { color: $stale-foreground; text-style: italic; }
+    ModuleDashboard > .dash--offline { color: $error; }
     """
 
     def __init__(self, module: str, safety: Safety, **kwargs: object) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.module = module
         self.safety = safety
-        self._rows: dict[str, Row] = {}
-        self._title = ""
-
-    def compose(self) -> ComposeResult:
-        yield Static(f"module {self.module}: no telemetry yet", classes="module-title")
+        self.rows: dict[str, RowView] = {}
+        self.graphs: dict[str, tuple[tuple[float, ...], ...]] = {}
+        self.title = f"module {module}: no telemetry yet"
+        self._seen: list[str] = []  # keys in the order they first appeared
 
     def show(self, snap: ModuleTelemetry, now: float, flagged: Iterable[str] = ()) -> None:
+        """Take one snapshot; repaint only if something shown changed."""
         stale = stale_kinds(snap, now, flagged)
         title = f"module {self.module}  board v{snap.version or '?'}  {snap.state}"
         if stale:
             title += "  STALE: " + ", ".join(sorted(stale))
-        title_widget = self.query_one(".module-title", Static)
-        if title != self._title:
-            self._title = title
-            title_widget.update(title, layout=False)
-        previous: Row | None = None
-        seen: set[str] = set()
+        rows: dict[str, RowView] = {}
         for view in module_rows(snap, self.safety):
             kind = _KIND_OF[view.key.split("-")[0]]
             if kind in stale and view.level != "offline":
                 age = stale[kind]
-                view = RowView(view.key, f"{view.text} (stale {age:.0f} s)" if age else
-                               f"{view.text} (stale)", "stale", view.graphs)  # fmt: skip
-            row = self._rows.get(view.key)
-            if row is None:
-                row_id = f"row-{self.module}-{_css_id(view.key)}"
-                row = self._rows[view.key] = Row(view, snap, id=row_id)
-                # Keep the fixed order (temperature, rails, motors, Dynamixels) whatever
-                # message arrived first: mount after the last row already shown.
-                self.mount(row, after=previous or title_widget)
-            else:
-                row.show(view, snap)
-            previous = row
-            seen.add(view.key)
-        for key, row in self._rows.items():
-            if key not in seen and not row.view.text.endswith(_MISSING):
-                # e.g. a servo the last DSENSE left out: say so rather than freeze its values
-                old = row.view
-                row.show(RowView(key, old.text + _MISSING, "stale", old.graphs), snap)
+                text = f"{view.text} (stale {age:.0f} s)" if age else f"{view.text} (stale)"
+                view = RowView(view.key, text, "stale", view.graphs)
+            rows[view.key] = view
+        for key, old in self.rows.items():
+            if key not in rows:  # e.g. a servo the last DSENSE left out: not frozen, stale
+                text = old.text if old.text.endswith(_MISSING) else old.text + _MISSING
+                rows[key] = RowView(key, text, "stale", old.graphs)
+        self._seen += [k for k in rows if k not in self._seen]
+        order = sorted(rows, key=lambda k: (_ORDER[k.split("-")[0]], self._seen.index(k)))
+        rows = {k: rows[k] for k in order}
+        graphs = {k: tuple(_points(snap, g) for g in v.graphs) for k, v in rows.items()}
+        if (title, rows, graphs) == (self.title, self.rows, self.graphs):
+            return
+        layout = len(rows) != len(self.rows)
+        self.title, self.rows, self.graphs = title, rows, graphs
+        self.refresh(layout=layout)
+
+    def level(self, key: str) -> str:
+        return self.rows[key].level
+
+    def render(self) -> Text:
+        width = max(20, self.content_size.width)
+        text_width = 44 if width >= 60 else 36
+        out = Text(no_wrap=True, overflow="crop")
+        out.append(self.title, self.get_component_rich_style("dash--title"))
+        graph_style = self.get_component_rich_style("dash--graph")
+        for key, view in self.rows.items():
+            out.append("\n")
+            style = (self.get_component_rich_style(f"dash--{view.level}")
+                     if view.level in _LEVELS else "")  # fmt: skip
+            out.append(view.text.ljust(text_width)[:text_width], style)
+            series = self.graphs.get(key, ())
+            if not series:
+                continue
+            each = max(0, (width - text_width) // len(series) - 1)
+            for data in series:
+                out.append(" ")
+                out.append(bars(data, each).ljust(each), style or graph_style)
+        return out
 
 
 class Dashboard(VerticalScroll):
