@@ -157,6 +157,36 @@ def test_checksummed_board_lines() -> None:
     assert isinstance(out, BadLine) and out.reason is BadLineReason.CHECKSUM
 
 
+def _quoting(host_line: bytes) -> bytes:
+    """The firmware's own wording when it cannot parse a host line (PROTOCOL.md)."""
+    return b"LOG\t81234\t[E]\tunable to parse incoming message: " + host_line
+
+
+def test_log_quoting_a_checksummed_host_line_is_a_log() -> None:
+    host = b"POS\t0 1500\tD1 2048\tCS " + str(sum(b"POS\t0 1500\tD1 2048")).encode()
+    line = _quoting(host)
+    want = Log(81234, LogLevel.ERROR, "unable to parse incoming message: " + host.decode())
+    assert decode_line(line) == want
+    assert decode_line(line + b"\r") == want
+    assert Decoder().feed(line + b"\nPONG\t5\n") == [want, Pong(5)]
+    assert Decoder().feed_lines(line + b"\n") == [(line, want)]
+
+
+def test_log_with_a_checksum_that_verifies_loses_it() -> None:
+    body = _quoting(b"PING\t17")
+    line = body + b"\tCS " + str(sum(body) % 65536).encode()
+    want = Log(81234, LogLevel.ERROR, "unable to parse incoming message: PING\t17")
+    assert decode_line(line) == want
+    assert Decoder().feed(line + b"\n") == [want]
+
+
+def test_other_lines_with_a_bad_checksum_stay_bad() -> None:
+    for line in (b"PONG\t77\tCS 1", b"INIT\t4\tCS 2", b"DSENSE\tD1 1.5 -2 3 4 1\tCS 3"):
+        out = Decoder().feed(line + b"\n")
+        assert len(out) == 1 and isinstance(out[0], BadLine), line
+        assert out[0].reason is BadLineReason.CHECKSUM
+
+
 @settings(max_examples=300)
 @given(st.binary(max_size=600), st.lists(st.integers(min_value=0), max_size=20))
 def test_never_raises_on_arbitrary_bytes(data: bytes, cuts: list[int]) -> None:

@@ -22,7 +22,7 @@ from creature_tui.protocol import (
     decode_line,
 )
 from creature_tui.protocol.board_parsers import decode_reference
-from creature_tui.protocol.fast_parsers import FAST
+from creature_tui.protocol.fast_parsers import KINDS
 
 VECTORS: dict[str, Any] = json.loads((Path(__file__).parent / "vectors.json").read_text())
 BASES: list[bytes] = [v["line"].encode("latin-1").rstrip(b"\n") for v in VECTORS["decode"]] + [
@@ -50,6 +50,17 @@ def test_every_base_line() -> None:
     for raw in BASES:
         same(raw)
         same(raw + b"\r")
+        same(raw + b"\r\r")  # only one \r is the line end's
+
+
+def reference_of(lines: list[bytes]) -> list[object]:
+    return [m for m in map(decode_reference, lines) if m is not None]
+
+
+def test_a_crlf_block_is_its_lines() -> None:
+    lines = [*BASES, b"\tINI\r", b"", b"PONG\t3\r"]
+    data = b"\r\n".join(lines) + b"\r\n"
+    assert repr(Decoder().feed(data)) == repr(reference_of(data.split(b"\n")[:-1]))
 
 
 @st.composite
@@ -68,7 +79,7 @@ def test_mutated_lines_agree(raw: bytes) -> None:
     same(raw)
 
 
-@given(st.sampled_from(sorted(FAST)), st.text(" \t-.0123456789DMx[]IEW", max_size=40))
+@given(st.sampled_from(KINDS), st.text(" \t-.0123456789DMx[]IEW", max_size=40))
 def test_random_bodies_agree(kind: str, body: str) -> None:
     same(f"{kind}\t{body}".encode("ascii"))
 
@@ -89,3 +100,12 @@ def test_fast_built_objects_are_ordinary() -> None:
     ]
     assert hash(msgs[0]) == hash(Log(1, LogLevel.INFO, "hi"))
     assert repr(msgs[1]) == "Pong(board_ms=5)"
+
+
+@settings(max_examples=300)
+@given(st.lists(st.tuples(mutated(), st.sampled_from([b"\n", b"\r\n"])), max_size=12))
+def test_mutated_blocks_agree(picks: list[tuple[bytes, bytes]]) -> None:
+    # whole blocks take the chunk-level road (one check for \r, CS and length per chunk)
+    data = b"".join(line + end for line, end in picks)
+    lines = data.split(b"\n")[:-1]
+    assert repr(Decoder().feed(data)) == repr(reference_of(lines))

@@ -137,8 +137,11 @@ def decode_reference(raw: bytes) -> Decoded | None:
 
     The fast paths in fast_parsers must give exactly what this gives; tests compare them.
     """
-    if raw[-1:] == b"\r":
-        raw = raw[:-1]
+    return decode_stripped(raw[:-1] if raw[-1:] == b"\r" else raw)
+
+
+def decode_stripped(raw: bytes) -> Decoded | None:
+    """decode_reference of a line whose one `\r` is already off (another would stay)."""
     if not raw:
         return None
     try:
@@ -155,10 +158,13 @@ def decode_reference(raw: bytes) -> Decoded | None:
         body = text[: text.rindex("\t")]
         expected = int(last[3:])
         actual = sum(body.encode("ascii")) % limits.CHECKSUM_MODULUS
-        if expected != actual:
+        if expected == actual:
+            fields.pop()
+            text = body
+        elif fields[0] != "LOG":
             return BadLine(raw, BadLineReason.CHECKSUM, f"checksum {expected} != {actual}")
-        fields.pop()
-        text = body
+        # else a LOG quoting a host line (`unable to parse incoming message: POS\t…\tCS n`):
+        # board lines carry no checksum, so a `CS n` that does not verify is message text
     kind = fields[0]
     parser = _PARSERS.get(kind)
     if parser is None:

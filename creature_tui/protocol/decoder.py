@@ -3,32 +3,26 @@
 from __future__ import annotations
 
 from creature_tui.protocol import limits
-from creature_tui.protocol.board_parsers import decode_reference
-from creature_tui.protocol.fast_parsers import FAST
-from creature_tui.protocol.messages import BadLine, BadLineReason, Decoded
+from creature_tui.protocol.board_parsers import LEVELS, decode_reference, decode_stripped
+from creature_tui.protocol.fast_parsers import BY_FIRST, LOG_LEVEL, LOG_MS, LOG_TEXT, new
+from creature_tui.protocol.messages import BadLine, BadLineReason, Decoded, Log
 
 _TOO_LONG = BadLineReason.TOO_LONG
-_fast_get = FAST.get
+_by_first = BY_FIRST.get
+Lines = list[tuple[bytes, Decoded | None]]
 
 
-def _decode_text(line: str, out: list[Decoded]) -> None:
-    """Append the message of one ASCII line (without its `\\n`), if it has one.
-
-    Decoder._decode_lines runs a copy of this inline: keep the two the same.
-    """
-    text = line[:-1] if line[-1:] == "\r" else line
-    kind, _, rest = text.partition("\t")
-    fast = _fast_get(kind)
+def _decode_text(text: str) -> Decoded | None:
+    """One ASCII line without `\\n`, `\\r` or over-long trouble: a fast path, else the reference."""
     # a `CS <n>` field needs checking and stripping: the reference path does that
-    if fast is not None and "\tCS " not in text:
-        try:
-            out.append(fast(rest))
-            return
-        except Exception:  # not on the fast path: the reference decides
-            pass
-    msg = decode_reference(line.encode("ascii"))
-    if msg is not None:
-        out.append(msg)
+    if "\tCS " not in text:
+        fast = _by_first(text[:1])
+        if fast is not None:
+            try:
+                return fast(text)
+            except Exception:  # not on the fast path: the reference decides
+                pass
+    return decode_stripped(text.encode("ascii"))
 
 
 def decode_line(raw: bytes) -> Decoded | None:
@@ -37,16 +31,55 @@ def decode_line(raw: bytes) -> Decoded | None:
         line = raw.decode("ascii")
     except UnicodeDecodeError:
         return decode_reference(raw)
-    out: list[Decoded] = []
-    _decode_text(line, out)
-    return out[0] if out else None
+    return _decode_text(line[:-1] if line[-1:] == "\r" else line)
+
+
+def _fast_block(lines: list[str], out: list[Decoded | None]) -> bool:
+    """Append one result per line; True when a line was blank (None appended).
+
+    The lines carry no `\\r`, no `\\tCS ` and none is over-long: the caller made sure once
+    per chunk, so the hot loop does not ask per line. LOG (40% of the traffic) is parsed
+    inline, because a call per line costs a fifth of it; fast_parsers.parse_log is the same.
+    """
+    append = out.append
+    by_first = _by_first
+    levels = LEVELS
+    blank = False
+    for line in lines:
+        first = line[:1]  # a one-character slice is a cached string: no allocation
+        if first == "L":
+            try:
+                kind, ms, level, text = line.split("\t", 3)
+                if kind == "LOG":
+                    msg = new(Log)
+                    LOG_MS(msg, int(ms))
+                    LOG_LEVEL(msg, levels[level])
+                    LOG_TEXT(msg, text)
+                    append(msg)
+                    continue
+            except Exception:  # not on the fast path: the reference decides
+                pass
+        else:
+            fast = by_first(first)
+            if fast is not None:
+                try:
+                    append(fast(line))
+                    continue
+                except Exception:
+                    pass
+        decoded = decode_stripped(line.encode("ascii"))
+        append(decoded)
+        if decoded is None:
+            blank = True
+    return blank
 
 
 class Decoder:
     """Bytes in, in any chunking; messages and BadLine events out, in order.
 
     Handles `\\n` and `\\r\\n`, non-ASCII bytes, over-long lines, unknown types and
-    checksums. A bad line never costs its neighbours; `feed` never raises.
+    checksums. A bad line never costs its neighbours; `feed` never raises. `feed_lines`
+    gives the same results next to the raw line each came from, for a recorder.
     """
 
     __slots__ = ("_discarding", "_max", "_partial")
@@ -58,81 +91,97 @@ class Decoder:
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[Decoded]:
         """Decode every line completed by `data`; keep the unfinished rest for next time."""
-        out: list[Decoded] = []
+        head, long_tail = self._take(data)
+        out: list[Decoded | None] = []
+        if head is not None and self._decode_block(head, out):
+            out = [d for d in out if d is not None]
+        if long_tail is not None:
+            out.append(self._too_long(long_tail))
+        return out  # type: ignore[return-value]  # the Nones of blank lines are gone
+
+    def feed_lines(self, data: bytes | bytearray | memoryview) -> Lines:
+        """Like `feed`, but every line completed by `data` as (raw bytes, its result).
+
+        The raw line lacks its `\\n` (a `\\r` stays); the result is None for a blank line.
+        An over-long line comes whole, with its TOO_LONG BadLine; one still unfinished
+        comes as far as it got, and the rest of it, when it arrives, not at all.
+        """
+        head, long_tail = self._take(data)
+        pairs: Lines = []
+        if head is not None:
+            results: list[Decoded | None] = []
+            self._decode_block(head, results)
+            pairs = list(zip(head.split(b"\n"), results, strict=True))
+        if long_tail is not None:
+            pairs.append((long_tail, self._too_long(long_tail)))
+        return pairs
+
+    def _take(self, data: bytes | bytearray | memoryview) -> tuple[bytes | None, bytes | None]:
+        """The splitting, for both feeds: (the complete lines joined by `\\n`, or None when
+        `data` completes none; the start of an over-long line that `data` leaves unfinished
+        and that is now being discarded, or None)."""
         if type(data) is not bytes:  # a bytearray or memoryview from a reader: own a copy
             data = bytes(data)
         if self._partial:
             data = self._partial + data
         end = data.rfind(b"\n")
+        head: bytes | None = None
         if end < 0:
-            self._keep(data, out)
-            return out
-        head, tail = data[:end], data[end + 1 :]
-        try:
-            lines = head.decode("ascii").split("\n")
-        except UnicodeDecodeError:
-            lines = []
-            self._feed_bytes(head.split(b"\n"), out)
-        if self._discarding:
-            self._discarding = False
-            del lines[:1]  # the rest of the over-long line, already reported
-        self._decode_lines(lines, out)
+            tail = data
+        else:
+            head, tail = data[:end], data[end + 1 :]
+            if self._discarding:  # the first line is the rest of one already reported
+                self._discarding = False
+                cut = head.find(b"\n")
+                head = None if cut < 0 else head[cut + 1 :]
         self._partial = b""
-        self._keep(tail, out)
-        return out
+        if self._discarding:
+            return head, None
+        if len(tail) > self._max:
+            self._discarding = True
+            return head, tail
+        self._partial = tail
+        return head, None
 
-    def _decode_lines(self, lines: list[str], out: list[Decoded]) -> None:
-        # the hot loop: _decode_text inlined, because a call per line costs a third of it
+    def _too_long(self, raw: bytes) -> BadLine:
+        return BadLine(raw[: self._max], _TOO_LONG, f"over {self._max} bytes")
+
+    def _decode_block(self, head: bytes, out: list[Decoded | None]) -> bool:
+        """Append one result per line of `head`; True when a line was blank."""
+        try:
+            text = head.decode("ascii")
+        except UnicodeDecodeError:
+            return self._decode_bytes(head.split(b"\n"), out)
         limit = self._max
-        append = out.append
-        fast_get = _fast_get
+        if "\tCS " in text or (len(text) > limit and max(map(len, text.split("\n"))) > limit):
+            return self._decode_careful(text.split("\n"), out)
+        if "\r" in text:  # the board may end lines in \r\n: one \r off each line end
+            text = text.replace("\r\n", "\n")
+            if text[-1:] == "\r":
+                text = text[:-1]
+        return _fast_block(text.split("\n"), out)
+
+    def _decode_careful(self, lines: list[str], out: list[Decoded | None]) -> bool:
+        """Line by line, for a chunk with an over-long line or a `CS` field in it."""
+        limit = self._max
+        blank = False
         for line in lines:
             if len(line) > limit:
-                append(BadLine(line[:limit].encode("ascii"), _TOO_LONG, f"over {limit} bytes"))
+                out.append(self._too_long(line.encode("ascii")))
                 continue
-            text = line[:-1] if line[-1:] == "\r" else line
-            if not text:
-                continue
-            kind, _, rest = text.partition("\t")
-            fast = fast_get(kind)
-            if fast is not None and "\tCS " not in text:
-                try:
-                    append(fast(rest))
-                    continue
-                except Exception:  # not on the fast path: the reference decides
-                    pass
-            msg = decode_reference(line.encode("ascii"))
-            if msg is not None:
-                append(msg)
+            decoded = _decode_text(line[:-1] if line[-1:] == "\r" else line)
+            out.append(decoded)
+            blank = blank or decoded is None
+        return blank
 
-    def _feed_bytes(self, lines: list[bytes], out: list[Decoded]) -> None:
+    def _decode_bytes(self, lines: list[bytes], out: list[Decoded | None]) -> bool:
         """The slow road for a chunk with non-ASCII bytes in it: line by line."""
-        if self._discarding:
-            self._discarding = False
-            del lines[:1]
-        limit = self._max
+        blank = False
         for raw in lines:
-            try:
-                self._decode_lines([raw.decode("ascii")], out)
-            except UnicodeDecodeError:
-                if len(raw) > limit:
-                    out.append(BadLine(raw[:limit], _TOO_LONG, f"over {limit} bytes"))
-                    continue
-                msg = decode_reference(raw)
-                if msg is not None:
-                    out.append(msg)
-
-    def _keep(self, partial: bytes, out: list[Decoded]) -> None:
-        if self._discarding:
-            self._partial = b""
-            return
-        if len(partial) > self._max:
-            bad = BadLine(partial[: self._max], _TOO_LONG, f"over {self._max} bytes")
-            out.append(bad)
-            self._discarding = True
-            self._partial = b""
-        else:
-            self._partial = partial
+            decoded = self._too_long(raw) if len(raw) > self._max else decode_line(raw)
+            out.append(decoded)
+            blank = blank or decoded is None
+        return blank
 
     @property
     def pending(self) -> bytes:

@@ -1,11 +1,13 @@
 """Fast paths for the common board lines: the reference parser's exact result in fewer steps.
 
-Each parser takes the text after the type and its tab, and raises (anything) when the line
-is not on its fast path; the caller then asks the reference parser, which has the last word
-on every odd line (strtok's empty fields, checksums, odd numbers). So a fast path may refuse
-too much, never accept differently; the tests compare both on every vector and on fuzzed
-lines. The speed comes from no call layers per field and from building the frozen
-dataclasses through their slot descriptors.
+Each parser takes a whole line (no `\\r`, no `CS` field: the decoder sends those to the
+reference) and raises (anything) when the line is not on its fast path; the caller then
+asks the reference parser, which has the last word on every odd line (strtok's empty
+fields, checksums, odd numbers). So a fast path may
+refuse too much, never accept differently; the tests compare both on every vector and on
+fuzzed lines. The speed comes from one split per line or field, no call layers per
+field, the same int()/float() the reference uses, and from building the frozen
+dataclasses through their slot descriptors instead of their __init__.
 """
 
 from __future__ import annotations
@@ -28,16 +30,16 @@ from creature_tui.protocol.messages import (
 )
 
 _Setter = Callable[[object, Any], None]
-_new = object.__new__
+new = object.__new__
 
 
 def _setters(cls: type, *names: str) -> tuple[_Setter, ...]:
     # A frozen slotted dataclass's __init__ sets each field through object.__setattr__;
-    # its slots' own descriptors build the very same object at a third of the cost.
+    # its slots' own descriptors build the very same object at half the cost.
     return tuple(getattr(cls, name).__set__ for name in names)
 
 
-_LOG_MS, _LOG_LEVEL, _LOG_TEXT = _setters(Log, "board_ms", "level", "message")
+LOG_MS, LOG_LEVEL, LOG_TEXT = _setters(Log, "board_ms", "level", "message")
 (_PONG_MS,) = _setters(Pong, "board_ms")
 _BS_TEMP, _BS_RAILS = _setters(BoardSensors, "temperature", "rails")
 (_MS_MOTORS,) = _setters(MotorSensors, "motors")
@@ -46,98 +48,131 @@ _BS_TEMP, _BS_RAILS = _setters(BoardSensors, "temperature", "rails")
 _DR_T, _DR_LOAD, _DR_MV, _DR_POS, _DR_ON = _setters(
     DynamixelReading, "temperature_f", "load", "voltage_mv", "position", "online"
 )
+_FLAG = {"1": True, "0": False}
 
 
-def _log(rest: str) -> BoardMessage:
-    ms, level, text = rest.split("\t", 2)
-    msg = _new(Log)
-    _LOG_MS(msg, int(ms))
-    _LOG_LEVEL(msg, LEVELS[level])
-    _LOG_TEXT(msg, text)
+def parse_log(line: str) -> BoardMessage:
+    """Decoder._fast_block runs a copy of this inline (40% of the traffic): keep them alike."""
+    kind, ms, level, text = line.split("\t", 3)
+    if kind != "LOG":
+        raise ValueError(kind)
+    msg = new(Log)
+    LOG_MS(msg, int(ms))
+    LOG_LEVEL(msg, LEVELS[level])
+    LOG_TEXT(msg, text)
     return msg
 
 
-def _pong(rest: str) -> BoardMessage:
-    if "\t" in rest:
-        raise ValueError(rest)
-    msg = _new(Pong)
-    _PONG_MS(msg, int(rest))
+def _pong(line: str) -> BoardMessage:
+    kind, ms = line.split("\t")
+    if kind != "PONG":
+        raise ValueError(kind)
+    msg = new(Pong)
+    _PONG_MS(msg, int(ms))
     return msg
 
 
-def _bsense(rest: str) -> BoardMessage:
+def _bsense(line: str) -> BoardMessage:
+    fields = line.split("\t")
+    if fields[0] != "BSENSE":
+        raise ValueError(fields[0])
     temperature: float | None = None
     rails: dict[str, Rail] = {}
-    for f in rest.split("\t"):
-        name, _, values = f.partition(" ")
+    for f in fields[1:]:
+        vals = f.split(" ")
+        name = vals[0]
         if name == "TEMP":
-            temperature = float(values)
-            continue
-        v, a, w = values.split(" ")
-        rails[name] = (float(v), float(a), float(w))
+            temperature = float(f[5:])  # the reference: float() of all after "TEMP "
+        elif len(vals) == 4:
+            rails[name] = (float(vals[1]), float(vals[2]), float(vals[3]))
+        else:
+            raise ValueError(f)
     if temperature is None:
         raise ValueError("no TEMP")
-    msg = _new(BoardSensors)
+    msg = new(BoardSensors)
     _BS_TEMP(msg, temperature)
     _BS_RAILS(msg, rails)
     return msg
 
 
-def _msense(rest: str) -> BoardMessage:
+def _msense(line: str) -> BoardMessage:
+    fields = line.split("\t")
+    if fields[0] != "MSENSE":
+        raise ValueError(fields[0])
     motors: dict[str, MotorReading] = {}
-    for f in rest.split("\t"):
+    for f in fields[1:]:
         name, pos, v, a, w = f.split(" ")
         if name[:1] != "M":
             raise ValueError(name)
-        motors[name] = (int(pos) if pos.isdigit() else number(pos), float(v), float(a), float(w))
-    msg = _new(MotorSensors)
+        # int() where the reference's number() would give an int; a fractional
+        # position raises here and takes the reference's road
+        motors[name] = (int(pos), float(v), float(a), float(w))
+    msg = new(MotorSensors)
     _MS_MOTORS(msg, motors)
     return msg
 
 
-def _dsense(rest: str) -> BoardMessage:
+def _dsense(line: str) -> BoardMessage:
+    fields = line.split("\t")
+    if fields[0] != "DSENSE":
+        raise ValueError(fields[0])
     servos: dict[str, DynamixelReading] = {}
-    new, set_t, set_load, set_mv, set_pos, set_on = _new, _DR_T, _DR_LOAD, _DR_MV, _DR_POS, _DR_ON
+    set_t, set_load, set_mv, set_pos, set_on = _DR_T, _DR_LOAD, _DR_MV, _DR_POS, _DR_ON
+    position: int | None
+    online: bool | None
     # no call per servo: this is the heaviest line the board sends
-    for f in rest.split("\t"):
+    for f in fields[1:]:
         vals = f.split(" ")
         n = len(vals)
-        if vals[0][:1] != "D" or not 4 <= n <= 6:
-            raise ValueError(f)
+        if n == 6:  # the current firmware
+            name, t, load, mv, pos, flag = vals
+            position, online = int(pos), _FLAG[flag]
+        elif n == 4:
+            name, t, load, mv = vals
+            position = online = None
+        else:  # 5 values, or a line for the reference to judge
+            name, t, load, mv, pos = vals
+            position, online = int(pos), None
+        if name[:1] != "D":
+            raise ValueError(name)
         r = new(DynamixelReading)
-        set_t(r, float(vals[1]))
-        set_load(r, int(vals[2]))
-        set_mv(r, int(vals[3]))
-        set_pos(r, int(vals[4]) if n > 4 else None)
-        if n > 5:
-            flag = vals[5]
-            if flag != "1" and flag != "0":
-                raise ValueError(flag)
-            set_on(r, flag == "1")
-        else:
-            set_on(r, None)
-        servos[vals[0]] = r
-    msg = _new(DynamixelSensors)
+        set_t(r, float(t))
+        set_load(r, int(load))
+        set_mv(r, int(mv))
+        set_pos(r, position)
+        set_on(r, online)
+        servos[name] = r
+    msg = new(DynamixelSensors)
     _DS_SERVOS(msg, servos)
     return msg
 
 
-def _stats(rest: str) -> BoardMessage:
+def _stats(line: str) -> BoardMessage:
+    fields = line.split("\t")
+    if fields[0] != "STATS":
+        raise ValueError(fields[0])
     values: dict[str, int | float] = {}
-    for f in rest.split("\t"):
+    for f in fields[1:]:
         name, value = f.split(" ")
-        # number() tries int() and falls back on float(); a digits-only value skips the try
-        values[name] = int(value) if value.isdigit() else number(value)
-    msg = _new(Stats)
+        # number() tries int() and falls back on float(): digits skip its try, and a
+        # value with a dot skips the int() that would raise
+        if value.isdigit():
+            values[name] = int(value)
+        else:
+            values[name] = float(value) if "." in value else number(value)
+    msg = new(Stats)
     _ST_VALUES(msg, values)
     return msg
 
 
-FAST: dict[str, Callable[[str], BoardMessage]] = {
-    "LOG": _log,
-    "DSENSE": _dsense,
-    "BSENSE": _bsense,
-    "MSENSE": _msense,
-    "STATS": _stats,
-    "PONG": _pong,
+KINDS = ("LOG", "DSENSE", "BSENSE", "MSENSE", "STATS", "PONG")
+
+BY_FIRST: dict[str, Callable[[str], BoardMessage]] = {
+    "L": parse_log,
+    "D": _dsense,
+    "B": _bsense,
+    "M": _msense,
+    "S": _stats,
+    "P": _pong,
 }
+"""The fast parser to try for a line, by its first character."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from creature_tui.protocol import BadLine, BadLineReason, decode_line, limits
+from creature_tui.protocol import BadLine, Decoder, limits
 from creature_tui.session.events import (
     BadLineReceived,
     Direction,
@@ -15,46 +15,31 @@ _IN, _OUT = Direction.IN, Direction.OUT
 
 
 class Ingest:
-    """Per module: split chunks into lines (keeping the raw bytes for the recorder), decode."""
+    """Per module: lines and their decoded messages, the raw bytes kept for the recorder.
 
-    __slots__ = ("_discarding", "_max", "_partial", "module")
+    The splitting (partial lines, `\r\n`, over-long lines) is the Decoder's, through
+    `Decoder.feed_lines`: one place decides what a line is.
+    """
+
+    __slots__ = ("_decoder", "module")
 
     def __init__(self, module: str, max_line: int = limits.BOARD_LINE_MAX_BYTES) -> None:
         self.module = module
-        self._partial = b""
-        self._max = max_line
-        self._discarding = False
+        self._decoder = Decoder(max_line)
 
     def received(self, t: float, data: bytes) -> list[Event]:
         """Events for every line `data` completes: LineIO, then the message or bad line."""
         module = self.module
         out: list[Event] = []
-        lines = (self._partial + data).split(b"\n")
-        tail = lines.pop()
-        if self._discarding and lines:
-            self._discarding = False
-            lines = lines[1:]
-        for line in lines:
-            out.append(LineIO(module, t, _IN, line))
-            if len(line) > self._max:
-                bad = BadLine(line[: self._max], BadLineReason.TOO_LONG, f"over {self._max} bytes")
-                out.append(BadLineReceived(module, t, bad))
+        append = out.append
+        for raw, decoded in self._decoder.feed_lines(data):
+            append(LineIO(module, t, _IN, raw))
+            if decoded is None:
                 continue
-            msg = decode_line(line)
-            if msg is None:
-                continue
-            if isinstance(msg, BadLine):
-                out.append(BadLineReceived(module, t, msg))
+            if isinstance(decoded, BadLine):
+                append(BadLineReceived(module, t, decoded))
             else:
-                out.append(MessageReceived(module, t, msg))
-        if self._discarding:
-            tail = b""
-        elif len(tail) > self._max:
-            out.append(LineIO(module, t, _IN, tail))
-            bad = BadLine(tail[: self._max], BadLineReason.TOO_LONG, f"over {self._max} bytes")
-            out.append(BadLineReceived(module, t, bad))
-            self._discarding, tail = True, b""
-        self._partial = tail
+                append(MessageReceived(module, t, decoded))
         return out
 
     def sent(self, t: float, data: bytes) -> list[Event]:
