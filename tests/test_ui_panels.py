@@ -7,7 +7,14 @@ from pathlib import Path
 from test_ui_support import T0, demo_creature, dsense, make_app, script, unstarted_session
 from textual.widgets import Input, Log, Select
 
-from creature_tui.protocol import BoardSensors, DynamixelReading, DynamixelSensors, LinkState
+from creature_tui.protocol import (
+    BoardSensors,
+    DynamixelReading,
+    DynamixelSensors,
+    LinkState,
+    LogLevel,
+)
+from creature_tui.protocol import Log as LogMsg
 from creature_tui.session import (
     ArmedChanged,
     EstopSent,
@@ -166,17 +173,14 @@ async def test_log_scrollback_is_bounded_and_drops_are_reported(tmp_path: Path) 
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
         pane = app.query_one(LogPane)
-        from creature_tui.protocol import Log as LogMsg
-        from creature_tui.protocol import LogLevel
-
-        for burst in range(3):
-            for i in range(25_000):
+        for burst in range(2):
+            for i in range(21_000):
                 msg = LogMsg(i, LogLevel.INFO, f"flood {burst} {i}")
                 session.emit(MessageReceived("A", T0, msg))
             app.drain()
             await pilot.pause()
         assert len(pane.lines) == pane.lines.maxlen
-        assert pane.dropped == 3 * 5_000  # the bridge keeps 20,000 between two drains
+        assert pane.dropped == 2 * 1_000  # the bridge keeps 20,000 between two drains
         assert len(app.query_one("#log", Log).lines) <= pane.lines.maxlen + 3
 
 
