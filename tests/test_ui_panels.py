@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from test_ui_support import T0, demo_creature, dsense, make_app, script, unstarted_session
+from textual.command import CommandPalette
 from textual.widgets import Input, Log, Select
 
 from creature_tui.protocol import (
@@ -29,6 +30,7 @@ from creature_tui.ui.connection import ModuleTable
 from creature_tui.ui.dashboard import ModuleDashboard, RowView
 from creature_tui.ui.estop import ArmedIndicator, Banner
 from creature_tui.ui.graph import bars
+from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import NO_CREATURE, SlidersPanel
@@ -266,3 +268,22 @@ async def test_a_tripped_watchdog_shows_until_re_arm_resets_it(tmp_path: Path) -
         assert app.query_one("#alert-banner", Banner).has_class("-limit")
         await pilot.press("r")
         assert handle.tripped is None and not banner.shown
+
+
+async def test_space_is_estop_in_the_palette_and_on_the_help_screen(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        banner = app.query_one("#estop-banner", Banner)
+        await pilot.press("ctrl+p")
+        await pilot.pause()
+        assert isinstance(app.screen, CommandPalette)
+        await pilot.press("space")
+        assert banner.shown and app.view.estopped
+        await pilot.press("escape")
+        await pilot.press("r")
+        assert not banner.shown
+        await pilot.press("question_mark")
+        assert isinstance(app.screen, HelpScreen)
+        await pilot.press("space")
+        assert banner.shown
