@@ -5,11 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from test_ui_support import demo_creature, make_app, sim_session, wait_until
-from textual.widgets import Input
+from textual.widgets import Input, Select
 
 from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
-from creature_tui.ui.connection import ConnectionPanel
+from creature_tui.session import Session, SessionOptions
+from creature_tui.ui.connection import ALL, ConnectionPanel, ModuleTable
 from creature_tui.ui.dashboard import ModuleDashboard
 from creature_tui.ui.estop import Banner
 from creature_tui.ui.help import HelpScreen
@@ -186,3 +187,32 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
             assert app.session is replay
     finally:
         replay.stop()
+
+
+async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> None:
+    ports = {"A": "sim://?board-version=4&seed=1", "B": "sim://?board-version=3&seed=2"}
+    session = Session(None, ports, SessionOptions(mode="thread"))
+    app = make_app(session, tmp_path)
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            await wait_until(lambda: {_state(app, m) for m in "AB"} == {"waiting for INIT"})
+            choice = app.query_one("#module-choice", Select)
+            assert choice.value == ALL
+            choice.value = "B"
+            await pilot.pause()
+            await pilot.press("x")
+            await wait_until(lambda: _state(app, "B") == "disconnected")
+            assert _state(app, "A") == "waiting for INIT"
+            app.query_one("#port-url", Input).value = "sim://?seed=5"
+            choice.value = ALL
+            await pilot.click("#use-port")  # a port needs one module: refused, with a notice
+            await pilot.pause()
+            assert app.session is session
+            await pilot.press("c")
+            await wait_until(lambda: _state(app, "B") == "waiting for INIT")
+            app.refresh_now()
+            table = app.query_one(ModuleTable)
+            assert [table.get_row(m)[:2] for m in "AB"] == [(m, "waiting for INIT") for m in "AB"]
+    finally:
+        session.stop()

@@ -11,6 +11,7 @@ from textual.screen import Screen
 from textual.widgets import Static
 
 from creature_tui.errors import CreatureError
+from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.estop import ESTOP_TEXT, ArmedIndicator, Banner
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
@@ -99,14 +100,18 @@ class ConsoleActions(App[int]):
             title.update(view.last_notice, layout=False)
 
     # ------------------------------------------------------------------ links
+    def _chosen(self) -> str | None:
+        return self.main.query_one(ConnectionPanel).chosen_module
+
     def action_connect(self) -> None:
-        self.session.connect()
+        """Open the chosen module's port (every module's, when the choice is "all")."""
+        self.session.connect(self._chosen())
 
     def action_disconnect(self) -> None:
-        self.session.disconnect()
+        self.session.disconnect(self._chosen())
 
     def action_flush(self) -> None:
-        self.session.flush()
+        self.session.flush(self._chosen())
 
     def on_motor_slider_changed(self, event: MotorSlider.Changed) -> None:
         # The session keeps only the latest target; its engine sends the frames.

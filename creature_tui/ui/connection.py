@@ -12,6 +12,7 @@ from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.transport.ports import list_serial_ports
 
 PORT_WIDTH = 22
+ALL = "*"
 # The port goes last: it is the longest and the picker above shows it in full.
 COLUMNS = ("mod", "state", "ver", "rtt ms", "in", "out", "bad", "port")
 WIDTHS = (3, 16, 3, 11, 7, 7, 4, PORT_WIDTH)
@@ -103,9 +104,12 @@ class ConnectionPanel(Vertical):
 
     def compose(self) -> ComposeResult:
         modules = sorted(self.ports)
+        choices = [(m, m) for m in modules]
+        if len(modules) > 1:
+            choices.insert(0, ("all", ALL))  # connect/disconnect/flush every module at once
         with Horizontal():
-            yield Select([(m, m) for m in modules], value=modules[0] if modules else Select.BLANK,
-                         allow_blank=not modules, id="module-choice", compact=True)  # fmt: skip
+            yield Select(choices, value=choices[0][1] if choices else Select.BLANK,
+                         allow_blank=not choices, id="module-choice", compact=True)  # fmt: skip
             yield Select(self._port_options(), prompt="ports found", id="port-pick", compact=True)
             yield Input(placeholder="or a URL: socket://host:port, sim://", id="port-url",
                         compact=True)  # fmt: skip
@@ -133,13 +137,22 @@ class ConnectionPanel(Vertical):
         if event.input.id == "port-url":
             self._choose()
 
+    @property
+    def chosen_module(self) -> str | None:
+        """The module the buttons and keys act on; None means every module."""
+        value = self.query_one("#module-choice", Select).value
+        return value if isinstance(value, str) and value != ALL else None
+
     def _choose(self) -> None:
-        module = self.query_one("#module-choice", Select).value
+        module = self.chosen_module
+        if module is None:
+            self.notify("choose the module to put on that port first", severity="warning")
+            return
         url = self.query_one("#port-url", Input).value.strip()
         picked = self.query_one("#port-pick", Select).value
         if not url and isinstance(picked, str):
             url = picked
-        if isinstance(module, str) and url:
+        if url:
             self.post_message(self.PortChosen(module, url))
 
     def show(self, snaps: list[ModuleTelemetry], ports: dict[str, str]) -> None:
