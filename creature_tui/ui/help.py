@@ -13,7 +13,7 @@ KEYS = [
     ("space", "ESTOP: works whatever has focus, even in a text field"),
     ("a / z", "arm / disarm motion (frames flow only while armed and READY)"),
     ("r", "re-arm after ESTOP: reconnect, handshake again, reset the watchdog"),
-    ("c / x", "connect / disconnect every module"),
+    ("c / x", "connect / disconnect the module chosen in the panel (or all)"),
     ("b", "flush: send the bell, the board drops its partial input line"),
     ("p", "follow or pause the log"),
     ("/", "jump to the log filter (a regex; type \\s for a space: space is ESTOP)"),
