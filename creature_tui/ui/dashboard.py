@@ -57,11 +57,11 @@ def module_rows(snap: ModuleTelemetry, safety: Safety) -> list[RowView]:
         rows.append(RowView("temp", f"board temp {t:6.1f} °F", level, ("temp",)))
         for rail, (v, a, w) in snap.board.rails.items():
             lvl = level_of(w, safety.motor_power_w) if rail == "MP_IN" else "ok"
-            text = f"{rail:<6}{v:6.2f} V {a:6.2f} A {w:6.2f} W"
+            text = f"{rail:<6}{v:5.2f} V {a:5.2f} A {w:5.2f} W"
             rows.append(RowView(f"rail-{rail}", text, lvl, (f"{rail}.W",)))
     if snap.motors is not None:
         for name, (pos, _v, _a, w) in snap.motors.motors.items():
-            text = f"{name:<6}pos {pos:6.0f}   {w:6.2f} W"
+            text = f"{name:<6}pos {pos:5.0f}  {w:5.2f} W"
             rows.append(RowView(f"motor-{name}", text, "ok", (f"{name}.W",)))
     if snap.dynamixels is not None:
         for name, r in snap.dynamixels.servos.items():
@@ -73,8 +73,9 @@ def module_rows(snap: ModuleTelemetry, safety: Safety) -> list[RowView]:
             level = _worst(level_of(r.temperature_f, safety.dynamixel_temp_f),
                            level_of(pct, safety.dynamixel_load_pct))  # fmt: skip
             at = "-" if r.position is None else str(r.position)
-            text = (f"{name:<4}{r.temperature_f:5.1f} °F load {pct:5.1f} % "
-                    f"{r.voltage_mv / 1000:5.2f} V pos {at:>4}")  # fmt: skip
+            # 31 cells, so that the text fits beside its graphs on an 80-column terminal
+            text = (f"{name:<4}{r.temperature_f:5.1f}°F {pct:3.0f}% "
+                    f"{r.voltage_mv / 1000:4.1f}V pos {at:>4}")  # fmt: skip
             rows.append(RowView(key, text, level, graphs))
     return rows
 
@@ -161,7 +162,7 @@ class ModuleDashboard(Widget):
 
     def render(self) -> Text:
         width = max(20, self.content_size.width)
-        text_width = 44 if width >= 60 else 36
+        text_width = 40 if width >= 60 else 31
         out = Text(no_wrap=True, overflow="crop")
         out.append(self.title, self.get_component_rich_style("dash--title"))
         graph_style = self.get_component_rich_style("dash--graph")

@@ -52,7 +52,7 @@ class ViewState:
         elif isinstance(event, Notice) and event.level >= 3:
             self.last_notice = event.text
         elif isinstance(event, SessionError):
-            self.errors.append(event.text)
+            self.errors = [*self.errors[-49:], event.text]  # the last 50 are plenty
             self.last_notice = event.text
 
     def rearmed(self) -> None:
