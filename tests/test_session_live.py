@@ -17,9 +17,11 @@ from creature_tui.config import demo_creature_path, example_path, load_creature
 from creature_tui.errors import PortBusyError, PortNotFoundError
 from creature_tui.protocol import Estop, LinkState, Log, Pos, encode, parse_host_line
 from creature_tui.session import (
+    Direction,
     EngineOptions,
     EstopSent,
     Event,
+    LineIO,
     LinkStateChanged,
     MessageReceived,
     ModuleLost,
@@ -100,8 +102,21 @@ def last_pos(peer: BoardPeer) -> dict[str, int]:
     return pos_of(lines[-1]) if lines else {}
 
 
+def assert_pos_only_when_ready(events: Events) -> None:
+    """The host wrote POS only on links it knew to be READY, judged in event order."""
+    state: dict[str, LinkState] = {}
+    with events._lock:
+        items = list(events.items)
+    for e in items:
+        if isinstance(e, LinkStateChanged):
+            state[e.module] = e.state
+        elif isinstance(e, LineIO) and e.direction is Direction.OUT and e.raw.startswith(b"POS"):
+            assert state.get(e.module) is LinkState.READY, f"POS while {state.get(e.module)}"
+
+
 def assert_never_early(peer: BoardPeer, events: Events) -> None:
-    """The board never saw a POS it had to drop (one sent before READY)."""
+    """The board never saw a POS it had to drop (one sent before READY), nor a bad line."""
+    assert_pos_only_when_ready(events)
     assert not [log for log in events.board_logs() if EARLY_POS in log]
     assert peer.board.counters["F_PARSE"] == 0 and peer.board.counters["CHKFAIL"] == 0
 
@@ -240,6 +255,8 @@ def test_reconnect_prefers_the_same_usb_serial_number(
     listed: list[str] = [os.readlink(peer.link)]
 
     def comports() -> list[Any]:
+        if not listed:
+            return []  # unplugged: the system lists no such board
         info = list_ports_common.ListPortInfo(listed[0], skip_link_detection=True)
         info.vid, info.pid, info.serial_number = 0x2E8A, 0x000A, "E6614103E7"
         return [info]
@@ -249,19 +266,23 @@ def test_reconnect_prefers_the_same_usb_serial_number(
     first = listed[0]
     session, events = start(DEMO, {"A": first}, engine=engine)  # the /dev/pts path itself
     peer.unplug()
+    listed.clear()
     wait_until(lambda: events.states()[-1] is LinkState.DISCONNECTED)
-    # Someone else takes the old name (locked, so the host cannot open it by mistake) and
-    # the board comes back under another one, carrying the same serial number.
-    blocker, blocker_slave = os.openpty()
-    fcntl.flock(blocker_slave, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    # Other ptys take the free names, the old one among them (locked, so the host cannot
+    # open it by mistake); the board comes back under a new name with the same serial.
+    blockers: list[int] = []
     try:
+        while not os.path.exists(first) and len(blockers) < 64:
+            blocker, blocker_slave = os.openpty()
+            fcntl.flock(blocker_slave, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            blockers += [blocker, blocker_slave]
         peer.replug()
-        listed[0] = os.readlink(peer.link)
+        listed.append(os.readlink(peer.link))
         assert listed[0] != first
         wait_ready(session, events, count=2)
     finally:
-        os.close(blocker_slave)
-        os.close(blocker)
+        for fd in blockers:
+            os.close(fd)
     opened = [n.text for n in events.of(Notice) if n.kind == "opened"]
     assert listed[0] in opened[-1]
 
@@ -408,7 +429,9 @@ def test_board_reset_while_ready_restarts_the_handshake(
     wait_ready(session, events, count=2)
     assert [n for n in events.of(Notice) if n.kind == "board-reset"]
     assert len(peer.lines(b"CONFIG")) == 2
-    assert_never_early(peer, events)
+    # Frames already on their way when the board reset are dropped by it (it logs so);
+    # what the host must never do is write one after it has seen the new INIT.
+    assert_pos_only_when_ready(events)
 
 
 def test_config_resent_when_no_ready_follows(
