@@ -266,6 +266,7 @@ async def test_a_tripped_watchdog_shows_until_re_arm_resets_it(tmp_path: Path) -
         banner = app.query_one("#estop-banner", Banner)
         assert banner.shown and "watchdog" in str(banner.render())
         assert app.query_one("#alert-banner", Banner).has_class("-limit")
+        assert all(s.disabled for s in app.query(MotorSlider))
         await pilot.press("r")
         assert handle.tripped is None and not banner.shown
 

@@ -44,9 +44,9 @@ class ConsoleActions(App[int]):
         ("ESTOP", "Emergency stop every module now (space)", "estop"),
         ("Arm", "Allow motion once a module is READY (a)", "arm"),
         ("Disarm", "Stop sending motion, hold positions (z)", "disarm"),
-        ("Re-arm after ESTOP", "Reconnect every module for a fresh handshake (r)", "rearm"),
-        ("Connect", "Open every module's port (c)", "connect"),
-        ("Disconnect", "Close every module's port (x)", "disconnect"),
+        ("Re-arm after ESTOP", "Reset the watchdog, reconnect for a fresh handshake (r)", "rearm"),
+        ("Connect", "Open the chosen module's port, or every module's (c)", "connect"),
+        ("Disconnect", "Close the chosen module's port, or every module's (x)", "disconnect"),
         ("Flush", "Send the bell: the board drops its partial input line (b)", "flush"),
         ("Follow or pause the log", "Toggle log auto-scroll (p)", "toggle_follow"),
         ("Toggle recording", "Start or stop recording the session (ctrl+r)", "toggle_recording"),
@@ -94,7 +94,8 @@ class ConsoleActions(App[int]):
             alert.show(f"SAFETY: {view.alert.text}", view.alert.severity)
         else:
             alert.hide()
-        self.main.query_one(SlidersPanel).update_locks(view.ready, view.estopped, view.replay)
+        locked = view.estopped or tripped is not None
+        self.main.query_one(SlidersPanel).update_locks(view.ready, locked, view.replay)
         title = self.main.query_one("#safety-title", Static)
         if str(title.content) != view.last_notice:
             title.update(view.last_notice, layout=False)
