@@ -146,6 +146,15 @@ def _floor(tokens: tuple[list[str], list[str]]) -> int:
     return len(list(map(int, ints))) + len(list(map(float, floats)))
 
 
+def _split(lines: list[str]) -> int:
+    # the other unavoidable step: every line cut into its fields and their values
+    n = 0
+    for line in lines:
+        for f in line.split("\t"):
+            n += len(f.split(" "))
+    return n
+
+
 def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, float]:
     """Median lines/s of each job, by this process's CPU time: on a shared machine a busy
     neighbour then does not count as our time. The jobs take turns in every round, so that
@@ -189,7 +198,23 @@ def _rows(rates: dict[str, float], note: str, values: int) -> list[dict[str, obj
         "met": floor >= TARGET,
         "note": f"{values:,} values: no decoder that converts every value can beat this",
     }
-    return [figure, context]
+    split = rates["split"]
+    both = 1.0 / (1.0 / floor + 1.0 / split)
+    cut = {
+        "figure": "1 (context) str.split of every line into fields and values, nothing else",
+        "value": split,
+        "unit": "lines/s",
+        "baseline": "our decoder",
+        "baseline_value": ours,
+        "ratio": split / ours,
+        "target": f">= {TARGET:,.0f} lines/s, with the conversions, would leave room",
+        "met": both >= TARGET,
+        "note": (
+            f"splitting and converting alone, one after the other: {both:,.0f} lines/s, "
+            "before any message is built or checked"
+        ),
+    }
+    return [figure, context, cut]
 
 
 def run(quick: bool = False) -> list[dict[str, object]]:
@@ -199,10 +224,12 @@ def run(quick: bool = False) -> list[dict[str, object]]:
     chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
     assert _ours(chunks) == _naive(chunks) == _reference(chunks) == n
     tokens = number_tokens(data)
+    lines = data.decode("ascii").split("\n")
     jobs: dict[str, Callable[[], int]] = {
         "ours": lambda: _ours(chunks),
         "naive": lambda: _naive(chunks),
         "floor": lambda: _floor(tokens),
+        "split": lambda: _split(lines),
         "reference": lambda: _reference(chunks),
     }
     rates = _rates(n, runs, jobs)

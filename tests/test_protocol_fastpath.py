@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -99,6 +101,11 @@ def test_fast_built_objects_are_ordinary() -> None:
         Stats({"A": 1, "TEMP": 2.5}),
     ]
     assert hash(msgs[0]) == hash(Log(1, LogLevel.INFO, "hi"))
+    reading = msgs[2].servos["D1"]  # type: ignore[attr-defined]
+    assert type(reading) is DynamixelReading and reading.is_online
+    assert hash(reading) == hash(DynamixelReading(1.5, -2, 3, 4, True))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        reading.load = 7
     assert repr(msgs[1]) == "Pong(board_ms=5)"
 
 

@@ -7,7 +7,8 @@ fields, checksums, odd numbers). So a fast path may
 refuse too much, never accept differently; the tests compare both on every vector and on
 fuzzed lines. The speed comes from one split per line or field, no call layers per
 field, the same int()/float() the reference uses, and from building the frozen
-dataclasses through their slot descriptors instead of their __init__.
+dataclasses through their slot descriptors instead of their __init__ (or, for the
+Dynamixel readings, through a twin class, below).
 """
 
 from __future__ import annotations
@@ -45,10 +46,15 @@ _BS_TEMP, _BS_RAILS = _setters(BoardSensors, "temperature", "rails")
 (_MS_MOTORS,) = _setters(MotorSensors, "motors")
 (_DS_SERVOS,) = _setters(DynamixelSensors, "servos")
 (_ST_VALUES,) = _setters(Stats, "values")
-_DR_T, _DR_LOAD, _DR_MV, _DR_POS, _DR_ON = _setters(
-    DynamixelReading, "temperature_f", "load", "voltage_mv", "position", "online"
-)
 _FLAG = {"1": True, "0": False}
+
+# Six readings per DSENSE line: setting their five fields through descriptor calls is a
+# tenth of the line. A plain slotted twin with the very same slots takes plain attribute
+# stores (no call); the finished object then becomes a DynamixelReading by `__class__`
+# assignment, which Python allows between identical layouts. What comes out is an
+# ordinary frozen DynamixelReading (the tests check type, equality, hash, frozenness).
+_Reading = type("_Reading", (), {"__slots__": DynamixelReading.__slots__})
+_set_class = object.__setattr__
 
 
 def parse_log(line: str) -> BoardMessage:
@@ -117,7 +123,6 @@ def _dsense(line: str) -> BoardMessage:
     if fields[0] != "DSENSE":
         raise ValueError(fields[0])
     servos: dict[str, DynamixelReading] = {}
-    set_t, set_load, set_mv, set_pos, set_on = _DR_T, _DR_LOAD, _DR_MV, _DR_POS, _DR_ON
     position: int | None
     online: bool | None
     # no call per servo: this is the heaviest line the board sends
@@ -135,12 +140,13 @@ def _dsense(line: str) -> BoardMessage:
             position, online = int(pos), None
         if name[:1] != "D":
             raise ValueError(name)
-        r = new(DynamixelReading)
-        set_t(r, float(t))
-        set_load(r, int(load))
-        set_mv(r, int(mv))
-        set_pos(r, position)
-        set_on(r, online)
+        r: Any = new(_Reading)
+        r.temperature_f = float(t)
+        r.load = int(load)
+        r.voltage_mv = int(mv)
+        r.position = position
+        r.online = online
+        _set_class(r, "__class__", DynamixelReading)
         servos[name] = r
     msg = new(DynamixelSensors)
     _DS_SERVOS(msg, servos)
