@@ -10,6 +10,7 @@ from textual.widgets import Input, Select
 from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
 from creature_tui.session import Session, SessionOptions
+from creature_tui.session.safety import install_safety
 from creature_tui.ui.connection import ALL, ConnectionPanel, ModuleTable
 from creature_tui.ui.dashboard import ModuleDashboard
 from creature_tui.ui.estop import Banner
@@ -216,3 +217,29 @@ async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> 
             assert [table.get_row(m)[:2] for m in "AB"] == [(m, "waiting for INIT") for m in "AB"]
     finally:
         session.stop()
+
+
+async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    handle = install_safety(session)
+    recorder = RecordingControl(session, directory=tmp_path)
+    app = make_app(session, tmp_path, watchdog=handle, recorder=recorder)
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            await wait_until(lambda: _state(app) == "READY")
+            jaw = app.query_one(SlidersPanel).slider("A", "0")
+            jaw.focus()
+            await pilot.press("end")
+            assert session.target("A", "0") == 1900
+            app.switch_port("A", "sim://?board-version=4&seed=7")
+            await wait_until(lambda: app.session is not session, timeout=10)
+            await wait_until(lambda: _state(app) == "READY", timeout=10)
+            assert app.watchdog is not handle and app.watchdog.session is app.session
+            assert recorder.session is app.session
+            await pilot.pause()
+            assert jaw.value == app.session.target("A", "0") == 1100  # the jaw's default
+    finally:
+        app.session.stop()
+        session.stop()
+        recorder.close()

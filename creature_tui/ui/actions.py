@@ -137,15 +137,38 @@ class ConsoleActions(App[int]):
         old.stop()
         new = type(old)(old.creature, ports, old.options)
         new.subscribe(self.bridge)
-        if self.recorder is not None and hasattr(self.recorder, "on_event"):
-            new.subscribe(self.recorder)
+        self._carry_listeners(new)
         try:
             new.start(wait_open=False)  # a port that fails keeps retrying and says why in the log
         except CreatureError as err:
             self.call_from_thread(self.notify, str(err), severity="error")
             return
         self.session = new
-        self.call_from_thread(self.notify, f"module {module} now on {url}")
+        self.call_from_thread(self._adopted, f"module {module} now on {url}")
+
+    def _carry_listeners(self, new: Any) -> None:
+        """What the command line hung on the old session, hung on the new one before start.
+
+        The safety listeners (watchdog, stale data) are installed afresh, since they hold
+        their session; the recording control is subscribed and pointed at the new session.
+        """
+        if self.watchdog is not None:
+            from creature_tui.session.safety import install_safety
+
+            self.watchdog = install_safety(new)
+        if self.recorder is not None and hasattr(self.recorder, "on_event"):
+            new.subscribe(self.recorder)
+            if hasattr(self.recorder, "session"):
+                self.recorder.session = new
+
+    def _adopted(self, note: str) -> None:
+        # A new session starts disarmed, with its motors at their defaults.
+        self.view.armed = self.session.armed
+        for slider in self.main.query_one(SlidersPanel).sliders():
+            if slider.spec.key in self.session.motors:
+                slider.set_value(self.session.target(*slider.spec.key))
+        self.show_safety()
+        self.notify(note)
 
     # ------------------------------------------------------------------ the rest
     def action_toggle_follow(self) -> None:
