@@ -411,7 +411,7 @@ def test_refused_board_gets_nothing_but_the_bell(
     two = creature is not DEMO
     ports = {"A": peer.url, "B": board_factory("pty").url} if two else {"A": peer.url}
     _session, events = start(creature, ports, arm=False, accepted_versions=accepted)
-    wait_until(lambda: [n for n in events.of(Notice) if n.kind == "refused"])
+    wait_until(lambda: [n for n in events.of(Notice) if n.kind == "refused" and n.module == "A"])
     refusal = next(n for n in events.of(Notice) if n.kind == "refused" and n.module == "A")
     assert words in refusal.text and f"version {board_version}" in refusal.text
     time.sleep(0.35)  # several more INITs arrive and are refused

@@ -153,7 +153,7 @@ class Engine:
         elif op == "rearm":
             for m in self._selected(cmd[1]):
                 self._close(m, now, "re-arm: reconnecting for a fresh handshake")
-                m.wanted, m.retry_at, m.attempts = True, now, 0
+                m.wanted, m.retry_at, m.attempts = True, now + self.options.reopen_gap, 0
         elif op == "connect":
             for m in self._selected(cmd[1]):
                 m.wanted, m.retry_at, m.attempts = True, now, 0
