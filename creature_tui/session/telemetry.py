@@ -10,6 +10,7 @@ from creature_tui.protocol import (
     BadLineReason,
     BoardSensors,
     DynamixelSensors,
+    Init,
     Log,
     MotorSensors,
     Stats,
@@ -151,7 +152,9 @@ class TelemetryStore:
         m.last_seen[type(msg).__name__] = t
         if isinstance(msg, Log):
             return
-        if isinstance(msg, BoardSensors):
+        if isinstance(msg, Init):
+            m.version = msg.version  # known even while no creature file lets the handshake go on
+        elif isinstance(msg, BoardSensors):
             m.board = msg
             m.add_point("temp", t, msg.temperature)
             for rail, (v, a, w) in msg.rails.items():
