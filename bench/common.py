@@ -397,38 +397,50 @@ def demo_lines() -> tuple[bytes, bytes]:
 
 
 class Watcher:
-    """A session listener for benchmarks: arms on READY, counts lines, notes ESTOPs."""
+    """A session listener for benchmarks: arms on READY, counts lines, notes ESTOPs.
+
+    It runs on the session's thread for every event, like the listeners it measures, so it
+    does as little as it can: one type test for the two events a line makes.
+    """
 
     def __init__(self, session: Any, arm: bool = True) -> None:
+        from creature_tui.protocol import LinkState
+        from creature_tui.session import Direction, EstopSent, LineIO, LinkStateChanged
+
+        self._line, self._in, self._link = LineIO, Direction.IN, LinkStateChanged
+        self._estop, self._ready_state = EstopSent, LinkState.READY
         self.session = session
         self.arm = arm
-        self.lines_in = 0
         self.ready = threading.Event()
         self.estops: list[float] = []
         self.estopped = threading.Event()
         self.ledger = Ledger()
 
-    def on_event(self, event: Any) -> None:
-        from creature_tui.protocol import LinkState
-        from creature_tui.session import Direction, EstopSent, LineIO, LinkStateChanged
+    @property
+    def lines_in(self) -> int:
+        return self.ledger.received
 
+    def on_event(self, event: Any) -> None:
         kind = type(event)
-        if kind is LineIO:
-            if event.direction is Direction.IN:
-                if event.raw.startswith(b"STATS"):
+        if kind is self._line:
+            if event.direction is self._in:
+                if event.raw[:5] == b"STATS":
                     self.ledger.stats(event.t, stats_values(event.raw))
                 self.ledger.received += 1
-                self.lines_in += 1
-        elif kind is LinkStateChanged:
-            if event.state is LinkState.READY:
+        elif kind is self._link:
+            if event.state is self._ready_state:
                 if self.arm:
                     self.session.arm("bench: READY")
                 self.ready.set()
+                self.on_ready()
             else:
                 self.ready.clear()
-        elif kind is EstopSent:
+        elif kind is self._estop:
             self.estops.append(event.t)
             self.estopped.set()
+
+    def on_ready(self) -> None:
+        """Called on the session's thread each time a module becomes READY."""
 
 
 def realtime(pid: int, priority: int = 10) -> bool:

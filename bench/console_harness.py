@@ -148,12 +148,9 @@ class ReadyNotes(Watcher):
         super().__init__(session)
         self.status = status
 
-    def on_event(self, event: Any) -> None:
-        was = self.ready.is_set()
-        super().on_event(event)
-        if self.ready.is_set() and not was:
-            with self.status.open("a") as f:
-                f.write(f"ready {time.monotonic_ns()}\n")
+    def on_ready(self) -> None:
+        with self.status.open("a") as f:
+            f.write(f"ready {time.monotonic_ns()}\n")
 
 
 if __name__ == "__main__":
