@@ -3,12 +3,12 @@
 Each parser takes a whole line (no `\\r`, no `CS` field: the decoder sends those to the
 reference) and raises (anything) when the line is not on its fast path; the caller then
 asks the reference parser, which has the last word on every odd line (strtok's empty
-fields, checksums, odd numbers). So a fast path may
-refuse too much, never accept differently; the tests compare both on every vector and on
-fuzzed lines. The speed comes from one split per line or field, no call layers per
-field, the same int()/float() the reference uses, and from building the frozen
-dataclasses through their slot descriptors instead of their __init__ (or, for the
-Dynamixel readings, through a twin class, below).
+fields, checksums, odd numbers). So a fast path may refuse too much, never accept
+differently; the tests compare both on every vector, on fuzzed lines and fuzzed blocks.
+The speed comes from one split per line or field, no call layers per field, the same
+int()/float() the reference uses, and from building the frozen dataclasses through their
+slot descriptors instead of their __init__ (or, for the Dynamixel readings, through a
+twin class, below).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from creature_tui.protocol.messages import (
 )
 
 _Setter = Callable[[object, Any], None]
-new = object.__new__
+_new = object.__new__
 
 
 def _setters(cls: type, *names: str) -> tuple[_Setter, ...]:
@@ -40,7 +40,7 @@ def _setters(cls: type, *names: str) -> tuple[_Setter, ...]:
     return tuple(getattr(cls, name).__set__ for name in names)
 
 
-LOG_MS, LOG_LEVEL, LOG_TEXT = _setters(Log, "board_ms", "level", "message")
+_LOG_MS, _LOG_LEVEL, _LOG_TEXT = _setters(Log, "board_ms", "level", "message")
 (_PONG_MS,) = _setters(Pong, "board_ms")
 _BS_TEMP, _BS_RAILS = _setters(BoardSensors, "temperature", "rails")
 (_MS_MOTORS,) = _setters(MotorSensors, "motors")
@@ -57,15 +57,14 @@ _Reading = type("_Reading", (), {"__slots__": DynamixelReading.__slots__})
 _set_class = object.__setattr__
 
 
-def parse_log(line: str) -> BoardMessage:
-    """Decoder._fast_block runs a copy of this inline (40% of the traffic): keep them alike."""
+def _log(line: str) -> BoardMessage:
     kind, ms, level, text = line.split("\t", 3)
     if kind != "LOG":
         raise ValueError(kind)
-    msg = new(Log)
-    LOG_MS(msg, int(ms))
-    LOG_LEVEL(msg, LEVELS[level])
-    LOG_TEXT(msg, text)
+    msg = _new(Log)
+    _LOG_MS(msg, int(ms))
+    _LOG_LEVEL(msg, LEVELS[level])
+    _LOG_TEXT(msg, text)
     return msg
 
 
@@ -73,7 +72,7 @@ def _pong(line: str) -> BoardMessage:
     kind, ms = line.split("\t")
     if kind != "PONG":
         raise ValueError(kind)
-    msg = new(Pong)
+    msg = _new(Pong)
     _PONG_MS(msg, int(ms))
     return msg
 
@@ -95,7 +94,7 @@ def _bsense(line: str) -> BoardMessage:
             raise ValueError(f)
     if temperature is None:
         raise ValueError("no TEMP")
-    msg = new(BoardSensors)
+    msg = _new(BoardSensors)
     _BS_TEMP(msg, temperature)
     _BS_RAILS(msg, rails)
     return msg
@@ -113,7 +112,7 @@ def _msense(line: str) -> BoardMessage:
         # int() where the reference's number() would give an int; a fractional
         # position raises here and takes the reference's road
         motors[name] = (int(pos), float(v), float(a), float(w))
-    msg = new(MotorSensors)
+    msg = _new(MotorSensors)
     _MS_MOTORS(msg, motors)
     return msg
 
@@ -140,7 +139,7 @@ def _dsense(line: str) -> BoardMessage:
             position, online = int(pos), None
         if name[:1] != "D":
             raise ValueError(name)
-        r: Any = new(_Reading)
+        r: Any = _new(_Reading)
         r.temperature_f = float(t)
         r.load = int(load)
         r.voltage_mv = int(mv)
@@ -148,7 +147,7 @@ def _dsense(line: str) -> BoardMessage:
         r.online = online
         _set_class(r, "__class__", DynamixelReading)
         servos[name] = r
-    msg = new(DynamixelSensors)
+    msg = _new(DynamixelSensors)
     _DS_SERVOS(msg, servos)
     return msg
 
@@ -166,7 +165,7 @@ def _stats(line: str) -> BoardMessage:
             values[name] = int(value)
         else:
             values[name] = float(value) if "." in value else number(value)
-    msg = new(Stats)
+    msg = _new(Stats)
     _ST_VALUES(msg, values)
     return msg
 
@@ -174,7 +173,7 @@ def _stats(line: str) -> BoardMessage:
 KINDS = ("LOG", "DSENSE", "BSENSE", "MSENSE", "STATS", "PONG")
 
 BY_FIRST: dict[str, Callable[[str], BoardMessage]] = {
-    "L": parse_log,
+    "L": _log,
     "D": _dsense,
     "B": _bsense,
     "M": _msense,
