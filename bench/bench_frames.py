@@ -19,6 +19,8 @@ from common import (
     demo_lines,
     frame_figures,
     frame_intervals,
+    median,
+    percentile,
     realtime,
     row,
     spawn_sim,
@@ -97,7 +99,24 @@ def measure(mode: str, seconds: float) -> tuple[dict[str, float], ...]:
     ours = frame_figures(_window(ours_sim.timing, since, until))
     base = frame_figures(_window(base_sim.timing, since, until))
     host = frame_figures(_window([(t, "POS") for t in watcher.writes], since, until))
+    host["delivery"] = delivery_ms(watcher.writes, ours_sim.timing, since, until)
     return ours, base, host
+
+
+def delivery_ms(writes: list[int], log: list[tuple[int, str]], since: int, until: int) -> str:
+    """Write -> arrival at the board of each POS: what the pty and the simulator add."""
+    arrivals = [ns for ns, kind in log if kind == "POS" and ns >= since]
+    lat, i = [], 0
+    for w in (w for w in writes if since <= w <= until):
+        while i < len(arrivals) and arrivals[i] < w:
+            i += 1
+        if i == len(arrivals):
+            break
+        lat.append((arrivals[i] - w) / 1e6)
+        i += 1
+    if not lat:
+        return "no POS delivered"
+    return f"p50 {median(lat):.3f} / p99 {percentile(lat, 99):.3f} / max {max(lat):.3f} ms"
 
 
 def _window(log: list[tuple[int, str]], since: int, until: int) -> list[int]:
@@ -114,7 +133,10 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
         ("process", "idle, engine process (console)"),
     ):
         ours, base, host = measure(mode, seconds)
-        written = f"{note}; as written by the engine: {describe(host)}"
+        written = (
+            f"{note}; as written by the engine: {describe(host)}; "
+            f"write -> board (pty + simulator) {host.pop('delivery')}"
+        )
         rows.append(frame_row(label, ours, base, written))
     return rows
 
