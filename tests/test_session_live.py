@@ -17,6 +17,7 @@ from creature_tui.config import demo_creature_path, example_path, load_creature
 from creature_tui.errors import PortBusyError, PortNotFoundError
 from creature_tui.protocol import Estop, LinkState, Log, Pos, encode, parse_host_line
 from creature_tui.session import (
+    ArmedChanged,
     Direction,
     EngineOptions,
     EstopSent,
@@ -318,16 +319,19 @@ def test_a_board_that_stops_reading_holds_up_no_other(
     filler = threading.Thread(target=_keep_full, args=(os.readlink(peers["A"].link), stop))
     filler.start()
     try:
-        wait_until(lambda: [e for e in events.of(ModuleLost) if e.module == "A" and e.lost])
         wait_until(lambda: [n for n in events.of(Notice) if n.kind == "port-full"])
-        n = len(peers["B"].lines(b"POS"))
-        wait_until(lambda: len(peers["B"].lines(b"POS")) >= n + 50, timeout=10)
+        # A lost module disarms the creature (safety first), so B's frames stop then; what
+        # must go on is the engine itself: B's heartbeat every 0.1 s, and ESTOP below.
+        wait_until(lambda: [e for e in events.of(ModuleLost) if e.module == "A" and e.lost])
+        assert not session.armed
+        n = len(peers["B"].lines(b"PING"))
+        wait_until(lambda: len(peers["B"].lines(b"PING")) >= n + 10, timeout=10)
     finally:
         stop.set()
         filler.join()
     # A blocking write would hold the engine for its 0.5 s write timeout, then drop A's
     # link ("write failed: Write timeout") and do it again on every reconnect
-    times = peers["B"].timed(b"POS")[n - 1 :]
+    times = peers["B"].timed(b"PING")[n - 1 :]
     worst = max(b - a for a, b in itertools.pairwise(times))
     assert worst < 1.0, f"B waited {worst:.2f} s behind A"  # loose: a loaded machine
     assert not [e for e in events.of(LinkStateChanged) if "write failed" in e.detail]
@@ -516,3 +520,34 @@ def test_an_engine_failure_reaches_subscribers(
     assert "engine failed" in events.of(SessionError)[0].text
     wait_until(lambda: not session.running)
     assert events.states()[-1] is LinkState.DISCONNECTED, "the port was closed on the way out"
+
+
+def test_a_lost_board_disarms_in_the_engine_and_frames_stop(
+    board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
+) -> None:
+    peer = board_factory("pty", FAST)
+    engine = EngineOptions(ping_period=0.1, lost_after=0.5)
+    session, events = start(DEMO, {"A": peer.url}, engine=engine)
+    wait_until(lambda: peer.lines(b"POS"))
+    peer.board.inject("silent")  # the board hears us but says nothing: no PONG
+    wait_until(lambda: not session.armed)
+    disarm = [e for e in events.of(ArmedChanged) if not e.armed][-1]
+    assert "lost: no PONG" in disarm.reason
+    sent = len(peer.lines(b"POS"))
+    time.sleep(0.3)  # fifteen frame periods
+    assert len(peer.lines(b"POS")) <= sent + 1  # at most one already in flight
+
+
+def test_an_arm_guard_refuses_arming_and_says_why(
+    board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
+) -> None:
+    peer = board_factory("pty", FAST)
+    session, events = start(DEMO, {"A": peer.url}, arm=False)
+    wait_ready(session, events)
+    session.add_arm_guard(lambda: "watchdog tripped (test)")
+    assert session.arm("test") == "watchdog tripped (test)"
+    wait_until(lambda: [n for n in events.of(Notice) if n.kind == "arm"])
+    notice = [n for n in events.of(Notice) if n.kind == "arm"][-1]
+    assert notice.text == "cannot arm: watchdog tripped (test)"
+    time.sleep(0.2)
+    assert not session.armed and not peer.lines(b"POS")

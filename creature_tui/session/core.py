@@ -108,6 +108,7 @@ class Session:
         self._thread: threading.Thread | None = None
         self._opened: dict[str, str | None] = {}
         self._open_done = threading.Event()
+        self._arm_guards: list[Callable[[], str | None]] = []
         self._timers: list[list[Any]] = []  # [period, next due, callback]
         self.armed = False
         self.running = False
@@ -204,9 +205,20 @@ class Session:
     def target(self, module: str, wire_pin: str) -> int:
         return self._targets[(module, wire_pin)]
 
-    def arm(self, reason: str = "operator") -> None:
-        """Allow frames (once a module is READY)."""
+    def add_arm_guard(self, guard: Callable[[], str | None]) -> None:
+        """`guard()` returns why arming is not allowed now (e.g. a tripped watchdog), or None."""
+        self._arm_guards.append(guard)
+
+    def arm(self, reason: str = "operator") -> str | None:
+        """Allow frames (once a module is READY); returns why not, when a guard refuses."""
+        for guard in self._arm_guards:
+            refusal = guard()
+            if refusal:
+                # Told through the engine so the notice takes its place in the event stream.
+                self._send("notice", None, Level.WARNING.value, f"cannot arm: {refusal}", "arm")
+                return refusal
         self._send("arm", True, reason)
+        return None
 
     def disarm(self, reason: str = "operator") -> None:
         """Stop frames and hold the last positions."""

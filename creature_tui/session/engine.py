@@ -162,6 +162,8 @@ class Engine:
                 m.wanted = False
                 self._close(m, now, "disconnected by the operator")
             self._set_armed(False, now, "disconnected")
+        elif op == "notice":
+            self._emit(Notice(cmd[1], now, Level(cmd[2]), str(cmd[3]), str(cmd[4])))
         elif op == "flush":
             for m in self._selected(cmd[1]):
                 self._write(m, limits.BELL, now)
@@ -284,3 +286,7 @@ class Engine:
             elif self.armed:
                 self._write(m, m.link.frame(), now)
             self._write(m, m.link.due(now, epoch), now)
+            if self.armed and m.link.lost:
+                # A board that answers no PING may not be moving what we send: stop, hold.
+                lost_after = self.options.lost_after
+                self._set_armed(False, now, f"module {m.module} lost: no PONG for {lost_after:g} s")

@@ -123,6 +123,7 @@ class SafetyAlert:
     threshold: float
     severity: str  # "warning" | "limit" | "clear"
     text: str
+    module: str | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -144,6 +144,9 @@ def install_safety(
         safety = creature.safety if creature is not None else Safety()
     handle = SafetyHandle(session, safety, clock, periods)
     session.subscribe(handle)
+    add_guard = getattr(session, "add_arm_guard", None)
+    if add_guard is not None:  # no arm may pass a tripped latch, whoever asks
+        add_guard(lambda: f"watchdog tripped ({handle.tripped})" if handle.tripped else None)
     # The session's timer passes its own now; we judge on our clock so that it is one clock.
     session.every(check_period, lambda _now: handle.check(clock()))
     return handle

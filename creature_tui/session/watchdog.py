@@ -141,11 +141,11 @@ class Watchdog:
                 f"{r.describe()} {r.value:.1f} {unit} is over its {th.warning:g} {unit} "
                 f"warning level (limit {th.limit:g} {unit} for {th.hold_s:g} s)"
             )
-            self._emit(SafetyAlert(t, r.name, r.value, th.warning, "warning", text))
+            self._emit(SafetyAlert(t, r.name, r.value, th.warning, "warning", text, r.module))
         elif r.warned and r.value < th.warning - CLEAR_HYSTERESIS * (th.limit - th.warning):
             r.warned = False
             text = f"{r.describe()} {r.value:.1f} {unit} is back under {th.warning:g} {unit}"
-            self._emit(SafetyAlert(t, r.name, r.value, th.warning, "clear", text))
+            self._emit(SafetyAlert(t, r.name, r.value, th.warning, "clear", text, r.module))
 
     def check(self, now: float) -> None:
         """Judge every held limit at `now` (also when no reading arrived lately)."""
@@ -165,7 +165,7 @@ class Watchdog:
         )
         self.tripped, self.tripped_at = reason, now
         self._estop(reason)  # first: nothing else may delay the stop
-        self._emit(SafetyAlert(now, r.name, r.value, th.limit, "limit", reason))
+        self._emit(SafetyAlert(now, r.name, r.value, th.limit, "limit", reason, r.module))
 
     def reset(self, now: float) -> None:
         """Release the latch (the console's re-arm). A limit still exceeded holds from `now`."""
