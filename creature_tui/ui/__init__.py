@@ -32,6 +32,10 @@ def run_console(
     """
     from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
 
+    clocks: dict[str, Any] = {}
+    if getattr(session, "replay", False):  # ages, staleness and log times as recorded
+        replay: Any = session
+        clocks = {"clock": replay.now, "t0": replay.t0}
     app = CreatureApp(
         session,
         creature=creature,
@@ -39,6 +43,7 @@ def run_console(
         recorder=recorder,
         watchdog=safety,
         settings_dir=settings_dir,
+        **clocks,
     )
     try:
         if not session.running:

@@ -15,6 +15,7 @@ from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.estop import ESTOP_TEXT, ArmedIndicator, Banner
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.replaybar import REPLAY_PALETTE, SEEK_SHORT, ReplayBar, faster, slower
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import SlidersPanel
 
@@ -52,6 +53,7 @@ class ConsoleActions(App[int]):
         ("Toggle recording", "Start or stop recording the session (ctrl+r)", "toggle_recording"),
         ("Save screenshot", "Write an SVG of the screen to the current folder", "screenshot"),
         ("Help", "Keys and panels (?)", "help"),
+        *REPLAY_PALETTE,  # listed only in a replay
     ]
 
     # ------------------------------------------------------------------ safety
@@ -170,6 +172,48 @@ class ConsoleActions(App[int]):
         self.show_safety()
         self.notify(note)
 
+    # ------------------------------------------------------------------ replay
+    # Only reachable in a replay (CreatureApp.check_action): `session` is a ReplaySession.
+    def action_replay_toggle(self) -> None:
+        self.session.toggle_pause()  # type: ignore[attr-defined]
+        self.show_replay()
+
+    def action_replay_seek(self, seconds: float) -> None:
+        replay: Any = self.session
+        replay.seek(replay.position + seconds)
+        self.show_replay()
+
+    def action_replay_back(self) -> None:
+        self.action_replay_seek(-SEEK_SHORT)
+
+    def action_replay_forward(self) -> None:
+        self.action_replay_seek(SEEK_SHORT)
+
+    def action_replay_start(self) -> None:
+        self.session.seek(0.0)  # type: ignore[attr-defined]
+        self.show_replay()
+
+    def _replay_speed(self, speed: float) -> None:
+        self.session.set_speed(speed)  # type: ignore[attr-defined]
+        self.show_replay()
+
+    def action_replay_slower(self) -> None:
+        self._replay_speed(slower(self.session.speed))  # type: ignore[attr-defined]
+
+    def action_replay_faster(self) -> None:
+        self._replay_speed(faster(self.session.speed))  # type: ignore[attr-defined]
+
+    def action_replay_realtime(self) -> None:
+        self._replay_speed(1.0)
+
+    def action_replay_fastest(self) -> None:
+        self._replay_speed(0.0)
+
+    def show_replay(self) -> None:
+        """Redraw the replay bar from the replay (a live session has none: nothing to do)."""
+        if self.view.replay:
+            self.main.query_one(ReplayBar).show(self.session)  # type: ignore[arg-type]
+
     # ------------------------------------------------------------------ the rest
     def action_toggle_follow(self) -> None:
         pane = self.main.query_one(LogPane)
@@ -177,7 +221,7 @@ class ConsoleActions(App[int]):
 
     def action_help(self) -> None:
         if not isinstance(self.screen, HelpScreen):
-            self.push_screen(HelpScreen())
+            self.push_screen(HelpScreen(replay=self.view.replay))
 
     def action_toggle_recording(self) -> None:
         """Start or stop the lead's recorder (a RecordingControl: `toggle()`, `active`)."""

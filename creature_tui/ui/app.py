@@ -18,9 +18,10 @@ from creature_tui.config.model import Safety
 from creature_tui.ui.actions import ConsoleActions
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
-from creature_tui.ui.dashboard import Dashboard
+from creature_tui.ui.dashboard import Dashboard, ModuleDashboard
 from creature_tui.ui.estop import Banner, SafetyBar
 from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.replaybar import REPLAY_BINDINGS, ReplayBar, split_at_seek
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
 from creature_tui.ui.stats import StatsTable
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
@@ -67,6 +68,7 @@ class CreatureApp(ConsoleActions):
         Binding("x", "disconnect", "Disconnect"),
         Binding("b", "flush", "Flush"),
         Binding("p", "toggle_follow", "Follow"),
+        *REPLAY_BINDINGS,  # active and shown only in a replay (check_action)
         Binding("slash", "focus_filter", "Filter", show=False),
         Binding("question_mark,f1", "help", "Help"),
         Binding("ctrl+r", "toggle_recording", "Record", show=False),
@@ -83,7 +85,7 @@ class CreatureApp(ConsoleActions):
         recorder: Any = None,
         watchdog: Any = None,
         settings_dir: Path | None = None,
-        clock: Callable[[], float] = time.monotonic,
+        clock: Callable[[], float] | None = None,
         live: bool = True,
         t0: float | None = None,
     ) -> None:
@@ -92,11 +94,17 @@ class CreatureApp(ConsoleActions):
         self.creature = creature if creature is not None else session.creature
         self.recorder = recorder
         self.watchdog = watchdog  # a session.safety.SafetyHandle: re-arm resets its latch
+        self.replay = bool(getattr(session, "replay", False))
+        recorded: Any = session  # a ReplaySession, when self.replay
+        if clock is None:  # a replay's ages and log times are on the recorded clock
+            clock = recorded.now if self.replay else time.monotonic
+        if t0 is None:
+            t0 = recorded.t0 if self.replay else clock()
         self.clock = clock
         self.live = live
-        self.bridge = Bridge(t0=clock() if t0 is None else t0)  # log times count from here
+        self.bridge = Bridge(t0=t0)  # log times count from here
         session.subscribe(self.bridge)
-        self.view = ViewState(armed=session.armed)
+        self.view = ViewState(armed=session.armed, replay=self.replay)
         self.safety = self.creature.safety if self.creature is not None else Safety()
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
@@ -113,6 +121,8 @@ class CreatureApp(ConsoleActions):
                 yield ConnectionPanel(self.ports(), id="connection")
                 yield Dashboard(self.session.modules, self.safety, id="dashboard")
             yield SlidersPanel(motor_specs(self.creature), id="sliders")
+        if self.replay:
+            yield ReplayBar(id="replay-bar")
         with Horizontal(id="bottom"):
             yield LogPane(id="logpane")
             yield StatsTable(id="stats")
@@ -130,9 +140,8 @@ class CreatureApp(ConsoleActions):
         self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
         self.sub_title = self.creature.name if self.creature else "no creature file"
         self.view.last_notice = self.sub_title
-        if getattr(self.session, "replay", False):
-            self.view.replay = True
-            self.view.last_notice = f"REPLAY  {getattr(self.session, 'path', '')}"
+        if self.replay:
+            self.view.last_notice = self._replay_title()
         for module in self.session.modules:
             self.view.states[module] = self.session.telemetry.snapshot(module).state
         self.refresh_now()
@@ -166,12 +175,33 @@ class CreatureApp(ConsoleActions):
         if not self._ready_to_draw():
             return
         batch = self.bridge.drain()
-        if batch.logs or batch.dropped:
-            self.main.query_one(LogPane).add(batch.logs, batch.dropped)
-        for event in batch.events:
+        logs, events = batch.logs, batch.events
+        if self.replay:
+            seeked, logs, events = split_at_seek(logs, events)
+            if seeked:
+                self._forget_before_seek()
+            self.show_replay()
+        if logs or batch.dropped:
+            self.main.query_one(LogPane).add(logs, batch.dropped)
+        for event in events:
             self.view.apply(event)
         if batch.events:
             self.show_safety()
+
+    def _replay_title(self) -> str:
+        return f"REPLAY  {getattr(self.session, 'path', '')}"
+
+    def _forget_before_seek(self) -> None:
+        """A backward seek replays from the start: drop what the console kept from before it."""
+        self.view = ViewState(replay=True, last_notice=self._replay_title())
+        self.main.query_one(LogPane).clear()
+        for dash in self.main.query(ModuleDashboard):
+            # Rows stay once seen (a missing one turns stale); these are pre-seek readings.
+            dash.rows, dash.graphs = {}, {}
+            dash.refresh(layout=True)
+        stats = self.main.query_one(StatsTable)
+        stats.clear()
+        stats._shown.clear()  # its cell cache: without this it would update the removed rows
 
     def refresh_telemetry(self, with_stats: bool = False) -> None:
         """Redraw from telemetry snapshots; the STATS table only every STATS_EVERY calls."""
@@ -207,7 +237,15 @@ class CreatureApp(ConsoleActions):
     def get_system_commands(self, screen: Screen[Any]) -> Any:
         yield from super().get_system_commands(screen)
         for title, help_text, action in self.PALETTE:
+            if self.check_action(action, ()) is not True:
+                continue
             yield SystemCommand(title, help_text, getattr(self, f"action_{action}"))
+
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        # False hides a binding from the footer and disables it: replay keys only in a replay.
+        if action.startswith("replay_"):
+            return self.replay
+        return True
 
     def action_focus_filter(self) -> None:
         self.main.query_one("#log-filter", Input).focus()

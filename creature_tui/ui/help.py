@@ -9,6 +9,8 @@ from textual.containers import VerticalScroll
 from textual.screen import ModalScreen
 from textual.widgets import Static
 
+from creature_tui.ui.replaybar import REPLAY_KEYS
+
 KEYS = [
     ("space", "ESTOP: works whatever has focus, even in a text field"),
     ("a / z", "arm / disarm motion (frames flow only while armed and READY)"),
@@ -46,10 +48,10 @@ mark when a trouble counter (CHKFAIL, F_PARSE, IN_DROP, OUT_DROP, DXL_*) moves.
 [b]Log[/b]: the board's logs and the console's own events, filtered by level and text."""
 
 
-def help_text() -> Text:
+def help_text(replay: bool = False) -> Text:
     """Keys and panels as one text (a Markdown widget took over a second to open)."""
     out = Text.from_markup("[b]creature-tui console[/b]\n\n")
-    for key, what in KEYS:
+    for key, what in KEYS + (REPLAY_KEYS if replay else []):
         out.append(f"{key:>16}  ", "bold")
         out.append(what + "\n")
     out.append("\n")
@@ -68,6 +70,10 @@ class HelpScreen(ModalScreen[None]):
     """
     BINDINGS = [Binding("escape,q,question_mark,f1", "dismiss", "Close")]
 
+    def __init__(self, replay: bool = False) -> None:
+        super().__init__()
+        self.replay = replay  # a replay's help lists its keys too
+
     def compose(self) -> ComposeResult:
         with VerticalScroll():
-            yield Static(help_text(), id="help-text")
+            yield Static(help_text(self.replay), id="help-text")

@@ -118,6 +118,12 @@ class LogPane(Vertical):
             self.log_widget.write_lines(visible)
         self._title()
 
+    def clear(self) -> None:
+        """Forget every line (a replay's backward seek: what was shown is not history now)."""
+        self.lines.clear()
+        self.dropped = 0
+        self.log_widget.clear()
+
     def refilter(self) -> None:
         log = self.log_widget
         log.clear()

@@ -1,0 +1,215 @@
+"""The console over a replay: the replay bar, pause/seek/speed keys, the recorded clock."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from test_ui_support import demo_creature, unstarted_session, wait_until
+from textual.widgets import Footer
+
+from creature_tui.protocol import LinkState
+from creature_tui.record import Recorder, ReplaySession
+from creature_tui.session.events import Direction, Level, LineIO, LinkStateChanged, Notice
+from creature_tui.ui.app import CreatureApp
+from creature_tui.ui.bridge import LogLine
+from creature_tui.ui.dashboard import ModuleDashboard
+from creature_tui.ui.estop import Banner
+from creature_tui.ui.help import HelpScreen
+from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.replaybar import (
+    ReplayBar,
+    clock_text,
+    faster,
+    slower,
+    speed_text,
+    split_at_seek,
+)
+from creature_tui.ui.slider import MotorSlider
+from creature_tui.ui.stats import StatsTable
+
+SIZE = (120, 40)
+T0 = 100.0  # the recorded monotonic clock at the start of the recording
+SECONDS = 60
+
+
+def _recording(path: Path) -> Path:
+    """A minute of a version-4 board: a log line and BSENSE every second, STATS at 30 s."""
+    with Recorder(path, creature_name="Bench", ports={"A": "/dev/null"}, clock=lambda: T0) as r:
+        r.on_event(LinkStateChanged("A", T0, LinkState.READY, "READY", 4))
+        for i in range(SECONDS):
+            t = T0 + i
+            r.on_event(LineIO("A", t, Direction.IN, b"LOG\t%d\t[I]\ttick %d" % (i * 1000, i)))
+            bsense = b"BSENSE\tTEMP 85.33\tVBUS 5.012 0.210 1.052\tMP_IN 7.400 1.250 9.250"
+            r.on_event(LineIO("A", t + 0.001, Direction.IN, bsense))
+            if i == 30:
+                r.on_event(LineIO("A", t + 0.002, Direction.IN, b"STATS\tHEAP_FREE 1\tCHKFAIL 0"))
+    return path
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _recording(tmp_path_factory.mktemp("rec") / "bench.jsonl")
+
+
+@pytest.fixture
+def replay(recording: Path) -> Iterator[ReplaySession]:
+    session = ReplaySession(recording, speed=1.0, creature=demo_creature())
+    try:
+        yield session
+    finally:
+        session.stop()
+
+
+def _app(replay: ReplaySession, tmp_path: Path) -> CreatureApp:
+    # No clock given: a replay's app takes the recorded one (as run_console passes it).
+    return CreatureApp(replay, settings_dir=tmp_path / "settings")  # type: ignore[arg-type]
+
+
+def _bar(app: CreatureApp) -> str:
+    return str(app.query_one(ReplayBar).content)
+
+
+def _ticks(app: CreatureApp) -> list[str]:
+    return [line.text for line in app.query_one(LogPane).lines if line.text.startswith("tick")]
+
+
+# ---------------------------------------------------------------------- pure parts
+def test_bar_texts() -> None:
+    assert clock_text(0) == "00:00.0"
+    assert clock_text(65.47) == "01:05.4"
+    assert clock_text(6000.0) == "100:00.0"
+    assert [speed_text(s) for s in (1.0, 4.0, 0.5, 0.0)] == ["1x", "4x", "1/2x", "max"]
+    assert faster(1.0) == 2.0 and slower(1.0) == 0.5
+    assert slower(0.0) == 64.0 and faster(64.0) == 64.0 and slower(1 / 16) == 1 / 16
+
+
+def test_split_at_seek_keeps_only_what_follows_the_last_seek() -> None:
+    seek = Notice(None, T0, Level.INFO, "replay: back to the start", "replay-seek")
+    other = Notice(None, T0, Level.INFO, "hello", "x")
+    logs = [LogLine(2, "A", 1.0, "old"), LogLine(2, "host", 0.0, seek.text),
+            LogLine(2, "A", 0.5, "new")]  # fmt: skip
+    assert split_at_seek(logs, [other]) == (False, logs, [other])
+    assert split_at_seek(logs, [other, seek, other]) == (True, logs[1:], [other])
+    assert split_at_seek(logs[2:], [seek]) == (True, logs[2:], [])  # its line was dropped
+
+
+# ---------------------------------------------------------------------- in the console
+async def test_keys_pause_seek_and_change_speed(replay: ReplaySession, tmp_path: Path) -> None:
+    app = _app(replay, tmp_path)
+    assert app.clock == replay.now and app.bridge.t0 == T0
+    replay.start()
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await wait_until(lambda: _bar(app).startswith("PLAYING") and "/ 00:59.0" in _bar(app))
+        await pilot.press("k")
+        assert replay.paused
+        await wait_until(lambda: _bar(app).startswith("PAUSED"))
+        start = replay.position
+        await pilot.press("right_square_bracket")
+        await wait_until(lambda: abs(replay.position - (start + 5)) < 1e-6)
+        await pilot.press("right_curly_bracket")
+        await wait_until(lambda: abs(replay.position - (start + 35)) < 1e-6)
+        await wait_until(lambda: clock_text(start + 35) + " / 00:59.0" in _bar(app))
+        await pilot.press("left_square_bracket")  # back: replays from the start, up to it
+        await wait_until(lambda: abs(replay.position - (start + 30)) < 1e-6)
+        await pilot.press("0")
+        await wait_until(lambda: replay.position == 0.0)
+        await wait_until(lambda: "PAUSED    00:00.0 / 00:59.0  ░░░" in _bar(app))
+        for key, speed in [("minus", 0.5), ("plus", 1.0), ("equals_sign", 2.0), ("1", 1.0),
+                           ("f", 0.0), ("minus", 64.0)]:  # fmt: skip
+            await pilot.press(key)
+            assert replay.speed == speed, key
+        await wait_until(lambda: _bar(app).endswith("speed 64x"))
+        await pilot.press("k")
+        assert not replay.paused
+        await wait_until(lambda: replay.finished and _bar(app).startswith("FINISHED"))
+        assert "00:59.0 / 00:59.0  " + "█" * 30 in _bar(app)
+
+
+async def test_backward_seek_clears_the_log_and_the_views(
+    replay: ReplaySession, tmp_path: Path
+) -> None:
+    replay.set_speed(0)  # straight to the end
+    app = _app(replay, tmp_path)
+    replay.start()
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
+        stats = app.query_one(StatsTable)
+        await wait_until(lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
+        await pilot.press("k")
+        replay.seek(10.0)
+        await wait_until(lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)
+        await wait_until(lambda: _ticks(app) == [f"tick {i}" for i in range(11)])
+        pane = app.query_one(LogPane)
+        assert pane.lines[0].text.startswith("replay: back to the start")
+        assert "tick 59" not in "\n".join(pane.log_widget.lines)
+        await wait_until(lambda: stats.row_count == 0)  # STATS came at 30 s: not yet
+        # Ages on the recorded clock: the reading of 10 s is fresh at 10 s, not days old.
+        dash = app.query_one("#dash-A", ModuleDashboard)
+        await wait_until(lambda: "READY" in dash.title and "temp" in dash.rows)
+        assert "STALE" not in dash.title
+        # Log times count from the recording's start.
+        tick3 = next(line for line in pane.lines if line.text == "tick 3")
+        assert tick3.render().startswith("     3.000 A    [I] tick 3")
+        assert app.view.states == {"A": "READY"}  # folded again from the rows up to 10 s
+
+
+async def test_sliders_stay_locked_and_space_estops_harmlessly(
+    replay: ReplaySession, tmp_path: Path
+) -> None:
+    sent: list[LineIO] = []
+    replay.subscribe(LineCollector(sent))
+    app = _app(replay, tmp_path)
+    replay.start()
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await wait_until(lambda: app.view.states.get("A") == "READY")
+        await pilot.press("k")
+        start = replay.position
+        await pilot.press("right_square_bracket", "space")
+        assert app.query_one("#estop-banner", Banner).shown
+        await wait_until(lambda: abs(replay.position - (start + 5)) < 1e-6)
+        assert all(s.disabled for s in app.query(MotorSlider))
+        assert not replay.armed and replay.paused  # ESTOP does not touch the replay
+        await pilot.press("a", "k")
+        assert not replay.armed and not replay.paused
+        assert all(s.disabled for s in app.query(MotorSlider))
+    assert not [e for e in sent if e.direction is Direction.OUT]  # nothing was ever sent
+
+
+class LineCollector:
+    """A listener that keeps the line events."""
+
+    def __init__(self, into: list[LineIO]) -> None:
+        self.into = into
+
+    def on_event(self, event: object) -> None:
+        if isinstance(event, LineIO):
+            self.into.append(event)
+
+
+async def test_help_and_palette_list_the_replay_keys(replay: ReplaySession, tmp_path: Path) -> None:
+    app = _app(replay, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        titles = [c.title for c in app.get_system_commands(app.screen)]
+        assert "Replay: pause or play" in titles and "Replay: back 5 s" in titles
+        shown = {b.binding.action for b in app.screen.active_bindings.values() if b.binding.show}
+        assert {"replay_toggle", "replay_seek(-5)", "replay_slower"} <= shown
+        await pilot.press("question_mark")
+        await wait_until(lambda: isinstance(app.screen, HelpScreen))
+        assert "replay: pause / resume" in str(app.screen.query_one("#help-text").content)
+
+
+async def test_a_live_session_has_no_bar_and_no_replay_keys(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = CreatureApp(session, settings_dir=tmp_path / "settings", live=False)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        assert not app.query(ReplayBar)
+        assert not [b for b in app.screen.active_bindings.values() if "replay" in b.binding.action]
+        titles = [c.title for c in app.get_system_commands(app.screen)]
+        assert not [t for t in titles if t.startswith("Replay")]
+        await pilot.press("k", "0", "f")  # no replay: nothing happens, nothing fails
+        assert app.query_one(Footer)
+        await pilot.press("question_mark")
+        await wait_until(lambda: isinstance(app.screen, HelpScreen))
+        assert "replay:" not in str(app.screen.query_one("#help-text").content)
