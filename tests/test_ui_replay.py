@@ -195,6 +195,8 @@ async def test_help_and_palette_list_the_replay_keys(replay: ReplaySession, tmp_
         assert "Replay: pause or play" in titles and "Replay: back 5 s" in titles
         shown = {b.binding.action for b in app.screen.active_bindings.values() if b.binding.show}
         assert {"replay_toggle", "replay_seek(-5)", "replay_slower"} <= shown
+        assert {"estop", "rearm", "toggle_follow"} <= shown
+        assert not shown & {"arm", "disarm", "connect", "disconnect", "flush"}  # inert: room
         await pilot.press("question_mark")
         await wait_until(lambda: isinstance(app.screen, HelpScreen))
         assert "replay: pause / resume" in str(app.screen.query_one("#help-text").content)
@@ -206,6 +208,8 @@ async def test_a_live_session_has_no_bar_and_no_replay_keys(tmp_path: Path) -> N
     async with app.run_test(headless=True, size=SIZE) as pilot:
         assert not app.query(ReplayBar)
         assert not [b for b in app.screen.active_bindings.values() if "replay" in b.binding.action]
+        shown = {b.binding.action for b in app.screen.active_bindings.values()}
+        assert {"arm", "disarm", "connect", "disconnect", "flush"} <= shown
         titles = [c.title for c in app.get_system_commands(app.screen)]
         assert not [t for t in titles if t.startswith("Replay")]
         await pilot.press("k", "0", "f")  # no replay: nothing happens, nothing fails

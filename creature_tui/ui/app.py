@@ -21,7 +21,7 @@ from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.dashboard import Dashboard, ModuleDashboard
 from creature_tui.ui.estop import Banner, SafetyBar
 from creature_tui.ui.logpane import LogPane
-from creature_tui.ui.replaybar import REPLAY_BINDINGS, ReplayBar, split_at_seek
+from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
 from creature_tui.ui.stats import StatsTable
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
@@ -245,7 +245,7 @@ class CreatureApp(ConsoleActions):
         # False hides a binding from the footer and disables it: replay keys only in a replay.
         if action.startswith("replay_"):
             return self.replay
-        return True
+        return not (self.replay and action in INERT_IN_REPLAY)
 
     def action_focus_filter(self) -> None:
         self.main.query_one("#log-filter", Input).focus()

@@ -32,6 +32,10 @@ REPLAY_BINDINGS = [
     Binding("f", "replay_fastest", "Fastest", show=False),
 ]
 
+# Keys a replay accepts and ignores (nothing reaches a board): off in a replay, so that the
+# footer has room for the replay keys. ESTOP and re-arm stay (the banner is the console's).
+INERT_IN_REPLAY = frozenset({"arm", "disarm", "connect", "disconnect", "flush"})
+
 # (title, help, action): the command palette lists these during a replay.
 REPLAY_PALETTE = [
     ("Replay: pause or play", "Pause or resume the replay (k)", "replay_toggle"),
