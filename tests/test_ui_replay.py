@@ -217,3 +217,22 @@ async def test_a_live_session_has_no_bar_and_no_replay_keys(tmp_path: Path) -> N
         await pilot.press("question_mark")
         await wait_until(lambda: isinstance(app.screen, HelpScreen))
         assert "replay:" not in str(app.screen.query_one("#help-text").content)
+
+
+def test_run_console_gives_a_replay_its_recorded_clock(
+    replay: ReplaySession, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from creature_tui.ui import run_console
+
+    seen: list[CreatureApp] = []
+
+    def run(self: CreatureApp) -> int:  # the wiring only: no terminal here to run the app
+        seen.append(self)
+        assert replay.running  # run_console started the replay before the app
+        return 0
+
+    monkeypatch.setattr(CreatureApp, "run", run)
+    assert run_console(replay, creature=None, theme=None, settings_dir=tmp_path) == 0  # type: ignore[arg-type]
+    (app,) = seen
+    assert app.clock == replay.now and app.bridge.t0 == T0
+    assert not replay.running  # and stopped it on the way out
