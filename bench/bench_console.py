@@ -18,8 +18,9 @@ from typing import Any
 
 from bench_frames import frame_row
 from bench_ingest import FLOOD, baseline, ingest_row
-from common import Ledger, frame_figures, frame_intervals, percentile, realtime, row, spawn_sim
+from common import frame_figures, frame_intervals, percentile, realtime, row, spawn_sim
 from console_run import ConsoleRun
+from peers import Ledger
 
 FULL = {"phase1": 60.0, "estops": 20}
 QUICK = {"phase1": 3.0, "estops": 2}

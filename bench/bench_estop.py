@@ -14,7 +14,8 @@ import time
 from typing import Any
 
 from bench_ingest import FLOOD
-from common import Watcher, demo_config, percentile, realtime, row, spawn_sim
+from common import demo_config, percentile, realtime, row, spawn_sim
+from peers import Watcher
 
 FULL_ROUNDS, QUICK_ROUNDS = 30, 4
 TARGET_MS = 5.0

@@ -13,10 +13,7 @@ import time
 from typing import Any
 
 from common import (
-    SleepLoopSender,
-    Watcher,
     demo_config,
-    demo_lines,
     frame_figures,
     frame_intervals,
     median,
@@ -25,6 +22,7 @@ from common import (
     row,
     spawn_sim,
 )
+from peers import SleepLoopSender, Watcher, demo_lines
 
 FULL_S, QUICK_S = 60.0, 2.0
 TARGET = "p99 <= 1 ms, max <= 3 ms, 0 missed"

@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import IO, Any
 
 import serial
-from common import Ledger, demo_config, row, spawn_sim, stats_values, tool
+from common import demo_config, row, spawn_sim, tool
+from peers import Ledger, stats_values
 
 FLOOD = 20_200  # 1 % over the target, so that window jitter cannot hide a miss
 TARGET = 20_000.0

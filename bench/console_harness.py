@@ -21,7 +21,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import SleepLoopSender, Watcher, demo_config, demo_lines
+from common import demo_config
+from peers import SleepLoopSender, Watcher, demo_lines
 
 
 def build_app(

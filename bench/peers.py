@@ -1,0 +1,167 @@
+"""What the benchmarks attach to a session or a port: the line ledger, listeners, senders."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from common import demo_config
+
+
+# ---------------------------------------------------------------------- counting lines
+@dataclass
+class Ledger:
+    """Lines the host received against the simulator's own STATS counters, in-band.
+
+    Each STATS line carries USB_SENT, the lines the board sent before it; a host that has
+    received fewer lines than that by the time the STATS arrives has lost the difference.
+    """
+
+    received: int = 0
+    stats_seen: int = 0
+    lost: int = 0  # the largest shortfall seen at any STATS line
+    out_drop: int = 0  # the board's own count of lines it could not deliver
+    first: tuple[float, int, int] | None = None  # (host time, USB_SENT, received): 1st STATS
+    last: tuple[float, int, int] | None = None
+    points: list[tuple[float, int, int]] = field(default_factory=list)  # every 0.1 s at most
+
+    def stats(self, t: float, values: dict[str, Any]) -> None:
+        """Call with a STATS line's counters *before* counting that line as received."""
+        sent = int(values.get("USB_SENT", 0))
+        self.stats_seen += 1
+        self.lost = max(self.lost, sent - self.received)
+        self.out_drop = max(self.out_drop, int(values.get("OUT_DROP", 0)))
+        self.first = self.first or (t, sent, self.received)
+        self.last = (t, sent, self.received)
+        if not self.points or t - self.points[-1][0] >= 0.1:
+            self.points.append(self.last)
+
+    def window(self, t0: float, t1: float) -> Ledger:
+        """The same ledger over host times [t0, t1] only: lines lost there, rates there."""
+        inside = [p for p in self.points if t0 <= p[0] <= t1]
+        if len(inside) < 2:
+            return Ledger()
+        (_, s0, r0), (_, s1, r1) = inside[0], inside[-1]
+        lost = max(0, (s1 - r1) - (s0 - r0))
+        return Ledger(r1 - r0, len(inside), lost, 0, inside[0], inside[-1], inside)
+
+    def rate(self, which: int) -> float:
+        if self.first is None or self.last is None or self.last[0] <= self.first[0]:
+            return math.nan
+        return (self.last[which] - self.first[which]) / (self.last[0] - self.first[0])
+
+    @property
+    def sent_rate(self) -> float:
+        """Lines per second the board sent between the first and the last STATS seen."""
+        return self.rate(1)
+
+    @property
+    def received_rate(self) -> float:
+        """Lines per second the host received over the same span."""
+        return self.rate(2)
+
+    @property
+    def all_lost(self) -> int:
+        return max(self.lost, self.out_drop)
+
+
+def stats_values(line: bytes) -> dict[str, Any]:
+    """The counters of a raw `STATS\\tNAME v\\t...` line."""
+    out: dict[str, Any] = {}
+    for f in line.decode("latin-1").split("\t")[1:]:
+        name, _, value = f.partition(" ")
+        with contextlib.suppress(ValueError):
+            out[name] = float(value)
+    return out
+
+
+# ---------------------------------------------------------------------- senders and listeners
+class SleepLoopSender:
+    """The frame baseline: a thread that writes CONFIG once, then POS and `sleep(0.02)`."""
+
+    def __init__(self, pty: str, config_line: bytes, pos_line: bytes) -> None:
+        import serial
+
+        self.port = serial.Serial(pty, timeout=0)
+        self.config_line, self.pos_line = config_line, pos_line
+        self.stop_flag = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="sleep-loop-sender", daemon=True)
+
+    def start(self) -> SleepLoopSender:
+        self.thread.start()
+        return self
+
+    def _run(self) -> None:
+        self.port.write(b"\x07" + self.config_line)
+        time.sleep(0.1)  # the board answers READY; we never read it (nor the rest)
+        while not self.stop_flag.is_set():
+            self.port.write(self.pos_line)
+            self.port.reset_input_buffer()  # drop what the board sends, as a reader would
+            time.sleep(0.02)
+
+    def stop(self) -> None:
+        self.stop_flag.set()
+        self.thread.join(2.0)
+        self.port.close()
+
+
+def demo_lines() -> tuple[bytes, bytes]:
+    """The demo creature's CONFIG line for module A and a POS of its default positions."""
+    from creature_tui.config import load_creature
+    from creature_tui.protocol import Pos, encode
+    from creature_tui.session import build_plans
+
+    plan = build_plans(load_creature(demo_config()), {"A": "unused"}, (3, 4))[0]
+    pos = encode(Pos(tuple((m.wire_pin, m.default) for m in plan.motors)))
+    return plan.config_line, pos
+
+
+class Watcher:
+    """A session listener for benchmarks: arms on READY, counts lines, notes ESTOPs.
+
+    It runs on the session's thread for every event, like the listeners it measures, so it
+    does as little as it can: one type test for the two events a line makes.
+    """
+
+    def __init__(self, session: Any, arm: bool = True) -> None:
+        from creature_tui.protocol import LinkState
+        from creature_tui.session import Direction, EstopSent, LineIO, LinkStateChanged
+
+        self._line, self._in, self._link = LineIO, Direction.IN, LinkStateChanged
+        self._estop, self._ready_state = EstopSent, LinkState.READY
+        self.session = session
+        self.arm = arm
+        self.ready = threading.Event()
+        self.estops: list[float] = []
+        self.estopped = threading.Event()
+        self.ledger = Ledger()
+
+    @property
+    def lines_in(self) -> int:
+        return self.ledger.received
+
+    def on_event(self, event: Any) -> None:
+        kind = type(event)
+        if kind is self._line:
+            if event.direction is self._in:
+                if event.raw[:5] == b"STATS":
+                    self.ledger.stats(event.t, stats_values(event.raw))
+                self.ledger.received += 1
+        elif kind is self._link:
+            if event.state is self._ready_state:
+                if self.arm:
+                    self.session.arm("bench: READY")
+                self.ready.set()
+                self.on_ready()
+            else:
+                self.ready.clear()
+        elif kind is self._estop:
+            self.estops.append(event.t)
+            self.estopped.set()
+
+    def on_ready(self) -> None:
+        """Called on the session's thread each time a module becomes READY."""
