@@ -96,8 +96,7 @@ def rows_for(
     quick: bool,
     output_bytes: int,
 ) -> list[dict[str, Any]]:
-    from creature_tui.ui.app import LOG_HZ
-
+    """The figure rows of one console run, from its report, the key times and both logs."""
     q = "; QUICK run" if quick else ""
     since, until = keys["since"], keys["until"]
     seconds = (until - since) / 1e9
@@ -109,24 +108,43 @@ def rows_for(
     frames = frame_figures(frame_intervals(window, since))
     base_frames = frame_figures(frame_intervals([(ns, k) for ns, k in log_b if ns <= until], since))
     frame = frame_row("flood + console, engine process", frames, base_frames, f"{seconds:.0f} s{q}")
-    key = lags_ms(keys["probes"], report["probe"])
+    return [
+        ingest,
+        frame,
+        estop_row(report, keys, log_a, q),
+        *ui_rows(report, keys, q, output_bytes),
+    ]
+
+
+def estop_row(
+    report: dict[str, Any], keys: dict[str, Any], log_a: list[tuple[int, str]], q: str
+) -> dict[str, Any]:
     est = estop_ms(keys["estops"], log_a)
     est_handler = lags_ms(keys["estops"], report["estop_handler"])
+    return row(
+        "4 ESTOP latency p99, space key in the console under flood -> ESTOP at the board",
+        percentile(est, 99),
+        "ms",
+        "p99 <= 50 ms",
+        percentile(est, 99) <= 50.0,
+        note=f"{len(est)} presses; median {percentile(est, 50):.1f}, max {max(est):.1f} ms; "
+        f"key to action_estop p99 {percentile(est_handler, 99):.1f} ms{q}",
+    )
+
+
+def ui_rows(
+    report: dict[str, Any], keys: dict[str, Any], q: str, output_bytes: int
+) -> list[dict[str, Any]]:
+    """Figure 5: key to handler, and the log drain timer's achieved rate."""
+    from creature_tui.ui.app import LOG_HZ
+
+    since, until = keys["since"], keys["until"]
+    seconds = (until - since) / 1e9
+    key = lags_ms(keys["probes"], report["probe"])
     drains = [t for t in report["drain"] if since <= t <= until]
     rate = (len(drains) - 1) / ((drains[-1] - drains[0]) / 1e9) if len(drains) > 1 else 0.0
     gaps = [(b - a) / 1e6 for a, b in itertools.pairwise(drains)]
     return [
-        ingest,
-        frame,
-        row(
-            "4 ESTOP latency p99, space key in the console under flood -> ESTOP at the board",
-            percentile(est, 99),
-            "ms",
-            "p99 <= 50 ms",
-            percentile(est, 99) <= 50.0,
-            note=f"{len(est)} presses; median {percentile(est, 50):.1f}, max {max(est):.1f} ms; "
-            f"key to action_estop p99 {percentile(est_handler, 99):.1f} ms{q}",
-        ),
         row(
             "5 console key -> handler p99 under flood (priority F12 binding)",
             percentile(key, 99),

@@ -66,7 +66,7 @@ def build_app(
     return BenchApp(session, creature=creature, theme=None)
 
 
-def main() -> int:
+def _args() -> argparse.Namespace:
     p = argparse.ArgumentParser()
     p.add_argument("--port", required=True)
     p.add_argument("--baseline-port")
@@ -74,7 +74,11 @@ def main() -> int:
     p.add_argument("--out", required=True)
     p.add_argument("--status", required=True, help="file to append 'ready' lines to")
     p.add_argument("--experiment", action="append", default=[], choices=sorted(EXPERIMENTS))
-    args = p.parse_args()
+    return p.parse_args()
+
+
+def main() -> int:
+    args = _args()
     for name in args.experiment:
         EXPERIMENTS[name]()
     fast_estop = "estop-first" in args.experiment
@@ -102,8 +106,13 @@ def main() -> int:
         session.stop()
         if sender is not None:
             sender.stop()
+    Path(args.out).write_text(json.dumps(_report(watcher, started, record)))
+    return 0
+
+
+def _report(watcher: Watcher, started: int, record: dict[str, list[int]]) -> dict[str, Any]:
     led = watcher.ledger
-    report = {
+    return {
         "started_ns": started,
         "lines_in": watcher.lines_in,
         "lost": led.all_lost,
@@ -112,11 +121,8 @@ def main() -> int:
         "received_rate": led.received_rate,
         "points": led.points,
         "sent_rate": led.sent_rate,
-        "dropped_by_bridge": getattr(app.bridge, "dropped_total", None),
         **record,
     }
-    Path(args.out).write_text(json.dumps(report))
-    return 0
 
 
 def _switch_1ms() -> None:

@@ -112,7 +112,33 @@ def format_row(r: dict[str, Any]) -> str:
     return line + (f"  [{r['note']}]" if r.get("note") else "")
 
 
-def main(argv: list[str] | None = None) -> int:
+def run_all(names: list[str], quick: bool) -> tuple[list[dict[str, Any]], int]:
+    """Run the modules one after the other, printing as they go; the rows and the failures."""
+    results: list[dict[str, Any]] = []
+    failed = 0
+    # Modules share figures of this run through here (the readline() baseline of figure 2).
+    shared = tempfile.TemporaryDirectory(prefix="creature-bench-run-")
+    os.environ["BENCH_RUN_DIR"] = shared.name
+    timeout = QUICK_TIMEOUT if quick else FULL_TIMEOUT
+    for name in names:
+        t0 = time.monotonic()
+        rows, error = run_module(name, quick, timeout)
+        for r in rows:
+            r["module"] = name
+            print(format_row(r), flush=True)
+        if error.startswith("skipped"):
+            print(f"{name}: {error}", flush=True)
+        elif error:
+            failed += 1
+            print(f"{name}: FAILED ({error})", flush=True)
+            results.append({"module": name, "error": error})
+        results += rows
+        print(f"#   {name}: {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
+    shared.cleanup()
+    return results, failed
+
+
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--quick", action="store_true", help="scaled-down run of every figure")
     p.add_argument("--only", action="append", default=[], metavar="NAME", help="e.g. ingest")
@@ -120,7 +146,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--list", action="store_true", help="list the bench modules and exit")
     p.add_argument("--child", help=argparse.SUPPRESS)
     p.add_argument("--out", help=argparse.SUPPRESS)
-    args = p.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
     if args.child:
         return _child(args.child, args.quick, args.out)
     names = _wanted(discover(), args.only)
@@ -137,27 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         f"Python {info['python']}, load {info['load']}, cpu pressure {info['cpu_pressure']}",
         flush=True,
     )
-    results: list[dict[str, Any]] = []
-    failed = 0
-    # Modules share figures of this run through here (the readline() baseline of figure 2).
-    shared = tempfile.TemporaryDirectory(prefix="creature-bench-run-")
-    os.environ["BENCH_RUN_DIR"] = shared.name
-    timeout = QUICK_TIMEOUT if args.quick else FULL_TIMEOUT
-    for name in names:
-        t0 = time.monotonic()
-        rows, error = run_module(name, args.quick, timeout)
-        for r in rows:
-            r["module"] = name
-            print(format_row(r), flush=True)
-        if error.startswith("skipped"):
-            print(f"{name}: {error}", flush=True)
-        elif error:
-            failed += 1
-            print(f"{name}: FAILED ({error})", flush=True)
-            results.append({"module": name, "error": error})
-        results += rows
-        print(f"#   {name}: {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
-    shared.cleanup()
+    results, failed = run_all(names, args.quick)
     total = time.monotonic() - started
     pressure = (common.cpu_pressure_total() - waited) / total * 100
     print(
