@@ -12,13 +12,12 @@ from creature_tui.record.format import EventRow, LineRow, Row
 from creature_tui.record.inert import InertIntents
 from creature_tui.record.reader import RowError, duration, iter_rows, read_header
 from creature_tui.record.timeline import Clock, Timeline
+from creature_tui.session.dispatch import Dispatcher
 from creature_tui.session.events import (
     ArmedChanged,
     Direction,
-    Event,
     Level,
     LineIO,
-    Listener,
     Notice,
     SessionError,
 )
@@ -42,7 +41,7 @@ class ReplayTelemetryStore(TelemetryStore):
             self._modules.clear()
 
 
-class ReplaySession(InertIntents):
+class ReplaySession(Dispatcher, InertIntents):
     """Plays a recording to its listeners as the live Session did; never opens a port.
 
     `speed` 1.0 is real time, N is N times faster, 0 as fast as possible. Events carry
@@ -70,7 +69,7 @@ class ReplaySession(InertIntents):
         # Ports as they were live (what the console shows per module); no plan is ever opened.
         self.plans = [ModulePlan(m, port) for m, port in sorted(self.ports.items())]
         self.telemetry = ReplayTelemetryStore()
-        self._listeners: list[Listener] = [self.telemetry]
+        Dispatcher.__init__(self, self.telemetry)  # the store hears every event first
         self.on_finished = on_finished
         self.armed = False
         self.running = False
@@ -123,10 +122,6 @@ class ReplaySession(InertIntents):
         return self._t0 + self.position
 
     # ------------------------------------------------------------------ control
-    def subscribe(self, listener: Listener) -> None:
-        """Add a listener; every event from now on reaches it."""
-        self._listeners.append(listener)
-
     def start(self, wait_open: bool = True) -> None:
         """Start playing on a thread of its own (from where a seek left it, else the start).
 
@@ -190,18 +185,6 @@ class ReplaySession(InertIntents):
         self._finish()
 
     # ------------------------------------------------------------------ events
-    def emit(self, event: Event) -> None:
-        """Hand an event to every listener; a listener's exception becomes a SessionError."""
-        for listener in self._listeners:
-            try:
-                listener.on_event(event)
-            except Exception as err:
-                if isinstance(event, SessionError):
-                    continue
-                self.emit(
-                    SessionError(None, time.monotonic(), f"listener failed: {err}", repr(err))
-                )
-
     def _play(self, row: Row | RowError) -> None:
         if isinstance(row, RowError):
             kind = "replay-truncated" if row.truncated else "replay-bad-row"

@@ -16,11 +16,10 @@ from creature_tui.errors import (
     TransportError,
 )
 from creature_tui.protocol import encode, limits
+from creature_tui.session.dispatch import Dispatcher
 from creature_tui.session.events import (
     ArmedChanged,
-    Event,
     Level,
-    Listener,
     Notice,
     SessionError,
 )
@@ -82,7 +81,7 @@ def build_plans(
     return plans
 
 
-class Session:
+class Session(Dispatcher):
     """Connects to every module of a creature, keeps telemetry, sends frames, ESTOPs.
 
     Listeners subscribe before `start()`; they are called on the dispatch thread.
@@ -101,7 +100,7 @@ class Session:
             (p.module, m.wire_pin): m for p in self.plans for m in p.motors
         }
         self.telemetry = TelemetryStore()
-        self._listeners: list[Listener] = [self.telemetry]
+        Dispatcher.__init__(self, self.telemetry)  # the store hears every event first
         self._ingest = {p.module: Ingest(p.module) for p in self.plans}
         self._targets: dict[tuple[str, str], int] = {k: m.default for k, m in self.motors.items()}
         self._handle: EngineHandle | None = None
@@ -116,10 +115,6 @@ class Session:
     @property
     def modules(self) -> list[str]:
         return [p.module for p in self.plans]
-
-    def subscribe(self, listener: Listener) -> None:
-        """Add a listener; every event from now on reaches it."""
-        self._listeners.append(listener)
 
     def every(self, period: float, callback: Callable[[float], None]) -> None:
         """Call `callback(now)` about every `period` seconds on the dispatch thread.
@@ -243,18 +238,6 @@ class Session:
             self._handle.send(*cmd)
 
     # ------------------------------------------------------------------ dispatch
-    def emit(self, event: Event) -> None:
-        """Hand an event to every listener; a listener's exception becomes a SessionError."""
-        for listener in self._listeners:
-            try:
-                listener.on_event(event)
-            except Exception as err:
-                if isinstance(event, SessionError):
-                    continue
-                self.emit(
-                    SessionError(None, time.monotonic(), f"listener failed: {err}", repr(err))
-                )
-
     def _dispatch(self) -> None:
         assert self._handle is not None
         conn = self._handle.events
