@@ -40,3 +40,32 @@ def test_the_engine_ends_when_the_session_goes_away(
         wait_until(lambda: peer.board.state.value == "closed")  # and it closed the port
     finally:
         handle.close()
+
+
+def test_a_session_that_stops_reading_never_holds_a_frame_or_an_estop(
+    board_factory: Callable[..., BoardPeer],
+) -> None:
+    from creature_tui.config import demo_creature_path, load_creature
+    from creature_tui.session import build_plans
+
+    peer = board_factory("pty", SimOptions(init_period=0.2, flood=5000))
+    plans = build_plans(load_creature(demo_creature_path()), {"A": peer.url}, (3, 4))
+    handle = EngineHandle(plans, EngineOptions(), "thread")
+    try:
+        seen = _events_until(handle, "opened")
+        wait_until(lambda: peer.lines(b"CONFIG"))
+        handle.send("arm", True, "test")
+        wait_until(lambda: peer.lines(b"POS"))
+        del seen
+        # From here on nobody reads the event pipe: its 64 KiB fill in a few ms of flood.
+        start = len(peer.lines(b"POS"))
+        wait_until(lambda: len(peer.lines(b"POS")) >= start + 100, timeout=10)
+        handle.estop("test")
+        wait_until(lambda: peer.lines(b"ESTOP"), timeout=2)
+    finally:
+        handle.send("stop")
+        while handle.events.poll(0.05):  # let the engine finish its end of stream
+            if handle.events.recv() is None:
+                break
+        handle.join(5.0)
+        handle.close()

@@ -7,9 +7,12 @@ a busy UI can never delay a frame. It talks to the session only through connecti
 
 from __future__ import annotations
 
+import os
 import select
+import struct
 import time
 from multiprocessing.connection import Connection
+from multiprocessing.reduction import ForkingPickler
 from typing import Any
 
 from creature_tui.errors import LinkLostError
@@ -21,6 +24,9 @@ from creature_tui.session.opener import Opened, PortOpener, close_quietly
 from creature_tui.session.plan import EngineOptions, ModulePlan
 
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
+# Event batches the session has not read yet, at most: past it the engine drops batches
+# rather than stop its frames (the session counts on it staying on time, not on being read).
+EVENTS_MAX = 64 * 1024 * 1024
 
 
 class Engine:
@@ -45,6 +51,12 @@ class Engine:
         self._last_flush = 0.0
         self.overruns = 0
         self.frames_skipped = 0  # frames not sent because the port had not taken the last
+        # Event batches wait here until the pipe takes them: a slow session never holds a frame.
+        self._events = bytearray()
+        self.events_dropped = 0
+        self._dropped_told = 0
+        self._out_fd = out.fileno()
+        os.set_blocking(self._out_fd, False)
         self.opener = PortOpener()
 
     # ------------------------------------------------------------------ plumbing
@@ -56,7 +68,25 @@ class Engine:
             batch = list(self.outbox)
             self.outbox.clear()
             self._last_flush = now
-            self.out.send(batch)
+            payload = ForkingPickler.dumps(batch)
+            if len(self._events) > EVENTS_MAX:
+                self.events_dropped += len(batch)  # the session stopped reading: keep running
+            else:
+                # The framing Connection.recv() reads: a 4-byte big-endian length, the pickle.
+                self._events += struct.pack("!i", len(payload)) + payload
+        self._send_events()
+
+    def _send_events(self) -> None:
+        while self._events:
+            try:
+                n = os.write(self._out_fd, self._events)
+            except BlockingIOError:
+                return
+            del self._events[:n]
+        if self.events_dropped > self._dropped_told:
+            lost, self._dropped_told = self.events_dropped - self._dropped_told, self.events_dropped
+            text = f"the session fell behind: {lost} events dropped (frames kept on time)"
+            self._emit(Notice(None, time.monotonic(), Level.ERROR, text, "events-dropped"))
 
     def _write(self, m: ModulePort, data: bytes, now: float, first: bool = False) -> bool:
         """Queue `data` for the port without blocking (`first`: ahead of what waits)."""
@@ -213,6 +243,8 @@ class Engine:
                 self._close(m, now, "session stopped")
             self.opener.close()  # an open under way is waited for and closed again
             self._flush(now, force=True)
+            os.set_blocking(self._out_fd, True)
+            self._send_events()
             self.out.send(None)  # end of stream
 
     def _loop(self) -> None:
@@ -249,6 +281,7 @@ class Engine:
         fds: list[Any] = [self.estop_conn, self.ctrl, self.opener.fileno()]
         fds += [m.fd for m in self.modules.values() if m.fd is not None]
         waiting: list[Any] = [m.fd for m in self.modules.values() if m.backed_up]
+        waiting += [self._out_fd] if self._events else []
         polled = any(m.port is not None and m.fd is None for m in self.modules.values())
         timeout = max(0.0, deadline - time.monotonic())
         if polled:
