@@ -13,6 +13,7 @@ from textual.widgets import Static
 from creature_tui.errors import CreatureError
 from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.estop import ESTOP_TEXT, ArmedIndicator, Banner
+from creature_tui.ui.estop_driver import EstopSender
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import REPLAY_PALETTE, SEEK_SHORT, ReplayBar, faster, slower
@@ -33,6 +34,7 @@ class ConsoleActions(App[int]):
     bridge: Bridge
     recorder: Any
     watchdog: Any  # a session.safety.SafetyHandle (tripped, reset()), or None
+    estop_sender: EstopSender
     screenshot_dir: Path
 
     @property
@@ -58,8 +60,9 @@ class ConsoleActions(App[int]):
 
     # ------------------------------------------------------------------ safety
     def action_estop(self) -> None:
-        # Lock the UI first: the banner shows even before the engine confirms.
-        self.session.estop("operator (console)")
+        # Lock the UI first: the banner shows even before the engine confirms. The space
+        # bar's ESTOP usually left already, from the input thread (estop_driver.py).
+        self.estop_sender.from_app()
         self.view.estopped = True
         self.view.estop_reason = "operator (console)"
         self.show_safety()

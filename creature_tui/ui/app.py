@@ -11,6 +11,7 @@ from textual import events
 from textual.app import ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
+from textual.driver import Driver
 from textual.screen import Screen
 from textual.widgets import Footer, Input
 
@@ -20,6 +21,7 @@ from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.dashboard import Dashboard, ModuleDashboard
 from creature_tui.ui.estop import Banner, SafetyBar
+from creature_tui.ui.estop_driver import EstopSender, estop_first
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
@@ -89,6 +91,8 @@ class CreatureApp(ConsoleActions):
         live: bool = True,
         t0: float | None = None,
     ) -> None:
+        # Before App.__init__, which asks get_driver_class() for the ESTOP-first driver.
+        self.estop_sender = EstopSender(lambda: self.session)
         super().__init__()
         self.session = session
         self.creature = creature if creature is not None else session.creature
@@ -221,6 +225,9 @@ class CreatureApp(ConsoleActions):
                 sliders.show_sensed(snap)
         stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
         stats.mark_stale(stale)
+
+    def get_driver_class(self) -> type[Driver]:
+        return estop_first(super().get_driver_class(), self.estop_sender)
 
     async def on_event(self, event: events.Event) -> None:
         # ESTOP must win over whatever has focus. A priority binding is not enough:
