@@ -48,14 +48,6 @@ _BS_TEMP, _BS_RAILS = _setters(BoardSensors, "temperature", "rails")
 (_ST_VALUES,) = _setters(Stats, "values")
 _FLAG = {"1": True, "0": False}
 
-# Six readings per DSENSE line: setting their five fields through descriptor calls is a
-# tenth of the line. A plain slotted twin with the very same slots takes plain attribute
-# stores (no call); the finished object then becomes a DynamixelReading by `__class__`
-# assignment, which Python allows between identical layouts. What comes out is an
-# ordinary frozen DynamixelReading (the tests check type, equality, hash, frozenness).
-_Reading = type("_Reading", (), {"__slots__": DynamixelReading.__slots__})
-_set_class = object.__setattr__
-
 
 def _log(line: str) -> BoardMessage:
     kind, ms, level, text = line.split("\t", 3)
@@ -139,14 +131,7 @@ def _dsense(line: str) -> BoardMessage:
             position, online = int(pos), None
         if name[:1] != "D":
             raise ValueError(name)
-        r: Any = _new(_Reading)
-        r.temperature_f = float(t)
-        r.load = int(load)
-        r.voltage_mv = int(mv)
-        r.position = position
-        r.online = online
-        _set_class(r, "__class__", DynamixelReading)
-        servos[name] = r
+        servos[name] = DynamixelReading(float(t), int(load), int(mv), position, online)
     msg = _new(DynamixelSensors)
     _DS_SERVOS(msg, servos)
     return msg
