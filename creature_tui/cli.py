@@ -61,7 +61,7 @@ def _ports(args: argparse.Namespace, creature: Any) -> dict[str, str]:
             raise CreatureError(f"--port {item!r}: expected M=PATH with M one of A-D")
         ports[module] = path
     # A single port is module A, or the creature's only module whatever its letter.
-    modules = creature.modules() if creature is not None else ()
+    modules: tuple[str, ...] = tuple(creature.modules()) if creature is not None else ()
     only = modules[0] if len(modules) == 1 else "A"
     if args.port:
         ports[only] = args.port
