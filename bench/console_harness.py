@@ -25,32 +25,18 @@ from common import demo_config
 from peers import SleepLoopSender, Watcher, demo_lines
 
 
-def build_app(
-    session: Any, creature: Any, record: dict[str, list[int]], fast_estop: bool = False
-) -> Any:
-    """CreatureApp with the bench's probe binding and timing wrappers."""
-    from textual import events
+def build_app(session: Any, creature: Any, record: dict[str, list[int]]) -> Any:
+    """CreatureApp with the bench's probe binding and timing wrappers.
+
+    The space bar's ESTOP already leaves from Textual's input thread in the product
+    (creature_tui/ui/estop_driver.py), so the app's own driver is used as it is.
+    """
     from textual.binding import Binding
 
     from creature_tui.ui.app import CreatureApp
 
     class BenchApp(CreatureApp):
         BINDINGS = [*CreatureApp.BINDINGS, Binding("f12", "bench_probe", show=False, priority=True)]
-
-        def get_driver_class(self) -> Any:
-            base = super().get_driver_class()
-            if not fast_estop:
-                return base
-            app = self
-
-            class EstopFirst(base):  # type: ignore[valid-type, misc]
-                # The proposal: ESTOP from the input thread, before the busy UI loop sees it.
-                def process_message(self, message: Any) -> None:
-                    if isinstance(message, events.Key) and message.key == "space":
-                        app.session.estop("operator (console, input thread)")
-                    super().process_message(message)
-
-            return EstopFirst
 
         def action_bench_probe(self) -> None:
             record["probe"].append(time.monotonic_ns())
@@ -81,7 +67,6 @@ def main() -> int:
     args = _args()
     for name in args.experiment:
         EXPERIMENTS[name]()
-    fast_estop = "estop-first" in args.experiment
 
     from creature_tui.config import load_creature
     from creature_tui.session import Session, SessionOptions
@@ -92,7 +77,7 @@ def main() -> int:
     watcher = ReadyNotes(session, status)
     session.subscribe(watcher)
     record: dict[str, list[int]] = {"probe": [], "estop_handler": [], "drain": []}
-    app = build_app(session, creature, record, fast_estop)
+    app = build_app(session, creature, record)
     sender = None
     if args.baseline_port:
         config_line, pos_line = demo_lines()
@@ -145,7 +130,7 @@ def _log_tail() -> None:
 
 
 # Proposed changes tried from the bench without touching the console's code.
-EXPERIMENTS = {"switch-1ms": _switch_1ms, "log-tail": _log_tail, "estop-first": lambda: None}
+EXPERIMENTS = {"switch-1ms": _switch_1ms, "log-tail": _log_tail}
 
 
 class ReadyNotes(Watcher):
