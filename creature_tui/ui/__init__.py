@@ -3,14 +3,38 @@
 from __future__ import annotations
 
 import sys
+import threading
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from creature_tui.errors import TransportError
+from creature_tui.ui.bridge import Bridge
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.session import Session
+
+
+class _Starter(threading.Thread):
+    """`session.start()` on its own thread, so the engine spawns while Textual imports."""
+
+    def __init__(self, session: Session) -> None:
+        super().__init__(name="creature-start", daemon=True)
+        self.session = session
+        self.error: TransportError | None = None
+
+    def run(self) -> None:
+        try:
+            self.session.start()
+        except TransportError as err:  # start() has stopped the session again
+            self.error = err
+
+
+def _make_app(session: Session, bridge: Bridge, **kwargs: Any) -> Any:
+    from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
+
+    return CreatureApp(session, bridge=bridge, **kwargs)
 
 
 def run_console(
@@ -30,28 +54,31 @@ def run_console(
     reported on stderr as one line and gives status 1. `settings_dir` holds the
     remembered theme (default `$XDG_CONFIG_HOME/creature-tui`); tests must pass one.
     """
-    from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
-
     clocks: dict[str, Any] = {}
+    t0 = time.monotonic()  # log times count from here
     if getattr(session, "replay", False):  # ages, staleness and log times as recorded
         replay: Any = session
-        clocks = {"clock": replay.now, "t0": replay.t0}
-    app = CreatureApp(
-        session,
-        creature=creature,
-        theme=theme,
-        recorder=recorder,
-        watchdog=safety,
-        settings_dir=settings_dir,
-        **clocks,
-    )
+        clocks, t0 = {"clock": replay.now}, replay.t0
+    # Subscribed before the start, so the log pane keeps what the handshake said.
+    bridge = Bridge(t0=t0)
+    session.subscribe(bridge)
+    starter = None if session.running else _Starter(session)
+    if starter is not None:
+        starter.start()  # the engine child spawns and opens its ports meanwhile
     try:
-        if not session.running:
-            session.start()
-    except TransportError as err:
-        print(f"creature-tui: {err}", file=sys.stderr)
+        app = _make_app(session, bridge, creature=creature, theme=theme, recorder=recorder,
+                        watchdog=safety, settings_dir=settings_dir, **clocks)  # fmt: skip
+    except BaseException:
+        if starter is not None:
+            starter.join()
         session.stop()
-        return 1
+        raise
+    if starter is not None:
+        starter.join()
+        if starter.error is not None:
+            print(f"creature-tui: {starter.error}", file=sys.stderr)
+            session.stop()
+            return 1
     try:
         result = app.run()
     finally:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -90,6 +92,7 @@ class CreatureApp(ConsoleActions):
         clock: Callable[[], float] | None = None,
         live: bool = True,
         t0: float | None = None,
+        bridge: Bridge | None = None,
     ) -> None:
         # Before App.__init__, which asks get_driver_class() for the ESTOP-first driver.
         self.estop_sender = EstopSender(lambda: self.session)
@@ -106,14 +109,18 @@ class CreatureApp(ConsoleActions):
             t0 = recorded.t0 if self.replay else clock()
         self.clock = clock
         self.live = live
-        self.bridge = Bridge(t0=t0)  # log times count from here
-        session.subscribe(self.bridge)
+        if bridge is None:  # run_console passes one it subscribed before the start
+            bridge = Bridge(t0=t0)  # log times count from here
+            session.subscribe(bridge)
+        self.bridge = bridge
         self.view = ViewState(armed=session.armed, replay=self.replay)
         self.safety = self.creature.safety if self.creature is not None else Safety()
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
         self.screenshot_dir = Path.cwd()
         self._refreshes = 0
+        self._link_redraw_due = False  # one redraw queued for any number of link changes
+        self._loop: asyncio.AbstractEventLoop | None = None
 
     # ------------------------------------------------------------------ composition
     def compose(self) -> ComposeResult:
@@ -151,6 +158,8 @@ class CreatureApp(ConsoleActions):
         self.refresh_now()
         self.show_safety()
         if self.live:
+            self._loop = asyncio.get_running_loop()
+            self.bridge.on_link = self._wake_on_link
             self.set_interval(1 / LOG_HZ, self.drain)
             self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
 
@@ -174,6 +183,19 @@ class CreatureApp(ConsoleActions):
         """Drain the bridge and redraw everything once (tests and snapshots call this)."""
         self.drain()
         self.refresh_telemetry(with_stats=True)
+
+    def _wake_on_link(self) -> None:
+        # On the dispatch thread: READY (or a lost link) shows now, not a table tick later.
+        if self._link_redraw_due or self._loop is None:
+            return
+        self._link_redraw_due = True
+        with contextlib.suppress(RuntimeError):  # the loop has closed: the app is gone
+            self._loop.call_soon_threadsafe(self._redraw_links)
+
+    def _redraw_links(self) -> None:
+        self._link_redraw_due = False
+        self.drain()
+        self.refresh_telemetry()
 
     def drain(self) -> None:
         if not self._ready_to_draw():

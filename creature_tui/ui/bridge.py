@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from creature_tui.protocol import Log, LogLevel
@@ -72,6 +73,9 @@ class Bridge:
         self._events: deque[Event] = deque(maxlen=10_000)
         self._appended = 0
         self._telemetry = False
+        # Called on the dispatch thread after a link state change is queued, so the
+        # console can redraw the connection at once instead of on its next tick.
+        self.on_link: Callable[[], None] | None = None
 
     def on_event(self, event: Event) -> None:
         if isinstance(event, LineIO):
@@ -86,6 +90,8 @@ class Bridge:
                 self._appended += 1
             if not isinstance(event, MessageReceived | BadLineReceived):
                 self._events.append(event)
+        if isinstance(event, LinkStateChanged) and self.on_link is not None:
+            self.on_link()
 
     def drain(self) -> Drained:
         """Everything queued since the last call; `dropped` counts log lines lost to a flood."""
