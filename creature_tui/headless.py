@@ -5,11 +5,12 @@ from __future__ import annotations
 import enum
 import json
 import math
+import operator
 import signal
 import sys
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import fields, is_dataclass
 from typing import IO, Any
 
@@ -39,33 +40,85 @@ _NAMES = {
 }
 
 
-def _plain(value: Any) -> Any:
-    if isinstance(value, enum.Enum):
-        return value.name if isinstance(value, enum.IntEnum) else value.value
-    if isinstance(value, bytes):
-        return value.decode("latin-1")
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+Converter = Callable[[Any], Any]
+_CONVERTERS: dict[type, Converter] = {}  # built once per value type, on first sight
+_ENCODERS: dict[type, Callable[[Any], dict[str, Any]]] = {}  # built once per event type
+_JSON = json.JSONEncoder(separators=(",", ":"))  # json.dumps would build one per call
+
+
+def _same(value: Any) -> Any:
     return value
+
+
+def _plain(value: Any) -> Any:
+    """A value as JSON-ready data: enums by name (IntEnum) or value, bytes as latin-1."""
+    kind = type(value)
+    if kind is str or kind is int or kind is bool or value is None:
+        return value
+    convert = _CONVERTERS.get(kind)
+    if convert is None:
+        convert = _CONVERTERS[kind] = _converter_for(kind)
+    return convert(value)
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def _converter_for(kind: type) -> Converter:
+    """The conversion for every value of type `kind`, checked in the documented order."""
+    if issubclass(kind, enum.IntEnum):
+        return operator.attrgetter("name")
+    if issubclass(kind, enum.Enum):
+        return operator.attrgetter("value")
+    if issubclass(kind, bytes):
+        return lambda v: v.decode("latin-1")
+    if issubclass(kind, float):
+        return _finite
+    if is_dataclass(kind):
+        names = tuple(f.name for f in fields(kind))
+        return lambda v: {n: _plain(getattr(v, n)) for n in names}
+    if issubclass(kind, Mapping):
+        return lambda v: {str(k): _plain(x) for k, x in v.items()}
+    if issubclass(kind, list | tuple):
+        return lambda v: [_plain(x) for x in v]
+    return _same
+
+
+def _encoder_for(kind: type) -> Callable[[Any], dict[str, Any]]:
+    """The JSON shape of one event type: `event`, `t`, then its own fields."""
+    name = _NAMES.get(kind.__name__, kind.__name__)
+    names = tuple(f.name for f in fields(kind))
+    if names == ("module", "t", "message"):  # MessageReceived: the hot path in a flood
+
+        def encode_message(e: Any) -> dict[str, Any]:
+            msg = e.message
+            return {"event": name, "module": e.module, "t": _plain(e.t),
+                    "type": type(msg).__name__, "data": _plain(msg)}  # fmt: skip
+
+        return encode_message
+
+    def encode(e: Any) -> dict[str, Any]:
+        out: dict[str, Any] = {"event": name}
+        for n in names:
+            value = getattr(e, n)
+            if n == "message":
+                out["type"] = type(value).__name__
+                out["data"] = _plain(value)
+            else:
+                out[n] = _plain(value)
+        return out
+
+    return encode
 
 
 def event_to_json(event: Event) -> dict[str, Any]:
     """The documented JSON shape of an event: `event`, `t`, then its own fields."""
-    out: dict[str, Any] = {"event": _NAMES.get(type(event).__name__, type(event).__name__)}
-    for f in fields(event):
-        value = getattr(event, f.name)
-        if f.name == "message":
-            out["type"] = type(value).__name__
-            out["data"] = _plain(value)
-        else:
-            out[f.name] = _plain(value)
-    return out
+    kind = type(event)
+    encode = _ENCODERS.get(kind)
+    if encode is None:
+        encode = _ENCODERS[kind] = _encoder_for(kind)
+    return encode(event)
 
 
 class HeadlessPrinter:
@@ -96,7 +149,7 @@ class HeadlessPrinter:
             and not self.session.armed
         ):
             self.session.arm("headless: READY")
-        line = json.dumps(event_to_json(event), separators=(",", ":"))
+        line = _JSON.encode(event_to_json(event))
         with self._lock:
             self.out.write(line + "\n")
             if not isinstance(event, MessageReceived):
