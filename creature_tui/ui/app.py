@@ -117,10 +117,18 @@ class CreatureApp(ConsoleActions):
         self.safety = self.creature.safety if self.creature is not None else Safety()
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
+        self._preselect_theme()
         self.screenshot_dir = Path.cwd()
         self._refreshes = 0
         self._link_redraw_due = False  # one redraw queued for any number of link changes
         self._loop: asyncio.AbstractEventLoop | None = None
+
+    def _preselect_theme(self) -> None:
+        # Before anything mounts: set in on_mount, the theme restyled every widget again.
+        for t in load_themes().values():
+            self.register_theme(t)
+        if resolve_theme_name(self._wanted_theme) in self.available_themes:
+            self.theme = resolve_theme_name(self._wanted_theme)
 
     # ------------------------------------------------------------------ composition
     def compose(self) -> ComposeResult:
@@ -145,9 +153,8 @@ class CreatureApp(ConsoleActions):
                 "stale-foreground": "#808080"}  # fmt: skip
 
     def on_mount(self) -> None:
-        for t in load_themes().values():
-            self.register_theme(t)
-        self.use_theme(self._wanted_theme)
+        self.use_theme(self._wanted_theme)  # a no-op unless the name was unknown
+        self.settings.save_theme(self.theme)  # --theme is remembered (unchanged: no write)
         self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
         self.sub_title = self.creature.name if self.creature else "no creature file"
         self.view.last_notice = self.sub_title
