@@ -43,7 +43,8 @@ _NAMES = {
 Converter = Callable[[Any], Any]
 _CONVERTERS: dict[type, Converter] = {}  # built once per value type, on first sight
 _ENCODERS: dict[type, Callable[[Any], dict[str, Any]]] = {}  # built once per event type
-_JSON = json.JSONEncoder(separators=(",", ":"))  # json.dumps would build one per call
+# json.dumps would build one per call; our values are trees, so no cycle check either.
+_JSON = json.JSONEncoder(separators=(",", ":"), check_circular=False)
 
 
 def _same(value: Any) -> Any:
@@ -55,6 +56,8 @@ def _plain(value: Any) -> Any:
     kind = type(value)
     if kind is str or kind is int or kind is bool or value is None:
         return value
+    if kind is float:  # the commonest value in a sensor flood: no call for it
+        return value if value - value == 0.0 else None  # inf and nan give nan here
     convert = _CONVERTERS.get(kind)
     if convert is None:
         convert = _CONVERTERS[kind] = _converter_for(kind)
