@@ -33,3 +33,18 @@ def test_a_missing_port_with_the_engine_in_a_child_is_one_line_too(
     err = capsys.readouterr().err.strip()
     assert err.startswith("creature-tui: ") and missing in err and "\n" not in err
     assert not session.running
+
+
+def test_the_bridge_wakes_the_console_on_a_link_change_only() -> None:
+    # The console redraws READY from this call instead of waiting for its table tick.
+    from creature_tui.protocol import LinkState
+    from creature_tui.session import LinkStateChanged, Notice
+    from creature_tui.session.events import Level
+    from creature_tui.ui.bridge import Bridge
+
+    bridge, woken = Bridge(), []
+    bridge.on_link = lambda: woken.append(len(bridge.drain().events))
+    bridge.on_event(Notice(None, 1.0, Level.DEBUG, "hello"))
+    assert woken == []
+    bridge.on_event(LinkStateChanged("A", 2.0, LinkState.READY, ""))
+    assert woken == [2]  # queued before the call: the drain it triggers sees it
