@@ -101,7 +101,7 @@ def rows_for(
     since, until = keys["since"], keys["until"]
     seconds = (until - since) / 1e9
     # Only phase 1: each ESTOP's reconnect throws away what the board had queued (by design).
-    full = Ledger(points=[(p[0], p[1], p[2]) for p in report["points"]])
+    full = Ledger(points=[(p[0], p[1], p[2], p[3]) for p in report["points"]])
     ours = full.window(since / 1e9, until / 1e9)
     ingest = ingest_row("console running (engine process)", ours, base_ingest, seconds, q)
     window = [(ns, k) for ns, k in log_a if ns <= until]

@@ -17,6 +17,7 @@ from peers import Ledger, stats_values
 
 FLOOD = 20_200  # 1 % over the target, so that window jitter cannot hide a miss
 TARGET = 20_000.0
+MAX_LAG_S = 1.0  # a consumer further behind than this at the end is not keeping up
 FULL_S, QUICK_S = 60.0, 3.0
 BASELINE_FULL_S, BASELINE_QUICK_S = 20.0, 2.0
 
@@ -31,7 +32,7 @@ def count_headless_events(stream: IO[bytes], ledger: Ledger) -> None:
             if line.startswith(b'{"event":"message"'):
                 if b'"type":"Stats"' in line:
                     doc = json.loads(line)
-                    ledger.stats(doc["t"], doc["data"]["values"])
+                    ledger.stats(doc["t"], doc["data"]["values"], time.monotonic())
                 ledger.received += 1
             elif line.startswith(b'{"event":"bad_line"'):
                 ledger.received += 1
@@ -79,10 +80,18 @@ def readline_reader(seconds: float) -> Ledger:
 def ingest_row(
     label: str, ours: Ledger, base: Ledger, seconds: float, extra: str
 ) -> dict[str, Any]:
-    """One figure-2 line: our rate against the readline() reader's, with both losses."""
-    rate = ours.received_rate
+    """One figure-2 line: our rate against the readline() reader's, with both losses.
+
+    The rate is taken in the consumer's clock (when the listener or the reader of the JSON
+    got each line), and the consumer must keep up: since the engine's events wait in a
+    non-blocking buffer, a slow consumer no longer costs lines at once but falls behind.
+    """
+    rate = ours.seen_rate
+    keeps_up = ours.lag_last <= MAX_LAG_S
     note = (
         f"{seconds:.0f} s; lost {ours.all_lost} of {ours.received + ours.all_lost}; "
+        f"session read {ours.received_rate:,.0f} lines/s; consumer behind the session by "
+        f"{ours.lag_last:.2f} s at the last STATS (max {ours.lag_max:.2f} s); "
         f"readline() lost or left behind {base.all_lost:,}; "
         f"board sent {ours.sent_rate:,.0f} lines/s{extra}"
     )
@@ -90,8 +99,8 @@ def ingest_row(
         f"2 ingest, {label}, {FLOOD:,} lines/s flood over a pty",
         rate,
         "lines/s",
-        f">= {TARGET:,.0f} lines/s, 0 lost",
-        rate >= TARGET and ours.all_lost == 0 and ours.stats_seen > 1,
+        f">= {TARGET:,.0f} lines/s, 0 lost, consumer <= {MAX_LAG_S:.0f} s behind",
+        rate >= TARGET and ours.all_lost == 0 and ours.stats_seen > 1 and keeps_up,
         "same pty read with pyserial readline()",
         base.received_rate,
         note,

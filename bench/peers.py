@@ -25,18 +25,25 @@ class Ledger:
     stats_seen: int = 0
     lost: int = 0  # the largest shortfall seen at any STATS line
     out_drop: int = 0  # the board's own count of lines it could not deliver
-    first: tuple[float, int, int] | None = None  # (host time, USB_SENT, received): 1st STATS
-    last: tuple[float, int, int] | None = None
-    points: list[tuple[float, int, int]] = field(default_factory=list)  # every 0.1 s at most
+    # (host receive time, USB_SENT, received, lag): the first and the last STATS seen
+    first: tuple[float, int, int, float] | None = None
+    last: tuple[float, int, int, float] | None = None
+    points: list[tuple[float, int, int, float]] = field(default_factory=list)  # every 0.1 s
 
-    def stats(self, t: float, values: dict[str, Any]) -> None:
-        """Call with a STATS line's counters *before* counting that line as received."""
+    def stats(self, t: float, values: dict[str, Any], seen: float | None = None) -> None:
+        """Call with a STATS line's counters *before* counting that line as received.
+
+        `t` is when the session read the line; `seen`, when the consumer counting it got
+        it. The difference (the lag) is what the engine's non-blocking event buffer holds:
+        a consumer that cannot keep up shows it growing, not as lines lost.
+        """
         sent = int(values.get("USB_SENT", 0))
         self.stats_seen += 1
         self.lost = max(self.lost, sent - self.received)
         self.out_drop = max(self.out_drop, int(values.get("OUT_DROP", 0)))
-        self.first = self.first or (t, sent, self.received)
-        self.last = (t, sent, self.received)
+        lag = 0.0 if seen is None else seen - t
+        self.first = self.first or (t, sent, self.received, lag)
+        self.last = (t, sent, self.received, lag)
         if not self.points or t - self.points[-1][0] >= 0.1:
             self.points.append(self.last)
 
@@ -45,9 +52,18 @@ class Ledger:
         inside = [p for p in self.points if t0 <= p[0] <= t1]
         if len(inside) < 2:
             return Ledger()
-        (_, s0, r0), (_, s1, r1) = inside[0], inside[-1]
+        (_, s0, r0, _), (_, s1, r1, _) = inside[0], inside[-1]
         lost = max(0, (s1 - r1) - (s0 - r0))
         return Ledger(r1 - r0, len(inside), lost, 0, inside[0], inside[-1], inside)
+
+    @property
+    def lag_max(self) -> float:
+        """The longest a STATS line waited between the session's read and the consumer."""
+        return max((p[3] for p in self.points), default=0.0)
+
+    @property
+    def lag_last(self) -> float:
+        return self.last[3] if self.last else 0.0
 
     def rate(self, which: int) -> float:
         if self.first is None or self.last is None or self.last[0] <= self.first[0]:
@@ -61,8 +77,16 @@ class Ledger:
 
     @property
     def received_rate(self) -> float:
-        """Lines per second the host received over the same span."""
+        """Lines per second the host received over the same span, in the session's clock."""
         return self.rate(2)
+
+    @property
+    def seen_rate(self) -> float:
+        """The same lines per second in the consumer's clock (what reached the listener)."""
+        if self.first is None or self.last is None:
+            return math.nan
+        span = (self.last[0] + self.last[3]) - (self.first[0] + self.first[3])
+        return (self.last[2] - self.first[2]) / span if span > 0 else math.nan
 
     @property
     def all_lost(self) -> int:
@@ -149,7 +173,7 @@ class Watcher:
         if kind is self._line:
             if event.direction is self._in:
                 if event.raw[:5] == b"STATS":
-                    self.ledger.stats(event.t, stats_values(event.raw))
+                    self.ledger.stats(event.t, stats_values(event.raw), time.monotonic())
                 self.ledger.received += 1
         elif kind is self._link:
             if event.state is self._ready_state:
