@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from bench_frames import frame_row
+from bench_frames import delivery_ms, describe, frame_row
 from bench_ingest import FLOOD, baseline, ingest_row
 from common import frame_figures, frame_intervals, percentile, realtime, row, spawn_sim
 from console_run import ConsoleRun
@@ -107,13 +107,30 @@ def rows_for(
     window = [(ns, k) for ns, k in log_a if ns <= until]
     frames = frame_figures(frame_intervals(window, since))
     base_frames = frame_figures(frame_intervals([(ns, k) for ns, k in log_b if ns <= until], since))
-    frame = frame_row("flood + console, engine process", frames, base_frames, f"{seconds:.0f} s{q}")
+    frame = frame_row(
+        "flood + console, engine process", frames, base_frames, engine_half(report, keys, log_a, q)
+    )
     return [
         ingest,
         frame,
         estop_row(report, keys, log_a, q),
         *ui_rows(report, keys, q, output_bytes),
     ]
+
+
+def engine_half(
+    report: dict[str, Any], keys: dict[str, Any], log_a: list[tuple[int, str]], q: str
+) -> str:
+    """The frame note: the window, and the engine's own POS write times beside the board's."""
+    since, until = keys["since"], keys["until"]
+    note = f"{(until - since) / 1e9:.0f} s{q}"
+    writes = report.get("pos_writes", [])
+    if not writes:
+        return note
+    window = [(t, "POS") for t in writes if t <= until]
+    host = frame_figures(frame_intervals(window, since))
+    delivery = delivery_ms(writes, log_a, since, until)
+    return f"{note}; as written by the engine: {describe(host)}; write -> board {delivery}"
 
 
 def estop_row(

@@ -106,6 +106,7 @@ def _report(watcher: Watcher, started: int, record: dict[str, list[int]]) -> dic
         "received_rate": led.received_rate,
         "points": led.points,
         "sent_rate": led.sent_rate,
+        "pos_writes": watcher.pos_writes,
         **record,
     }
 

@@ -163,6 +163,7 @@ class Watcher:
         self.estops: list[float] = []
         self.estopped = threading.Event()
         self.ledger = Ledger()
+        self.pos_writes: list[int] = []  # when the engine wrote each POS (ns, its own clock)
 
     @property
     def lines_in(self) -> int:
@@ -175,6 +176,8 @@ class Watcher:
                 if event.raw[:5] == b"STATS":
                     self.ledger.stats(event.t, stats_values(event.raw), time.monotonic())
                 self.ledger.received += 1
+            elif event.raw[:3] == b"POS":  # outgoing lines only: 50 a second, not 20,000
+                self.pos_writes.append(int(event.t * 1e9))
         elif kind is self._link:
             if event.state is self._ready_state:
                 if self.arm:
