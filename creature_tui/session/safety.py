@@ -11,12 +11,16 @@ from creature_tui.config.model import Safety
 from creature_tui.protocol import LinkState
 from creature_tui.session.events import (
     ArmedChanged,
+    BadLineReceived,
     Event,
     Level,
+    LineIO,
     LinkStateChanged,
     Listener,
+    MessageReceived,
     ModuleLost,
     Notice,
+    PingMeasured,
 )
 from creature_tui.session.plan import ModulePlan
 from creature_tui.session.reconcile import Reconciler, Reconciliation
@@ -66,6 +70,18 @@ class SafetyHandle:
         dxl = [p.module for p in session.plans if p.needs_dynamixel]
         self.staleness = StaleTracker(emit, periods, dxl)
         self.reconciler = Reconciler(emit)
+        # Which parts take which event, by exact type: at 20,000 lines a second most events
+        # are LineIO and LOG messages, and asking every part about each cost more than all
+        # the judging (a third of the console process's dispatch time under a flood).
+        w, st, r = self.watchdog, self.staleness, self.reconciler
+        self._routes: dict[type, tuple[Listener, ...]] = {
+            MessageReceived: (w, st, r),
+            LinkStateChanged: (w, st, r),
+            LineIO: (r,),
+            BadLineReceived: (r,),
+            PingMeasured: (r,),
+            ModuleLost: (st,),
+        }
         self._lock = threading.RLock()
 
     @property
@@ -109,12 +125,11 @@ class SafetyHandle:
             self._on_event(event)
 
     def _on_event(self, event: Event) -> None:
-        self.watchdog.on_event(event)
-        self.staleness.on_event(event)
-        self.reconciler.on_event(event)
+        for part in self._routes.get(type(event), ()):
+            part.on_event(event)
         if isinstance(event, ModuleLost) and event.lost and self.session.armed:
             self.session.disarm(f"module {event.module} lost: no PONG for {event.silent_for:.1f} s")
-        elif self.tripped is not None:
+        elif self.watchdog.tripped is not None:
             self._hold_latch(event)
 
     def _hold_latch(self, event: Event) -> None:
