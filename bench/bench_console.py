@@ -145,7 +145,22 @@ def estop_row(
         "p99 <= 50 ms",
         percentile(est, 99) <= 50.0,
         note=f"{len(est)} presses; median {percentile(est, 50):.1f}, max {max(est):.1f} ms; "
-        f"key to action_estop p99 {percentile(est_handler, 99):.1f} ms{q}",
+        f"key to action_estop p99 {percentile(est_handler, 99):.1f} ms; "
+        + input_thread_note(report, keys)
+        + q,
+    )
+
+
+def input_thread_note(report: dict[str, Any], keys: dict[str, Any]) -> str:
+    """Key -> the driver's input-thread ESTOP, and how long session.estop() took there."""
+    seen, done = report.get("estop_input", []), report.get("estop_input_done", [])
+    if not seen:
+        return "the input thread's ESTOP never ran"
+    key = lags_ms(keys["estops"], seen)
+    call = [(b - a) / 1e6 for a, b in zip(seen, done, strict=False)]
+    return (
+        f"key to the input thread's ESTOP p99 {percentile(key, 99):.1f} / max {max(key):.1f} ms, "
+        f"session.estop() there p99 {percentile(call, 99):.1f} ms"
     )
 
 

@@ -77,6 +77,7 @@ def main() -> int:
     watcher = ReadyNotes(session, status)
     session.subscribe(watcher)
     record: dict[str, list[int]] = {"probe": [], "estop_handler": [], "drain": []}
+    note_input_thread_estop(record)
     app = build_app(session, creature, record)
     sender = None
     if args.baseline_port:
@@ -93,6 +94,21 @@ def main() -> int:
             sender.stop()
     Path(args.out).write_text(json.dumps(_report(watcher, started, record)))
     return 0
+
+
+def note_input_thread_estop(record: dict[str, list[int]]) -> None:
+    """Note when the driver's input-thread ESTOP runs and when session.estop() returns."""
+    from creature_tui.ui.estop_driver import EstopSender
+
+    send = EstopSender.from_input_thread
+    record["estop_input"], record["estop_input_done"] = [], []
+
+    def timed(self: Any) -> None:
+        record["estop_input"].append(time.monotonic_ns())
+        send(self)
+        record["estop_input_done"].append(time.monotonic_ns())
+
+    EstopSender.from_input_thread = timed  # type: ignore[method-assign]
 
 
 def _report(watcher: Watcher, started: int, record: dict[str, list[int]]) -> dict[str, Any]:
