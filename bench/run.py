@@ -1,6 +1,6 @@
 """Run every bench/bench_*.py module's `run(quick)` in its own process; one line per figure.
 
-python bench/run.py            # the full suite (about 25 minutes)
+python bench/run.py            # the full suite (about 18 minutes)
 python bench/run.py --quick    # all of it, scaled down, in under a minute
 python bench/run.py --only ingest --only frames --json out.json
 """
