@@ -41,6 +41,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--export", metavar="FILE", help="a recording to export (with --csv)")
     p.add_argument("--csv", metavar="OUT", help="where --export writes its CSV")
     p.add_argument(
+        "--no-realtime",
+        dest="realtime",
+        action="store_false",
+        help="do not ask for real-time scheduling for the link engine (it is asked for where "
+        "the system allows it: root, CAP_SYS_NICE or an rtprio limit; else a negative nice)",
+    )
+    p.add_argument(
         "--board-version",
         dest="versions",
         action="append",
@@ -85,11 +92,12 @@ def _load_creature(args: argparse.Namespace) -> Any:
 
 
 def _session(args: argparse.Namespace, creature: Any, mode: str) -> Any:
-    from creature_tui.session import Session, SessionOptions
+    from creature_tui.session import EngineOptions, Session, SessionOptions
 
-    options = SessionOptions(mode=mode)  # type: ignore[arg-type]
+    engine = EngineOptions(realtime=args.realtime)
+    options = SessionOptions(engine=engine, mode=mode)  # type: ignore[arg-type]
     if args.versions:
-        options = SessionOptions(mode=mode, accepted_versions=tuple(args.versions))  # type: ignore[arg-type]
+        options = SessionOptions(engine=engine, mode=mode, accepted_versions=tuple(args.versions))  # type: ignore[arg-type]
     return Session(creature, _ports(args, creature), options)
 
 

@@ -60,6 +60,10 @@ class Engine:
         self.opener = PortOpener()
 
     # ------------------------------------------------------------------ plumbing
+    def notice(self, level: Level, text: str, kind: str) -> None:
+        """A notice about the engine from whoever runs it (the scheduling it got)."""
+        self._emit(Notice(None, time.monotonic(), level, text, kind))
+
     def _emit(self, item: Any) -> None:
         self.outbox.append(item)
 

@@ -54,7 +54,7 @@ class ModulePlan:
 
 @dataclass(frozen=True, slots=True)
 class EngineOptions:
-    """Timings of the handshake, heartbeat and frames (seconds)."""
+    """Timings of the handshake, heartbeat and frames (seconds), and the engine's priority."""
 
     frame_period: float = 0.02
     ping_period: float = 1.0
@@ -65,3 +65,6 @@ class EngineOptions:
     reopen_gap: float = 0.25  # re-arm keeps the port closed this long: the board must see it
     flush_every: float = 0.01  # batch events to the session this often
     send_bell_on_open: bool = True
+    # Ask for SCHED_FIFO (else a negative nice) for the engine's thread where the OS lets
+    # this user have it; never an error when it does not (see session/realtime.py).
+    realtime: bool = True

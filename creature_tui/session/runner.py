@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
-import os
 import signal
 import threading
 from multiprocessing.connection import Connection
 from typing import Any, Literal
 
 from creature_tui.session.engine import Engine
+from creature_tui.session.events import Level
 from creature_tui.session.plan import EngineOptions, ModulePlan
+from creature_tui.session.realtime import REALTIME_KIND, raise_priority
 
 Mode = Literal["thread", "process"]
 
@@ -27,8 +28,11 @@ def _serve(
     if child:
         # The parent owns Ctrl+C and tells us to stop; a dying parent closes our pipes.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        os.nice(-5) if os.geteuid() == 0 else None
-    Engine(plans, options, ctrl, estop, out).run()
+    # Here, on the engine's own thread: the policy applies to the calling thread only.
+    got = raise_priority(options.realtime, thread_only=not child)
+    engine = Engine(plans, options, ctrl, estop, out)
+    engine.notice(Level.INFO, got.text, REALTIME_KIND)  # once per engine, before any frame
+    engine.run()
 
 
 class EngineHandle:
