@@ -23,6 +23,7 @@ from creature_tui.session import (
     MessageReceived,
     Session,
 )
+from creature_tui.session.events import all_but
 
 _NAMES = {
     "LinkStateChanged": "link",
@@ -138,6 +139,8 @@ class HeadlessPrinter:
         self.out = out
         self.arm = arm
         self.raw_lines = raw_lines
+        # Without --raw-lines no LineIO reaches it: the session then need not build them.
+        self.accepts: frozenset[type] | None = None if raw_lines else all_but(LineIO)
         self._lock = threading.Lock()
 
     def on_event(self, event: Event) -> None:

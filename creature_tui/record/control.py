@@ -10,10 +10,13 @@ from pathlib import Path
 from typing import Any
 
 from creature_tui.protocol import LinkState
+from creature_tui.record.format import RECORDED
 from creature_tui.record.recorder import Recorder
 from creature_tui.session.events import ArmedChanged, Event, LinkStateChanged
 
 _AT_START = "state when the recording started"
+_IDLE: frozenset[type] = frozenset({LinkStateChanged, ArmedChanged})
+_RECORDING: frozenset[type] = _IDLE | RECORDED
 
 
 def default_path(directory: Path, creature_name: str | None) -> Path:
@@ -78,6 +81,17 @@ class RecordingControl:
     def recorder(self) -> Recorder | None:
         return self._recorder
 
+    @property
+    def accepts(self) -> frozenset[type]:
+        """The events it takes: the link and arming state always, all a recording keeps
+        (every line both ways) only while recording; `start`/`stop` reroute the session."""
+        return _RECORDING if self._recorder is not None else _IDLE
+
+    def _reroute(self) -> None:
+        reroute = getattr(self.session, "reroute", None)
+        if reroute is not None:
+            reroute()
+
     def on_event(self, event: Event) -> None:
         # The state is kept from the events themselves, so it stays right when the console
         # swaps in a new session (another port) and subscribes this control to it.
@@ -105,6 +119,7 @@ class RecordingControl:
             for event in self._current_state():
                 rec.on_event(event)
             self._recorder = rec
+            self._reroute()  # lines are built for it from the next chunk read on
             return target
 
     def stop(self) -> Path | None:
@@ -126,6 +141,7 @@ class RecordingControl:
         rec, self._recorder = self._recorder, None
         if rec is None:
             return None
+        self._reroute()
         rec.close()
         return rec.path
 

@@ -34,6 +34,7 @@ class SeriesCollector(TelemetryStore):
 
     def __init__(self) -> None:
         super().__init__()
+        self.accepts = frozenset({MessageReceived})  # only telemetry messages make rows
         self.rows: list[tuple[float, dict[str, float]]] = []
         self.columns: dict[str, None] = {}  # first-seen order
         self._current: dict[str, float] = {}

@@ -27,6 +27,8 @@ class Recorder:
     into a SessionError the user sees) and recording stops.
     """
 
+    accepts: frozenset[type] = fmt.RECORDED  # lines both ways and the kept events
+
     def __init__(
         self,
         path: Path | str,

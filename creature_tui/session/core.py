@@ -23,7 +23,7 @@ from creature_tui.session.events import (
     Notice,
     SessionError,
 )
-from creature_tui.session.ingest import Ingest
+from creature_tui.session.ingest import Ingest, LineCounts
 from creature_tui.session.plan import EngineOptions, ModulePlan, MotorPlan
 from creature_tui.session.runner import EngineHandle, Mode
 from creature_tui.session.telemetry import TelemetryStore
@@ -99,9 +99,10 @@ class Session(Dispatcher):
         self.motors: dict[tuple[str, str], MotorPlan] = {
             (p.module, m.wire_pin): m for p in self.plans for m in p.motors
         }
-        self.telemetry = TelemetryStore()
-        Dispatcher.__init__(self, self.telemetry)  # the store hears every event first
         self._ingest = {p.module: Ingest(p.module) for p in self.plans}
+        # The store reads line counts from the Ingests: no LineIO event is built for it.
+        self.telemetry = TelemetryStore({m: i.counts for m, i in self._ingest.items()})
+        Dispatcher.__init__(self, self.telemetry)  # the store hears every event first
         self._targets: dict[tuple[str, str], int] = {k: m.default for k, m in self.motors.items()}
         self._handle: EngineHandle | None = None
         self._thread: threading.Thread | None = None
@@ -115,6 +116,13 @@ class Session(Dispatcher):
     @property
     def modules(self) -> list[str]:
         return [p.module for p in self.plans]
+
+    def line_counts(self, module: str) -> LineCounts:
+        """Lines and bytes received from and sent to `module` so far (KeyError if unknown).
+
+        Exact at any event: a listener handling a message sees its line counted already.
+        """
+        return self._ingest[module].counts
 
     def every(self, period: float, callback: Callable[[float], None]) -> None:
         """Call `callback(now)` about every `period` seconds on the dispatch thread.
@@ -270,8 +278,9 @@ class Session(Dispatcher):
                 continue
             kind = item[0]
             if kind == "rx":
-                for event in self._ingest[item[1]].received(item[2], item[3]):
-                    emit(event)
+                # Asked per chunk: without a listener that needs them (a recording), no
+                # LineIO is built for a received line; one that starts gets the next chunk's.
+                self._ingest[item[1]].dispatch(item[2], item[3], emit, self.wants_received_lines())
             elif kind == "tx":
                 for event in self._ingest[item[1]].sent(item[2], item[3]):
                     emit(event)

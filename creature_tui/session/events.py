@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, get_args
 
 from creature_tui.protocol import BadLine, BoardMessage, LinkState
 
@@ -163,7 +163,19 @@ Event = (
 )
 
 
+EVENT_TYPES: frozenset[type] = frozenset(get_args(Event))
+
+
+def all_but(*kinds: type) -> frozenset[type]:
+    """Every event type except `kinds`: an `accepts` for a listener that ignores a few."""
+    return EVENT_TYPES.difference(kinds)
+
+
 class Listener(Protocol):
-    """A consumer of session events. Called on the session's dispatch thread: keep it cheap."""
+    """A consumer of session events. Called on the session's dispatch thread: keep it cheap.
+
+    Optionally, `accepts: frozenset[type] | None` names the event types it takes (None, or
+    no such attribute: all); the Dispatcher then hands it only those (see dispatch.py).
+    """
 
     def on_event(self, event: Event) -> None: ...

@@ -115,10 +115,24 @@ class _Module:
 
 
 class Reconciler:
-    """A listener that compares each STATS interval with the host's own counts."""
+    """A listener that compares each STATS interval with the host's own counts.
 
-    def __init__(self, emit: Callable[[Event], None]) -> None:
+    With `received` (module -> lines received so far, exact at each event, as a Session's
+    `line_counts` gives), received lines are counted from it and only the lines the host
+    sent need LineIO events (`received_lines` is then False); else LineIO of both ways.
+    """
+
+    accepts: frozenset[type] = frozenset(
+        {LineIO, BadLineReceived, PingMeasured, LinkStateChanged, MessageReceived}
+    )
+    MESSAGES: frozenset[type] = frozenset({Stats})  # the messages it reads
+
+    def __init__(
+        self, emit: Callable[[Event], None], received: Callable[[str], int] | None = None
+    ) -> None:
         self._emit = emit
+        self._received = received
+        self.received_lines = received is None
         self._modules: dict[str, _Module] = {}
 
     def _mod(self, module: str) -> _Module:
@@ -135,7 +149,8 @@ class Reconciler:
         if isinstance(event, LineIO):
             m = self._mod(event.module)
             if event.direction is Direction.IN:
-                m.received += 1
+                if self._received is None:
+                    m.received += 1
             elif event.raw != limits.BELL:
                 m.lines += 1
                 m.pos += event.raw.startswith(b"POS\t")
@@ -153,6 +168,8 @@ class Reconciler:
 
     def _stats(self, module: str, t: float, values: Mapping[str, int | float]) -> None:
         m = self._mod(module)
+        if self._received is not None:
+            m.received = self._received(module)
         base, m.base = m.base, (t, dict(values), m.received, m.bad)
         if base is None:
             return

@@ -11,16 +11,13 @@ from creature_tui.config.model import Safety
 from creature_tui.protocol import LinkState
 from creature_tui.session.events import (
     ArmedChanged,
-    BadLineReceived,
     Event,
     Level,
-    LineIO,
     LinkStateChanged,
     Listener,
     MessageReceived,
     ModuleLost,
     Notice,
-    PingMeasured,
 )
 from creature_tui.session.plan import ModulePlan
 from creature_tui.session.reconcile import Reconciler, Reconciliation
@@ -41,6 +38,13 @@ class SafetySession(Protocol):
     def every(self, period: float, callback: Callable[[float], None]) -> None: ...
     def estop(self, reason: str = ...) -> None: ...
     def disarm(self, reason: str = ...) -> None: ...
+
+
+class _Part(Listener, Protocol):
+    """One of the handle's parts: the events and the message types it reads."""
+
+    accepts: frozenset[type]
+    MESSAGES: frozenset[type]
 
 
 class SafetyHandle:
@@ -69,19 +73,22 @@ class SafetyHandle:
         self.watchdog = Watchdog(safety, emit, session.estop)
         dxl = [p.module for p in session.plans if p.needs_dynamixel]
         self.staleness = StaleTracker(emit, periods, dxl)
-        self.reconciler = Reconciler(emit)
-        # Which parts take which event, by exact type: at 20,000 lines a second most events
-        # are LineIO and LOG messages, and asking every part about each cost more than all
-        # the judging (a third of the console process's dispatch time under a flood).
-        w, st, r = self.watchdog, self.staleness, self.reconciler
+        counts = getattr(session, "line_counts", None)  # a Session's: received lines counted
+        received = None if counts is None else (lambda module: counts(module).lines_in)
+        self.reconciler = Reconciler(emit, received)
+        # Which parts take which event, by exact type, and which message types each reads:
+        # at 20,000 lines a second most events are LOG messages that no part reads, and
+        # asking every part about each cost more than all the judging.
+        parts: tuple[_Part, ...] = (self.watchdog, self.staleness, self.reconciler)
+        kinds = {k for p in parts for k in p.accepts}
         self._routes: dict[type, tuple[Listener, ...]] = {
-            MessageReceived: (w, st, r),
-            LinkStateChanged: (w, st, r),
-            LineIO: (r,),
-            BadLineReceived: (r,),
-            PingMeasured: (r,),
-            ModuleLost: (st,),
+            k: tuple(p for p in parts if k in p.accepts) for k in kinds
         }
+        self._parts = tuple(p for p in parts if MessageReceived in p.accepts)
+        self._by_message: dict[type, tuple[Listener, ...]] = {}
+        self.accepts: frozenset[type] = frozenset(kinds | {ArmedChanged, ModuleLost})
+        # Only sent lines as LineIO when the session counts received ones for the reconciler.
+        self.received_lines = self.reconciler.received_lines
         self._lock = threading.RLock()
 
     @property
@@ -121,8 +128,23 @@ class SafetyHandle:
             self.staleness.check(now)
 
     def on_event(self, event: Event) -> None:
+        if type(event) is MessageReceived:
+            parts = self._by_message.get(type(event.message))
+            if parts is None:
+                parts = self._message_parts(type(event.message))
+            if not parts:
+                return  # no part reads it, and a message is no arm nor READY to hold back
+            with self._lock:
+                for part in parts:
+                    part.on_event(event)
+            return
         with self._lock:
             self._on_event(event)
+
+    def _message_parts(self, kind: type) -> tuple[Listener, ...]:
+        parts = tuple(p for p in self._parts if any(b in p.MESSAGES for b in kind.__mro__))
+        self._by_message[kind] = parts
+        return parts
 
     def _on_event(self, event: Event) -> None:
         for part in self._routes.get(type(event), ()):

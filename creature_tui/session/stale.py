@@ -48,6 +48,9 @@ class StaleTracker:
     the module lost (no answer to PING for `lost_after`, three ping periods by default).
     """
 
+    accepts: frozenset[type] = frozenset({MessageReceived, LinkStateChanged, ModuleLost})
+    MESSAGES: frozenset[type] = frozenset(_KINDS)  # the messages it reads
+
     def __init__(
         self,
         emit: Callable[[Event], None],

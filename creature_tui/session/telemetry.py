@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import threading
 from collections import deque
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from creature_tui.protocol import (
     BadLineReason,
@@ -26,6 +28,7 @@ from creature_tui.session.events import (
     ModuleLost,
     PingMeasured,
 )
+from creature_tui.session.ingest import LineCounts
 
 HISTORY = 600  # points per series: ten minutes of BSENSE, two of DSENSE
 Point = tuple[float, float]
@@ -99,12 +102,31 @@ class ModuleTelemetry:
         )  # fmt: skip
 
 
-class TelemetryStore:
-    """A listener that keeps per-module telemetry; snapshots are safe to read from any thread."""
+_COUNTED: frozenset[type] = frozenset(
+    {MessageReceived, BadLineReceived, LinkStateChanged, PingMeasured, ModuleLost}
+)
 
-    def __init__(self) -> None:
+
+class TelemetryStore:
+    """A listener that keeps per-module telemetry; snapshots are safe to read from any thread.
+
+    Lines and bytes come from `counts` (module -> its Ingest's LineCounts, as a Session
+    passes them), so the store takes no LineIO event; without `counts` it counts LineIO.
+    """
+
+    def __init__(self, counts: Mapping[str, LineCounts] | None = None) -> None:
         self._lock = threading.Lock()
         self._modules: dict[str, ModuleTelemetry] = {}
+        self._counts = counts
+        self.accepts: frozenset[type] = _COUNTED if counts is not None else _COUNTED | {LineIO}
+        self._handlers: dict[type, Callable[[Any], None] | None] = {
+            MessageReceived: self._on_received,
+            LineIO: self._on_line if counts is None else None,
+            BadLineReceived: self._on_bad,
+            LinkStateChanged: self._on_link,
+            PingMeasured: self._on_ping,
+            ModuleLost: self._on_lost,
+        }
 
     def _mod(self, module: str) -> ModuleTelemetry:
         m = self._modules.get(module)
@@ -115,71 +137,129 @@ class TelemetryStore:
     def snapshot(self, module: str) -> ModuleTelemetry:
         """A private copy of one module's telemetry."""
         with self._lock:
-            return self._mod(module).copy()
+            snap = self._mod(module).copy()
+        c = self._counts.get(module) if self._counts is not None else None
+        if c is not None:
+            snap.lines_in, snap.bytes_in = c.lines_in, c.bytes_in
+            snap.lines_out, snap.bytes_out = c.lines_out, c.bytes_out
+        return snap
 
     def modules(self) -> list[str]:
         with self._lock:
-            return sorted(self._modules)
+            names = set(self._modules)
+        if self._counts is not None:  # a module is known once a line went either way
+            names.update(m for m, c in self._counts.items() if c.lines_in or c.lines_out)
+        return sorted(names)
 
     def on_event(self, event: Event) -> None:
-        with self._lock:
-            if isinstance(event, MessageReceived):
-                self._on_message(self._mod(event.module), event)
-            elif isinstance(event, LineIO):
-                m = self._mod(event.module)
-                if event.direction is Direction.IN:
-                    m.lines_in += 1
-                    m.bytes_in += len(event.raw) + 1
-                else:
-                    m.lines_out += 1
-                    m.bytes_out += len(event.raw) + 1
-            elif isinstance(event, BadLineReceived):
-                m = self._mod(event.module)
-                key = event.bad.reason.value
-                m.bad_lines[key] = m.bad_lines.get(key, 0) + 1
-            elif isinstance(event, LinkStateChanged):
-                m = self._mod(event.module)
-                m.state = event.state.value
-                m.version = event.version if event.version is not None else m.version
-                m.lost = False
-            elif isinstance(event, PingMeasured):
-                self._mod(event.module).rtt.add(event.rtt)
-            elif isinstance(event, ModuleLost):
-                self._mod(event.module).lost = event.lost
+        if (
+            isinstance(event, MessageReceived)
+            and type(event.message) is Log
+            and self._on_log(event)
+        ):
+            return  # most of a flood
+        kind = type(event)
+        handler = self._handlers.get(kind, _UNSEEN)
+        if handler is _UNSEEN:  # a subclass of an event type: handled as its base
+            handler = self._handlers[kind] = next(
+                (self._handlers[b] for b in kind.__mro__ if self._handlers.get(b)), None
+            )
+        if handler is not None:
+            with self._lock:
+                handler(event)
+
+    def _on_received(self, event: MessageReceived) -> None:
+        self._on_message(self._mod(event.module), event)
+
+    def _on_log(self, event: MessageReceived) -> bool:
+        """A LOG message's whole effect, its arrival time, without the lock when it can be:
+        setting an existing key is one step a snapshot's copy never sees half done."""
+        m = self._modules.get(event.module)
+        if m is None or _LOG not in m.last_seen:
+            return False
+        m.last_seen[_LOG] = event.t
+        return True
+
+    def _on_line(self, event: LineIO) -> None:
+        m = self._mod(event.module)
+        if event.direction is Direction.IN:
+            m.lines_in += 1
+            m.bytes_in += len(event.raw) + 1
+        else:
+            m.lines_out += 1
+            m.bytes_out += len(event.raw) + 1
+
+    def _on_bad(self, event: BadLineReceived) -> None:
+        m = self._mod(event.module)
+        key = event.bad.reason.value
+        m.bad_lines[key] = m.bad_lines.get(key, 0) + 1
+
+    def _on_link(self, event: LinkStateChanged) -> None:
+        m = self._mod(event.module)
+        m.state = event.state.value
+        m.version = event.version if event.version is not None else m.version
+        m.lost = False
+
+    def _on_ping(self, event: PingMeasured) -> None:
+        self._mod(event.module).rtt.add(event.rtt)
+
+    def _on_lost(self, event: ModuleLost) -> None:
+        self._mod(event.module).lost = event.lost
 
     def _on_message(self, m: ModuleTelemetry, event: MessageReceived) -> None:
         msg, t = event.message, event.t
         m.last_seen[type(msg).__name__] = t
         if isinstance(msg, Log):
             return
+        add = m.add_point
         if isinstance(msg, Init):
             m.version = msg.version  # known even while no creature file lets the handshake go on
         elif isinstance(msg, BoardSensors):
             m.board = msg
-            m.add_point("temp", t, msg.temperature)
+            add("temp", t, msg.temperature)
             for rail, (v, a, w) in msg.rails.items():
-                m.add_point(f"{rail}.V", t, v)
-                m.add_point(f"{rail}.A", t, a)
-                m.add_point(f"{rail}.W", t, w)
+                nv, na, nw = _names(rail, _RAIL)
+                add(nv, t, v)
+                add(na, t, a)
+                add(nw, t, w)
         elif isinstance(msg, MotorSensors):
             m.motors = msg
             for name, (pos, _v, _a, w) in msg.motors.items():
-                m.add_point(f"{name}.pos", t, pos)
-                m.add_point(f"{name}.W", t, w)
+                npos, nw = _names(name, _MOTOR)
+                add(npos, t, pos)
+                add(nw, t, w)
         elif isinstance(msg, DynamixelSensors):
             m.dynamixels = msg
             for name, r in msg.servos.items():
-                m.add_point(f"{name}.online", t, 0.0 if r.online is False else 1.0)
+                n_online, n_temp, n_load, n_mv, n_pos = _names(name, _SERVO)
+                add(n_online, t, 0.0 if r.online is False else 1.0)
                 if not r.is_online:
                     continue  # an offline servo's zeros are not readings
-                m.add_point(f"{name}.temp", t, r.temperature_f)
-                m.add_point(f"{name}.load", t, r.load)
-                m.add_point(f"{name}.mV", t, r.voltage_mv)
+                add(n_temp, t, r.temperature_f)
+                add(n_load, t, r.load)
+                add(n_mv, t, r.voltage_mv)
                 if r.position is not None:
-                    m.add_point(f"{name}.pos", t, r.position)
+                    add(n_pos, t, r.position)
         elif isinstance(msg, Stats):
             old = m.stats
             m.stats_delta = {k: v - old[k] for k, v in msg.values.items() if k in old}
             m.stats = dict(msg.values)
         elif isinstance(msg, Unknown):
             m.unknown_types[msg.name] = m.unknown_types.get(msg.name, 0) + 1
+
+
+_LOG = Log.__name__
+_RAIL = (".V", ".A", ".W")
+_MOTOR = (".pos", ".W")
+_SERVO = (".online", ".temp", ".load", ".mV", ".pos")
+_NAMES: dict[tuple[str, tuple[str, ...]], tuple[str, ...]] = {}
+_UNSEEN: Any = object()
+
+
+def _names(name: str, suffixes: tuple[str, ...]) -> tuple[str, ...]:
+    """The series names of one rail, motor or servo, built once (a sensor flood repeats them)."""
+    key = (name, suffixes)
+    names = _NAMES.get(key)
+    if names is None:
+        names = _NAMES[key] = tuple(name + s for s in suffixes)
+    return names

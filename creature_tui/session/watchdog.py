@@ -75,6 +75,9 @@ class Watchdog:
     it or the module's port closes.
     """
 
+    accepts: frozenset[type] = frozenset({MessageReceived, LinkStateChanged})
+    MESSAGES: frozenset[type] = frozenset({BoardSensors, DynamixelSensors})  # what it reads
+
     def __init__(
         self,
         safety: Safety,

@@ -6,6 +6,7 @@ import threading
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from creature_tui.protocol import Log, LogLevel
 from creature_tui.session.events import (
@@ -21,14 +22,19 @@ from creature_tui.session.events import (
     SafetyAlert,
     SessionError,
     StaleChanged,
+    all_but,
 )
 
 LOG_BACKLOG = 20_000  # log lines held between two drains; a flood drops the oldest
+_new = tuple.__new__
 
 
-@dataclass(frozen=True, slots=True)
-class LogLine:
-    """One line for the log pane: its level (V..F as 0..5), where it came from, its text."""
+class LogLine(NamedTuple):
+    """One line for the log pane: its level (V..F as 0..5), where it came from, its text.
+
+    A named tuple, not a frozen dataclass: as immutable, and built in a fifth of the time
+    (one per LOG line of a flood).
+    """
 
     level: int
     source: str  # module letter, or "host" for the console's own events
@@ -66,6 +72,8 @@ class Bridge:
     flood can never push them out.
     """
 
+    accepts: frozenset[type] = all_but(LineIO)  # lines are counted by the telemetry store
+
     def __init__(self, backlog: int = LOG_BACKLOG, t0: float = 0.0) -> None:
         self.t0 = t0  # log times are shown in seconds since this (monotonic) moment
         self._lock = threading.Lock()
@@ -78,6 +86,18 @@ class Bridge:
         self.on_link: Callable[[], None] | None = None
 
     def on_event(self, event: Event) -> None:
+        if type(event) is MessageReceived:  # most of a flood: the short way
+            msg = event.message
+            if isinstance(msg, Log):
+                # tuple.__new__: LogLine's own __new__ is a Python function, twice as slow
+                log = _new(LogLine, (int(msg.level), event.module, event.t - self.t0, msg.message))
+                with self._lock:
+                    self._logs.append(log)
+                    self._appended += 1
+            else:
+                with self._lock:
+                    self._telemetry = True
+            return
         if isinstance(event, LineIO):
             return
         line = _log_line(event)
