@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from impls import IMPLS, using
 
 from creature_tui.protocol import (
     BoardSensors,
@@ -25,6 +27,14 @@ from creature_tui.protocol import (
 )
 from creature_tui.protocol.board_parsers import decode_reference
 from creature_tui.protocol.fast_parsers import KINDS
+
+
+@pytest.fixture(autouse=True, scope="module", params=IMPLS)
+def impl(request: pytest.FixtureRequest) -> Iterator[str]:
+    """Every test here runs with the C hot loop and with the pure Python one."""
+    with using(request.param):
+        yield request.param
+
 
 VECTORS: dict[str, Any] = json.loads((Path(__file__).parent / "vectors.json").read_text())
 BASES: list[bytes] = [v["line"].encode("latin-1").rstrip(b"\n") for v in VECTORS["decode"]] + [

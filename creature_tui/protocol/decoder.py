@@ -6,6 +6,7 @@ from creature_tui.protocol import limits
 from creature_tui.protocol.board_parsers import decode_reference, decode_stripped
 from creature_tui.protocol.fast_parsers import BY_FIRST
 from creature_tui.protocol.messages import BadLine, BadLineReason, Decoded
+from creature_tui.protocol.speedups import c_decode_block
 
 _TOO_LONG = BadLineReason.TOO_LONG
 _by_first = BY_FIRST.get
@@ -138,6 +139,8 @@ class Decoder:
             text = head.decode("ascii")
         except UnicodeDecodeError:
             return self._decode_bytes(head.split(b"\n"), out)
+        if c_decode_block is not None:  # it sends the odd lines to _careful_line itself
+            return c_decode_block(text, out, self._careful_line, self._max)
         limit = self._max
         if "\tCS " in text or (len(text) > limit and max(map(len, text.split("\n"))) > limit):
             return self._decode_careful(text.split("\n"), out)
@@ -147,15 +150,17 @@ class Decoder:
                 text = text[:-1]
         return _fast_block(text.split("\n"), out)
 
+    def _careful_line(self, line: str) -> Decoded | None:
+        """One ASCII line that may be over-long, end in `\r` or carry a `CS` field."""
+        if len(line) > self._max:
+            return self._too_long(line.encode("ascii"))
+        return _decode_text(line[:-1] if line[-1:] == "\r" else line)
+
     def _decode_careful(self, lines: list[str], out: list[Decoded | None]) -> bool:
         """Line by line, for a chunk with an over-long line or a `CS` field in it."""
-        limit = self._max
         blank = False
         for line in lines:
-            if len(line) > limit:
-                out.append(self._too_long(line.encode("ascii")))
-                continue
-            decoded = _decode_text(line[:-1] if line[-1:] == "\r" else line)
+            decoded = self._careful_line(line)
             out.append(decoded)
             blank = blank or decoded is None
         return blank
