@@ -8,7 +8,7 @@ import sys
 import time
 from collections.abc import Callable
 
-from creature_tui.protocol import Decoder
+from creature_tui.protocol import Decoder, decoder, speedups
 from creature_tui.protocol.board_parsers import decode_reference
 
 CHUNK = 4096
@@ -114,6 +114,15 @@ def _ours(chunks: list[bytes]) -> int:
     return n
 
 
+def _pure(chunks: list[bytes]) -> int:
+    # the same decoder with its pure Python hot loop: what runs where no compiler was at hand
+    saved, decoder.c_decode_block = decoder.c_decode_block, None
+    try:
+        return _ours(chunks)
+    finally:
+        decoder.c_decode_block = saved
+
+
 def _naive(chunks: list[bytes]) -> int:
     # a reader would have to rejoin lines split across chunks: give the baseline that for free
     return len(naive_decode(b"".join(chunks)))
@@ -177,7 +186,10 @@ NAIVE = (
 def _rows(rates: dict[str, float], note: str, values: int) -> list[dict[str, object]]:
     ours, base, floor = rates["ours"], rates["naive"], rates["floor"]
     figure = {
-        "figure": "1 decoder throughput, mixed board traffic, 4 KiB chunks, one core",
+        "figure": (
+            f"1 decoder throughput, mixed board traffic, 4 KiB chunks, one core "
+            f"({speedups.IMPLEMENTATION} hot loop)"
+        ),
         "value": ours,
         "unit": "lines/s",
         "baseline": NAIVE,
@@ -194,9 +206,12 @@ def _rows(rates: dict[str, float], note: str, values: int) -> list[dict[str, obj
         "baseline": "our decoder",
         "baseline_value": ours,
         "ratio": floor / ours,
-        "target": f">= {TARGET:,.0f} lines/s would leave room for a typed decoder",
-        "met": floor >= TARGET,
-        "note": f"{values:,} values: no decoder that converts every value can beat this",
+        "target": "-",
+        "met": None,
+        "note": (
+            f"{values:,} values through Python's own int()/float(): the pure Python "
+            "decoder cannot beat this; the C loop converts without them"
+        ),
     }
     split = rates["split"]
     both = 1.0 / (1.0 / floor + 1.0 / split)
@@ -207,14 +222,25 @@ def _rows(rates: dict[str, float], note: str, values: int) -> list[dict[str, obj
         "baseline": "our decoder",
         "baseline_value": ours,
         "ratio": split / ours,
-        "target": f">= {TARGET:,.0f} lines/s, with the conversions, would leave room",
-        "met": both >= TARGET,
+        "target": "-",
+        "met": None,
         "note": (
             f"splitting and converting alone, one after the other: {both:,.0f} lines/s, "
             "before any message is built or checked"
         ),
     }
-    return [figure, context, cut]
+    pure = {
+        "figure": "1 (context) the same decoder with its pure Python hot loop",
+        "value": rates["pure"],
+        "unit": "lines/s",
+        "baseline": NAIVE,
+        "baseline_value": base,
+        "ratio": rates["pure"] / base,
+        "target": "-: the fallback where the C speed-up was not built",
+        "met": None,
+        "note": f"the C hot loop is {ours / rates['pure']:.2f}x this",
+    }
+    return [figure, pure, context, cut]
 
 
 def run(quick: bool = False) -> list[dict[str, object]]:
@@ -222,11 +248,12 @@ def run(quick: bool = False) -> list[dict[str, object]]:
     n, runs = (20_000, 3) if quick else (100_000, 9)
     data = traffic(n)
     chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
-    assert _ours(chunks) == _naive(chunks) == _reference(chunks) == n
+    assert _ours(chunks) == _pure(chunks) == _naive(chunks) == _reference(chunks) == n
     tokens = number_tokens(data)
     lines = data.decode("ascii").split("\n")
     jobs: dict[str, Callable[[], int]] = {
         "ours": lambda: _ours(chunks),
+        "pure": lambda: _pure(chunks),
         "naive": lambda: _naive(chunks),
         "floor": lambda: _floor(tokens),
         "split": lambda: _split(lines),

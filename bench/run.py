@@ -98,7 +98,7 @@ def _num(value: Any, unit: str = "") -> str:
 
 
 def format_row(r: dict[str, Any]) -> str:
-    """figure | value unit | baseline value | ratio | target | met/MISSED [note]."""
+    """figure | value unit | baseline value | ratio | target | met/MISSED/context [note]."""
     ratio = r.get("ratio")
     parts = [
         str(r.get("figure", "?")),
@@ -106,7 +106,7 @@ def format_row(r: dict[str, Any]) -> str:
         "baseline " + _num(r.get("baseline_value"), str(r.get("unit", ""))),
         "ratio " + ("-" if ratio is None else f"{float(ratio):.2f}x"),
         "target " + str(r.get("target", "-")),
-        "met" if r.get("met") else "MISSED",
+        "context" if r.get("met", False) is None else "met" if r.get("met") else "MISSED",
     ]
     line = " | ".join(parts)
     return line + (f"  [{r['note']}]" if r.get("note") else "")
