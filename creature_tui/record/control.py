@@ -12,7 +12,7 @@ from typing import Any
 from creature_tui.protocol import LinkState
 from creature_tui.record.format import RECORDED
 from creature_tui.record.recorder import Recorder
-from creature_tui.session.events import ArmedChanged, Event, LinkStateChanged
+from creature_tui.session.events import ArmedChanged, Event, LineIO, LinkStateChanged
 
 _AT_START = "state when the recording started"
 _IDLE: frozenset[type] = frozenset({LinkStateChanged, ArmedChanged})
@@ -93,6 +93,11 @@ class RecordingControl:
             reroute()
 
     def on_event(self, event: Event) -> None:
+        rec = self._recorder
+        if type(event) is LineIO:  # while recording, most events: straight to the recorder
+            if rec is not None:
+                rec.on_event(event)
+            return
         # The state is kept from the events themselves, so it stays right when the console
         # swaps in a new session (another port) and subscribes this control to it.
         if isinstance(event, LinkStateChanged):
@@ -100,7 +105,6 @@ class RecordingControl:
                 self._links[event.module] = event
         elif isinstance(event, ArmedChanged):
             self._armed = event.armed
-        rec = self._recorder
         if rec is not None:
             rec.on_event(event)
 

@@ -11,8 +11,10 @@ from creature_tui.config.model import Safety
 from creature_tui.protocol import LinkState
 from creature_tui.session.events import (
     ArmedChanged,
+    Direction,
     Event,
     Level,
+    LineIO,
     LinkStateChanged,
     Listener,
     MessageReceived,
@@ -24,6 +26,7 @@ from creature_tui.session.reconcile import Reconciler, Reconciliation
 from creature_tui.session.stale import StaleTracker
 from creature_tui.session.watchdog import Reading, Watchdog
 
+_IN = Direction.IN
 CHECK_PERIOD = 0.1  # how often held limits and overdue types are judged, seconds
 
 
@@ -138,6 +141,8 @@ class SafetyHandle:
                 for part in parts:
                     part.on_event(event)
             return
+        if type(event) is LineIO and event.direction is _IN and not self.received_lines:
+            return  # built for a recording; the reconciler has the session's count of them
         with self._lock:
             self._on_event(event)
 
