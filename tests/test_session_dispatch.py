@@ -275,3 +275,17 @@ def test_the_store_keeps_each_log_arrival_time() -> None:
     for t in (1.0, 2.0, 3.5):  # the first one takes the long way, the rest the short one
         s.telemetry.on_event(MessageReceived("A", t, Log(5, LogLevel.INFO, "x")))
     assert s.telemetry.snapshot("A").last_seen == {"Log": 3.5}
+
+
+def test_safety_counts_received_lines_once_whether_or_not_lines_are_built() -> None:
+    def stats(sent: int) -> bytes:
+        return b"LOG\t1\t[I]\tx\n" * 3 + b"STATS\tUSB_SENT %d\tUSB_MRECV 0\n" % sent
+
+    for lines_built in (False, True):
+        s = session()
+        safety = install_safety(s)
+        if lines_built:
+            s.subscribe(Probe(frozenset({LineIO})))
+        s._handle_batch([("rx", "A", 1.0, stats(4)), ("rx", "A", 2.0, stats(8))])
+        got = safety.reconciliation("A")
+        assert got is not None and (got.received, got.missing) == (4, 0), lines_built
