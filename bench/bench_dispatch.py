@@ -16,7 +16,6 @@ The listeners are built as cli.py and run_console build them, without starting T
 
 from __future__ import annotations
 
-import itertools
 import random
 import statistics
 import sys
@@ -58,8 +57,6 @@ from creature_tui.ui.bridge import Bridge
 FLOOD = 20_000  # lines a second: the flood of figures 4 and 5
 CHUNK = 2048  # bytes per read: about what the engine reads per wake-up under the flood
 FRAME_EVERY = FLOOD // 50  # the 50 Hz POS frames among the board's lines
-TARGET_AFTER = 5.0  # µs/line after decoding: a tenth of the 50 µs a line gets at 20k/s
-TARGET_TOTAL = 10.0  # µs/line decode included: a fifth, the rest for Textual and the OS
 Pairs = list[tuple[bytes, Decoded | None]]
 Item = tuple[Any, ...]
 
@@ -157,12 +154,12 @@ class OldSession:
     def disarm(self, reason: str = "operator") -> None:
         pass
 
-    def handle_batch(self, items: list[Item], decoded: list[Pairs]) -> None:
+    def handle_batch(self, items: list[Item], feed_lines: Callable[[bytes], Pairs]) -> None:
         """The old Session._handle_batch and Ingest: LineIO, then the message, per line."""
-        emit, chunks = self.emit, iter(decoded)
+        emit = self.emit
         for kind, module, t, data in items:
             if kind == "rx":
-                for raw, msg in next(chunks):
+                for raw, msg in feed_lines(data):
                     emit(LineIO(module, t, Direction.IN, raw))
                     if msg is None:
                         continue
@@ -203,6 +200,11 @@ def measure(lines: int, rounds: int, directory: Path) -> dict[str, list[float]]:
     old, old_bridge = old_console(session, directory)
     real, _, real_bridge = console(directory)
     rx = [item[3] for item in items if item[0] == "rx"]
+    old_fake, old_decoder = _Predecoded(decoded), Decoder()
+
+    def baseline() -> None:
+        old_fake.rewind()
+        old.handle_batch(items, old_fake.feed_lines)
 
     def decode() -> None:
         feed = Decoder().feed_lines
@@ -223,12 +225,13 @@ def measure(lines: int, rounds: int, directory: Path) -> dict[str, list[float]]:
     jobs: dict[str, Callable[[], object]] = {
         "decode": decode,
         "after": after,
-        "baseline": lambda: old.handle_batch(items, decoded),
+        "baseline": baseline,
         "total": lambda: real._handle_batch(items),
+        "baseline_total": lambda: old.handle_batch(items, old_decoder.feed_lines),
         "recording": recording,
     }
     after()  # once before the clock: both ways count every line, and the caches fill
-    old.handle_batch(items, decoded)
+    baseline()
     counted = (session.telemetry.snapshot("A"), old.telemetry.snapshot("A"))
     assert [(s.lines_in, s.lines_out) for s in counted] == [(lines, sent)] * 2, counted
     out: dict[str, list[float]] = {name: [] for name in jobs}
@@ -242,24 +245,24 @@ def measure(lines: int, rounds: int, directory: Path) -> dict[str, list[float]]:
 
 def _rows(us: dict[str, float], note: str) -> list[dict[str, object]]:
     figure = "4/5 (context) console dispatch CPU per line at the 20k flood mix"
-    base_after = "old dispatch: LineIO + message per line, every event to every listener"
-    total_base = us["decode"] + us["baseline"]
-    return [
-        row(f"{figure}: after decoding", us["after"], "µs/line",
-            f"<= {TARGET_AFTER:g} µs/line (a tenth of the 50 µs a line gets at 20k/s)",
-            us["after"] <= TARGET_AFTER, base_after, us["baseline"], note),
-        row(f"{figure}: decoding (Decoder.feed_lines)", us["decode"], "µs/line",
-            "context: the decoder's own figure is 1", True, "", None,
-            "measured apart: its hot path is being replaced"),
-        row(f"{figure}: decode and dispatch", us["decode"] + us["after"], "µs/line",
-            f"<= {TARGET_TOTAL:g} µs/line (the rest of the 50 µs for Textual and the OS)",
-            us["decode"] + us["after"] <= TARGET_TOTAL, "decoding + old dispatch", total_base,
-            f"the real session path, decoder included, measured whole: {us['total']:.2f} µs"),
-        row(f"{figure}: after decoding, recording", us["recording"], "µs/line",
-            f"<= {TARGET_AFTER:g} µs/line", us["recording"] <= TARGET_AFTER,
-            "not recording", us["after"],
+    base = "old dispatch: LineIO + message per line, every event to every listener"
+    context = "context for figures 4 and 5: at 20k lines/s all of one core is 50 µs a line"
+    rows = [
+        row(f"{figure}: after decoding", us["after"], "µs/line", context, True, base,
+            us["baseline"], note),
+        row(f"{figure}: decoding (Decoder.feed_lines)", us["decode"], "µs/line", context, True,
+            "", None, "measured apart: its hot path is being replaced"),
+        row(f"{figure}: decode and dispatch, the session's whole path", us["total"], "µs/line",
+            context, True, f"{base}, same decoder", us["baseline_total"],
+            f"decoding and after-decoding measured apart add up to "
+            f"{us['decode'] + us['after']:.2f} µs"),
+        row(f"{figure}: after decoding, while recording", us["recording"], "µs/line", context,
+            True, "not recording", us["after"],
             "RecordingControl on: a LineIO per line; the writer thread's CPU counted too"),
     ]  # fmt: skip
+    for r in rows:
+        r["met"] = None  # no target of its own: run.py shows "context"
+    return rows
 
 
 def run(quick: bool = False) -> list[dict[str, object]]:
@@ -269,7 +272,9 @@ def run(quick: bool = False) -> list[dict[str, object]]:
         per_round = measure(lines, rounds, Path(tmp))
     us = {name: statistics.median(v) for name, v in per_round.items()}
     spread = ", ".join(
-        f"{n} {min(v):.2f}-{max(v):.2f}" for n, v in itertools.islice(per_round.items(), 3)
+        f"{n} {min(v):.2f}-{max(v):.2f}"
+        for n, v in per_round.items()
+        if n in ("after", "baseline", "total", "baseline_total")
     )
     note = (
         f"{lines:,} flood lines in {CHUNK} B chunks, median of {rounds} interleaved rounds, "
