@@ -152,11 +152,25 @@ class Watcher:
     """
 
     def __init__(self, session: Any, arm: bool = True) -> None:
-        from creature_tui.protocol import LinkState
-        from creature_tui.session import Direction, EstopSent, LineIO, LinkStateChanged
+        from creature_tui.protocol import LinkState, Stats
+        from creature_tui.session import (
+            Direction,
+            EstopSent,
+            LineIO,
+            LinkStateChanged,
+            MessageReceived,
+        )
 
         self._line, self._in, self._link = LineIO, Direction.IN, LinkStateChanged
         self._estop, self._ready_state = EstopSent, LinkState.READY
+        self._message, self._stats = MessageReceived, Stats
+        # A session that counts received lines (Session.line_counts) need not build a LineIO
+        # for each of them for us: we then take only the sent ones, and STATS as messages.
+        self._counts = getattr(session, "line_counts", None)
+        self.received_lines = self._counts is None
+        self.accepts = frozenset({LineIO, LinkStateChanged, EstopSent}) | (
+            frozenset() if self._counts is None else {MessageReceived}
+        )
         self.session = session
         self.arm = arm
         self.ready = threading.Event()
@@ -167,11 +181,22 @@ class Watcher:
 
     @property
     def lines_in(self) -> int:
+        if self._counts is not None:
+            self.ledger.received = self._received()
         return self.ledger.received
+
+    def _received(self) -> int:
+        assert self._counts is not None
+        return sum(self._counts(m).lines_in for m in self.session.modules)
 
     def on_event(self, event: Any) -> None:
         kind = type(event)
-        if kind is self._line:
+        if kind is self._message:  # only with line counts; STATS the only one we read
+            if type(event.message) is self._stats:
+                self.ledger.received = self._received() - 1  # the STATS line not yet
+                self.ledger.stats(event.t, event.message.values, time.monotonic())
+                self.ledger.received += 1
+        elif kind is self._line:
             if event.direction is self._in:
                 if event.raw[:5] == b"STATS":
                     self.ledger.stats(event.t, stats_values(event.raw), time.monotonic())
