@@ -243,3 +243,19 @@ async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) ->
         app.session.stop()
         session.stop()
         recorder.close()
+
+
+async def test_the_console_freezes_its_heap_once_the_screen_is_up(tmp_path: Path) -> None:
+    import gc
+
+    session = sim_session(demo_creature())
+    app = make_app(session, tmp_path, clock=__import__("time").monotonic)
+    app.freeze_heap = True  # as run_console sets it
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE):
+            await wait_until(lambda: gc.get_freeze_count() > 10_000)
+            assert app.query_one(SlidersPanel) is not None
+    finally:
+        gc.unfreeze()  # the rest of the test process collects as usual
+        session.stop()

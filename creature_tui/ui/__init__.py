@@ -79,6 +79,7 @@ def run_console(
             print(f"creature-tui: {starter.error}", file=sys.stderr)
             session.stop()
             return 1
+    app.freeze_heap = True  # for the console's life; a test's app leaves the heap alone
     try:
         result = app.run()
     finally:

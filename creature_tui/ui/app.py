@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -57,6 +58,18 @@ SlidersPanel { width: 50; }
 """
 
 
+def freeze_heap() -> None:
+    """Collect once, then freeze every object alive: the console's widgets, styles and modules.
+
+    A full collection of the mounted console walks some 80k objects with the GIL held
+    (about 36 ms here), and under a flood the young objects trigger one every few seconds:
+    a key press or the input thread's ESTOP then waits behind it. Frozen objects are
+    never walked again, so later collections see only what the flood made.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 class CreatureApp(ConsoleActions):
     """The console. It never starts the session; `run_console` does (and stops it)."""
 
@@ -79,6 +92,9 @@ class CreatureApp(ConsoleActions):
         Binding("ctrl+s", "screenshot", "Screenshot", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
+
+    freeze_heap = False
+    """run_console sets it: once the screen is up, the heap is frozen (see freeze_heap())."""
 
     def __init__(
         self,
@@ -169,6 +185,8 @@ class CreatureApp(ConsoleActions):
             self.bridge.on_link = self._wake_on_link
             self.set_interval(1 / LOG_HZ, self.drain)
             self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
+            if self.freeze_heap:
+                self.call_after_refresh(freeze_heap)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
