@@ -49,7 +49,16 @@ def build_app(session: Any, creature: Any, record: dict[str, list[int]]) -> Any:
             record["drain"].append(time.monotonic_ns())
             super().drain()
 
-    return BenchApp(session, creature=creature, theme=None)
+    # what the creature-tui command gives the console: the safety handle and the recording
+    # control (not recording) as its listeners, and run_console's frozen heap
+    from creature_tui.record import RecordingControl
+    from creature_tui.session.safety import install_safety
+
+    safety = install_safety(session)
+    recorder = RecordingControl(session, creature_name=creature.name)
+    app = BenchApp(session, creature=creature, theme=None, recorder=recorder, watchdog=safety)
+    app.freeze_heap = True
+    return app
 
 
 def _args() -> argparse.Namespace:
@@ -90,6 +99,7 @@ def main() -> int:
         app.run()
     finally:
         session.stop()
+        app.recorder.close()
         if sender is not None:
             sender.stop()
     Path(args.out).write_text(json.dumps(_report(watcher, started, record)))
