@@ -236,3 +236,40 @@ def test_creature_file_overrides_every_threshold(reading: str, value: float, eve
     rig.dog.check(0.5)
     assert len(rig.estops) == 1
     assert [a.reading for a in rig.alerts("limit")] == [reading]
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), float("-inf")])
+def test_a_board_temperature_that_is_not_a_number_counts_as_over(bad: float) -> None:
+    rig = Rig()
+    for t in range(11):
+        rig.board(float(t), temp=bad)
+    assert rig.estops == [
+        f"watchdog: module A board temperature reads {bad}, not a number, "
+        "over its 200 °F limit for 10 s"
+    ]
+    assert [a.severity for a in rig.alerts()] == ["warning", "limit"]
+
+
+def test_one_nan_among_good_readings_only_breaks_the_hold() -> None:
+    rig = Rig()
+    for t in range(30):
+        rig.board(float(t), temp=float("nan") if t % 5 == 0 else 90.0)
+    rig.dog.check(30.0)
+    assert rig.estops == []
+
+
+def test_a_nan_servo_does_not_hide_a_hot_one() -> None:
+    # max() over readings with a nan in front would keep the nan and never see D2's 160 °F
+    rig = Rig()
+    servos = {"D1": online(float("nan")), "D2": online(160.0)}
+    assert dynamixel_readings(DynamixelSensors(servos), 1023.0)["dynamixel_temp_f"][1] == "D1"
+    for t in range(11):
+        rig.dxl(float(t), servos)
+    assert len(rig.estops) == 1 and "Dynamixel D1 temperature reads nan" in rig.estops[0]
+
+
+def test_a_nan_mp_in_rail_counts_as_over() -> None:
+    rig = Rig()
+    for t in range(6):
+        rig.board(float(t), watts=float("nan"))
+    assert len(rig.estops) == 1 and "motor power in (MP_IN) reads nan" in rig.estops[0]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -23,6 +24,17 @@ CLEAR_HYSTERESIS = 0.05
 _EPS = 1e-9  # hold times are compared on floats built from sums of periods
 
 
+def _over(value: float, level: float) -> bool:
+    """Over `level`, or not a number at all: a sensor that reads nan or inf cannot show that
+    the creature is safe, so it counts as over (the hold time still has to pass)."""
+    return value > level or not math.isfinite(value)
+
+
+def _rank(value: float) -> float:
+    # the servo to watch is the worst one, and a reading that is not a number is the worst
+    return value if math.isfinite(value) else math.inf
+
+
 @dataclass(slots=True)
 class Reading:
     """One reading of one module as the watchdog last saw it."""
@@ -39,6 +51,13 @@ class Reading:
         words = READINGS[self.name][0]
         where = f"Dynamixel {self.source} {words}" if self.source else words
         return f"module {self.module} {where}"
+
+    def shown(self) -> str:
+        """The value with its unit, or what it is when it is not a number."""
+        assert self.value is not None
+        if not math.isfinite(self.value):
+            return f"reads {self.value}, not a number,"
+        return f"{self.value:.1f} {READINGS[self.name][1]}"
 
 
 def board_readings(msg: BoardSensors) -> dict[str, tuple[float | None, str]]:
@@ -57,7 +76,7 @@ def dynamixel_readings(
     online = [(name, r) for name, r in msg.servos.items() if r.is_online]
     if not online:
         return {"dynamixel_temp_f": (None, ""), "dynamixel_load_pct": (None, "")}
-    hot_name, hot = max(online, key=lambda nr: nr[1].temperature_f)
+    hot_name, hot = max(online, key=lambda nr: _rank(nr[1].temperature_f))
     load_name, loaded = max(online, key=lambda nr: abs(nr[1].load))
     return {
         "dynamixel_temp_f": (float(hot.temperature_f), hot_name),
@@ -126,7 +145,7 @@ class Watchdog:
                 continue
             self._warn(r, t)
             limit = self.threshold(name).limit
-            if value > limit:
+            if _over(value, limit):
                 if r.over_since is None:
                     r.over_since = t
             else:
@@ -138,16 +157,20 @@ class Watchdog:
         assert r.value is not None
         th = self.threshold(r.name)
         unit = READINGS[r.name][1]
-        if not r.warned and r.value > th.warning:
+        if not r.warned and _over(r.value, th.warning):
             r.warned = True
             text = (
-                f"{r.describe()} {r.value:.1f} {unit} is over its {th.warning:g} {unit} "
+                f"{r.describe()} {r.shown()} is over its {th.warning:g} {unit} "
                 f"warning level (limit {th.limit:g} {unit} for {th.hold_s:g} s)"
             )
             self._emit(SafetyAlert(t, r.name, r.value, th.warning, "warning", text, r.module))
-        elif r.warned and r.value < th.warning - CLEAR_HYSTERESIS * (th.limit - th.warning):
+        elif (
+            r.warned
+            and math.isfinite(r.value)  # -inf is no better than nan
+            and r.value < th.warning - CLEAR_HYSTERESIS * (th.limit - th.warning)
+        ):
             r.warned = False
-            text = f"{r.describe()} {r.value:.1f} {unit} is back under {th.warning:g} {unit}"
+            text = f"{r.describe()} {r.shown()} is back under {th.warning:g} {unit}"
             self._emit(SafetyAlert(t, r.name, r.value, th.warning, "clear", text, r.module))
 
     def check(self, now: float) -> None:
@@ -163,7 +186,7 @@ class Watchdog:
             return
         unit = READINGS[r.name][1]
         reason = (
-            f"watchdog: {r.describe()} {r.value:.1f} {unit} over its {th.limit:g} {unit} "
+            f"watchdog: {r.describe()} {r.shown()} over its {th.limit:g} {unit} "
             f"limit for {th.hold_s:g} s"
         )
         self.tripped, self.tripped_at = reason, now
