@@ -4,15 +4,25 @@ The session (engine in a thread, as headless runs it, and in a child process, as
 runs it) and the baseline sender (a thread in the same process) each drive a simulator of
 their own at the same time; every POS arrival is stamped by the simulator's timing log.
 The console-under-flood half of figure 3 is in bench_console.py.
+
+Priorities (common.PROBE_PRIORITY): the engine gets what the product asks for by itself
+(SCHED_FIFO 10 where permitted; the note says what it got); both simulators only stamp
+arrivals here, so they are probes and get SCHED_FIFO 20, above the engine; the sleep-loop
+baseline and the rest of the bench process stay normal, so the baseline is what a plain
+loop gets on this machine at this moment. `python bench/bench_frames.py --no-realtime`
+runs the same figure with the engine's own request turned off, for a before/after.
 """
 
 from __future__ import annotations
 
+import argparse
 import contextlib
+import itertools
 import time
 from typing import Any
 
 from common import (
+    PROBE_PRIORITY,
     demo_config,
     frame_figures,
     frame_intervals,
@@ -21,6 +31,7 @@ from common import (
     realtime,
     row,
     spawn_sim,
+    steal_seconds,
 )
 from peers import SleepLoopSender, Watcher, demo_lines
 
@@ -55,31 +66,38 @@ def frame_row(
 
 
 class PosWrites(Watcher):
-    """Also notes when the engine wrote each POS (its own clock): the host's half of the story."""
+    """Also notes when the engine wrote each POS (its own clock): the host's half of the story,
+    and the scheduling the engine says it got."""
 
     def __init__(self, session: Any) -> None:
+        from creature_tui.session import Notice
+
         super().__init__(session)
+        self.accepts = self.accepts | {Notice}  # the engine's `realtime` notice
         self.writes: list[int] = []
+        self.scheduling = "engine scheduling not reported"
 
     def on_event(self, event: Any) -> None:
         super().on_event(event)
         raw = getattr(event, "raw", None)
         if raw is not None and raw.startswith(b"POS") and event.direction.value == "out":
             self.writes.append(int(event.t * 1e9))
+        elif getattr(event, "kind", None) == "realtime":
+            self.scheduling = event.text
 
 
-def measure(mode: str, seconds: float) -> tuple[dict[str, float], ...]:
+def measure(mode: str, seconds: float, engine_rt: bool = True) -> tuple[dict[str, Any], ...]:
     """Frame figures at the board of the session in `mode` and of the sleep loop, measured
-    together, and of the session's own write times."""
+    together, and of the session's own write times (with its delivery and scheduling)."""
     from creature_tui.config import load_creature
-    from creature_tui.session import Session, SessionOptions
+    from creature_tui.session import EngineOptions, Session, SessionOptions
 
     config_line, pos_line = demo_lines()
     with spawn_sim() as ours_sim, spawn_sim() as base_sim:
-        realtime(ours_sim.pid), realtime(base_sim.pid)  # the boards' clocks are timed
-        session = Session(
-            load_creature(demo_config()), {"A": ours_sim.pty}, SessionOptions(mode=mode)
-        )
+        # The probes: above the engine, so they never stamp late behind what they time.
+        probes = realtime(ours_sim.pid, PROBE_PRIORITY) & realtime(base_sim.pid, PROBE_PRIORITY)
+        options = SessionOptions(engine=EngineOptions(realtime=engine_rt), mode=mode)  # type: ignore[arg-type]
+        session = Session(load_creature(demo_config()), {"A": ours_sim.pty}, options)
         watcher = PosWrites(session)
         session.subscribe(watcher)
         session.start()
@@ -87,18 +105,42 @@ def measure(mode: str, seconds: float) -> tuple[dict[str, float], ...]:
         try:
             watcher.ready.wait(5.0)
             time.sleep(0.5)  # armed and settled
-            since = time.monotonic_ns()
+            since, steal = time.monotonic_ns(), steal_seconds()
             time.sleep(seconds)
-            until = time.monotonic_ns()
+            until, steal = time.monotonic_ns(), steal_seconds() - steal
         finally:
             sender.stop()
             with contextlib.suppress(Exception):
                 session.stop()
     ours = frame_figures(_window(ours_sim.timing, since, until))
     base = frame_figures(_window(base_sim.timing, since, until))
-    host = frame_figures(_window([(t, "POS") for t in watcher.writes], since, until))
+    host: dict[str, Any] = dict(
+        frame_figures(_window([(t, "POS") for t in watcher.writes], since, until))
+    )
     host["delivery"] = delivery_ms(watcher.writes, ours_sim.timing, since, until)
+    probe = f"probes SCHED_FIFO {PROBE_PRIORITY}" if probes else "probes at normal priority"
+    host["scheduling"] = f"{watcher.scheduling}; {probe}; sleep loop normal"
+    host["stall"] = (
+        f"{shared_stall(ours_sim.timing, base_sim.timing, since, until)}; "
+        f"hypervisor steal in the window {steal * 1e3:.0f} ms"
+    )
     return ours, base, host
+
+
+def shared_stall(
+    ours: list[tuple[int, str]], base: list[tuple[int, str]], since: int, until: int
+) -> str:
+    """The session's longest gap at the board and the sleep loop's longest gap overlapping it:
+    a gap both show at once is the machine stalling, not the engine."""
+    ours_t = [ns for ns, kind in ours if kind == "POS" and since <= ns <= until]
+    base_t = [ns for ns, kind in base if kind == "POS" and since <= ns <= until]
+    if len(ours_t) < 2:
+        return "no session gaps"
+    a, b = max(itertools.pairwise(ours_t), key=lambda ab: ab[1] - ab[0])
+    overlapping = [d - c for c, d in itertools.pairwise(base_t) if c < b and d > a]
+    also = max(overlapping, default=0) / 1e6
+    gap = (b - a) / 1e6
+    return f"longest session gap {gap:.1f} ms, sleep loop's longest overlapping it {also:.1f} ms"
 
 
 def delivery_ms(writes: list[int], log: list[tuple[int, str]], since: int, until: int) -> str:
@@ -122,23 +164,29 @@ def _window(log: list[tuple[int, str]], since: int, until: int) -> list[int]:
     return frame_intervals(entries, since)
 
 
-def run(quick: bool = False) -> list[dict[str, Any]]:
-    seconds = QUICK_S if quick else FULL_S
-    note = f"idle, {seconds:.0f} s" + ("; QUICK run, not 60 s" if quick else "")
+def run(quick: bool = False, seconds: float = 0.0, engine_rt: bool = True) -> list[dict[str, Any]]:
+    seconds = seconds or (QUICK_S if quick else FULL_S)
+    note = f"idle, {seconds:.0f} s" + ("; QUICK run, not 60 s" if seconds < FULL_S else "")
     rows = []
     for mode, label in (
         ("thread", "idle, engine thread (headless)"),
         ("process", "idle, engine process (console)"),
     ):
-        ours, base, host = measure(mode, seconds)
+        ours, base, host = measure(mode, seconds, engine_rt)
         written = (
-            f"{note}; as written by the engine: {describe(host)}; "
-            f"write -> board (pty + simulator) {host.pop('delivery')}"
+            f"{note}; {host.pop('scheduling')}; as written by the engine: {describe(host)}; "
+            f"write -> board (pty + simulator) {host.pop('delivery')}; {host.pop('stall')}"
         )
         rows.append(frame_row(label, ours, base, written))
     return rows
 
 
 if __name__ == "__main__":
-    for r in run(quick=True):
-        print(r)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=QUICK_S, help="per engine mode")
+    parser.add_argument("--no-realtime", action="store_true", help="the engine asks for none")
+    args = parser.parse_args()
+    for r in run(seconds=args.seconds, engine_rt=not args.no_realtime):
+        met = "met" if r["met"] else "MISSED"
+        print(f"{r['figure']}: {r['value']:.3f} ms, sleep loop {r['baseline_value']:.3f} ms,")
+        print(f"  ratio {r['ratio']:.2f}, {met}; {r['note']}")

@@ -5,9 +5,11 @@ own process), connects a Session to its pty with the demo creature, arms, and af
 `--seconds` reads back when each POS line arrived at the board. Prints, per case, the
 p50/p99/max of |interval - 20 ms| between consecutive POS arrivals, the worst interval, and
 frames received vs expected. `--burn` adds a pure-Python CPU-burning thread in the
-session's process, holding the GIL as a busy UI would.
+session's process, holding the GIL as a busy UI would. The simulator is only a timing probe
+here, so it gets SCHED_FIFO above the engine where permitted (common.PROBE_PRIORITY); the
+engine asks for its own priority unless `--no-realtime`; the burner stays normal.
 
-    .venv/bin/python bench/bench_frames_quick.py --seconds 10
+    .venv/bin/python bench/bench_frames_quick.py --seconds 10 [--no-realtime]
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ import threading
 import time
 from pathlib import Path
 
+from common import PROBE_PRIORITY, realtime
+
 from creature_tui.config import demo_creature_path, load_creature
-from creature_tui.session import Session, SessionOptions
+from creature_tui.session import EngineOptions, Notice, Session, SessionOptions
 
 PERIOD_NS = 20_000_000
 BIN = Path(sys.executable).parent
@@ -48,6 +52,7 @@ def start_sim(log: str) -> tuple[subprocess.Popen[bytes], str]:
     if not path.startswith("/dev/"):
         proc.kill()
         raise SystemExit(f"creature-sim printed {path!r}, not a pty path")
+    realtime(proc.pid, PROBE_PRIORITY)  # the probe: never waits behind what it times
     return proc, path
 
 
@@ -59,11 +64,24 @@ def burn(stop: threading.Event) -> None:
             x += i * i % 7
 
 
-def run_case(mode: str, busy: bool, seconds: float) -> dict[str, float]:
+class Scheduling:
+    """Keeps the text of the engine's `realtime` notice."""
+
+    text = "engine scheduling not reported"
+
+    def on_event(self, event: object) -> None:
+        if isinstance(event, Notice) and event.kind == "realtime":
+            self.text = event.text
+
+
+def run_case(mode: str, busy: bool, seconds: float, rt: bool = True) -> dict[str, float]:
     fd, log = tempfile.mkstemp(prefix="frames-", suffix=".log")
     os.close(fd)
     proc, path = start_sim(log)
-    session = Session(load_creature(demo_creature_path()), {"A": path}, SessionOptions(mode=mode))  # type: ignore[arg-type]
+    options = SessionOptions(engine=EngineOptions(realtime=rt), mode=mode)  # type: ignore[arg-type]
+    session = Session(load_creature(demo_creature_path()), {"A": path}, options)
+    scheduling = Scheduling()
+    session.subscribe(scheduling)
     stop = threading.Event()
     burner = threading.Thread(target=burn, args=(stop,), daemon=True)
     try:
@@ -84,6 +102,7 @@ def run_case(mode: str, busy: bool, seconds: float) -> dict[str, float]:
         session.stop()
         proc.send_signal(signal.SIGTERM)
         proc.wait(10)
+    print(f"# {mode} {'busy' if busy else 'idle'}: {scheduling.text}", flush=True)
     return analyse(log, seconds)
 
 
@@ -112,6 +131,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--modes", default="thread,process")
     parser.add_argument("--no-burn", action="store_true", help="skip the busy-GIL cases")
+    parser.add_argument("--no-realtime", action="store_true", help="the engine asks for none")
     args = parser.parse_args()
     cases = [(m, False) for m in args.modes.split(",")]
     if not args.no_burn:
@@ -121,7 +141,7 @@ def main() -> None:
     print(f"{'mode':8} {'load':5} {'frames':>12} {'p50 err':>8} {'p99 err':>8} "
           f"{'max err':>8} {'max gap':>8}  (ms)")  # fmt: skip
     for mode, busy in cases:
-        r = run_case(mode, busy, args.seconds)
+        r = run_case(mode, busy, args.seconds, not args.no_realtime)
         print(
             f"{mode:8} {'busy' if busy else 'idle':5} {r['frames']:>5}/{r['expected']:<6.0f} "
             f"{r['p50_err_ms']:8.3f} {r['p99_err_ms']:8.3f} {r['max_err_ms']:8.3f} "

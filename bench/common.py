@@ -287,8 +287,23 @@ def cpu_pressure_total() -> float:
         return math.nan
 
 
+def steal_seconds() -> float:
+    """CPU time the hypervisor gave others while this VM wanted it (no policy here helps)."""
+    try:
+        return int(Path("/proc/stat").read_text().split(maxsplit=9)[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return math.nan
+
+
+# Who gets which priority where frames are timed at the board: the engine (product) what it
+# asks for itself (session/realtime.py); a simulator that only stamps arrivals (a probe,
+# apparatus) PROBE_PRIORITY, above the engine, so it never stamps late behind what it
+# times; the console, a flood, the sleep-loop baseline and the bench's threads stay normal.
+PROBE_PRIORITY = 20
+
+
 def realtime(pid: int, priority: int = 10) -> bool:
-    """SCHED_FIFO for every thread of `pid` (root only); False where the system refuses."""
+    """SCHED_FIFO for every thread of `pid` (and its later threads); False if refused."""
     ok = True
     for task in Path(f"/proc/{pid}/task").iterdir():
         try:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 FIFO_PRIORITY = 10
 NICE = -5
 REALTIME_KIND = "realtime"  # the kind of the Notice that says what the engine got
+_PER_THREAD = sys.platform.startswith("linux")  # nice and policy are per thread there
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,9 +85,6 @@ def system_calls(thread_only: bool) -> SchedCalls:
         _rlimit("RLIMIT_RTTIME"),
         _rlimit("RLIMIT_NICE"),
     )
-
-
-_PER_THREAD = sys.platform.startswith("linux")  # nice and policy are per thread there
 
 
 def _set_fifo(priority: int) -> None:
