@@ -471,6 +471,8 @@ def test_heron_modules_get_only_their_own_motors(
     session.estop("both")
     for peer in peers.values():
         wait_until(lambda p=peer: p.lines(b"ESTOP"))
+    # the bytes can reach both boards before the engine's EstopSent reaches the session
+    wait_until(lambda: events.of(EstopSent))
     assert sorted(events.of(EstopSent)[0].modules) == ["A", "B"]
 
 
