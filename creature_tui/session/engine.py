@@ -51,6 +51,7 @@ class Engine:
         self._last_flush = 0.0
         self.overruns = 0
         self.frames_skipped = 0  # frames not sent because the port had not taken the last
+        self._tick_no = 1  # the frame whose deadline is next: start + _tick_no * period
         # Event batches wait here until the pipe takes them: a slow session never holds a frame.
         self._events = bytearray()
         self.events_dropped = 0
@@ -223,16 +224,15 @@ class Engine:
         if not data:
             return
         self._emit(("rx", m.module, now, data))
-        for line in m.lines(data):
-            # Only the handshake concerns the engine; the session decodes everything else.
-            if line.startswith(_HANDSHAKE):
-                msg = decode_line(line)
-                if msg is None or isinstance(msg, BadLine):
-                    continue
-                before = m.link.state
-                self._write(m, m.link.on_message(msg, now), now)
-                if before is LinkState.READY and m.link.state is not LinkState.READY:
-                    self._set_armed(False, now, f"module {m.module} reset")
+        # Only the handshake concerns the engine; the session decodes everything else.
+        for line in m.handshake_lines(data, _HANDSHAKE):
+            msg = decode_line(line)
+            if msg is None or isinstance(msg, BadLine):
+                continue
+            before = m.link.state
+            self._write(m, m.link.on_message(msg, now), now)
+            if before is LinkState.READY and m.link.state is not LinkState.READY:
+                self._set_armed(False, now, f"module {m.module} reset")
 
     # ------------------------------------------------------------------ the loop
     def run(self) -> None:
@@ -254,14 +254,16 @@ class Engine:
     def _loop(self) -> None:
         period = self.options.frame_period
         start = time.monotonic()
-        tick = 1
+        self._tick_no = 1
         while self.running:
             self._open_due(time.monotonic())
-            deadline = start + tick * period
-            ready, writable = self._wait(deadline)
+            ready, writable = self._wait(start + self._tick_no * period)
             now = time.monotonic()
             if self.estop_conn in ready:
                 self._estop_channel(now)
+            # A frame that is due goes out before the input that woke us with it: reading a
+            # flood's chunk and its handshake lines would otherwise make it late.
+            self._tick_if_due(start, period)
             if self.opener.fileno() in ready:
                 for result in self.opener.results():
                     self._opened(result, now)
@@ -272,13 +274,18 @@ class Engine:
             for m in self.modules.values():
                 if m.port is not None and (m.fd is None or m.fd in ready):
                     self._read(m, now)
-            now = time.monotonic()
-            if now >= deadline:
-                self._tick(now)
-                missed = int((now - deadline) / period)
-                self.overruns += missed
-                tick += 1 + missed
-            self._flush(now)
+            self._tick_if_due(start, period)
+            self._flush(time.monotonic())
+
+    def _tick_if_due(self, start: float, period: float) -> None:
+        """The frame of the current deadline, if it has come; a late one counts its misses."""
+        deadline = start + self._tick_no * period
+        now = time.monotonic()
+        if now >= deadline:
+            self._tick(now)
+            missed = int((now - deadline) / period)
+            self.overruns += missed
+            self._tick_no += 1 + missed
 
     def _wait(self, deadline: float) -> tuple[list[Any], list[Any]]:
         """Until the deadline or something to read (or a port that can take what waits)."""

@@ -94,13 +94,18 @@ class ModulePort:
             raise LinkLostError("the port closed")
         return data
 
-    def lines(self, data: bytes) -> list[bytes]:
-        """The complete lines `data` finishes; an over-long partial line is dropped."""
-        lines = (self.partial + data).split(b"\n")
-        self.partial = lines.pop()
+    def handshake_lines(self, data: bytes, kinds: tuple[bytes, ...]) -> list[bytes]:
+        """The complete lines `data` finishes that start with one of `kinds`; an over-long
+        partial line is dropped. Under a flood almost no chunk holds one: a scan of the
+        chunk per kind, in C, then spares the engine splitting every line of it."""
+        buf = self.partial + data
+        end = buf.rfind(b"\n")
+        head, self.partial = (b"", buf) if end < 0 else (buf[:end], buf[end + 1 :])
         if len(self.partial) > limits.BOARD_LINE_MAX_BYTES:
             self.partial = b""  # the session reports it; the engine only needs handshakes
-        return lines
+        if not any(kind in head for kind in kinds):
+            return []
+        return [line for line in head.split(b"\n") if line.startswith(kinds)]
 
     def schedule_retry(self, now: float, backoff: tuple[float, ...], reconnect: bool) -> None:
         self.retry_at = now + backoff[min(self.attempts, len(backoff) - 1)]
