@@ -116,3 +116,14 @@ def test_the_demo_drives_a_simulated_board() -> None:
     assert cli._ports(args, creature) == {"A": cli.DEMO_PORT}
     assert creature.name and creature.modules() == ("A",)
     assert str(demo_creature_path()).endswith(".yaml")
+
+
+def test_version_says_which_decoder_loop_runs(capsys: pytest.CaptureFixture[str]) -> None:
+    from creature_tui.protocol import speedups
+
+    with pytest.raises(SystemExit) as done:
+        cli.main(["--version"])
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("creature-tui 0.1.0 (decoder: ")
+    assert ("C speed-up" in out) == (speedups.IMPLEMENTATION == "c")
