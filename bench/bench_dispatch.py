@@ -251,7 +251,7 @@ def _rows(us: dict[str, float], note: str) -> list[dict[str, object]]:
         row(f"{figure}: after decoding", us["after"], "µs/line", context, True, base,
             us["baseline"], note),
         row(f"{figure}: decoding (Decoder.feed_lines)", us["decode"], "µs/line", context, True,
-            "", None, "measured apart: its hot path is being replaced"),
+            "", None, "measured apart; the C hot loop where it is built"),
         row(f"{figure}: decode and dispatch, the session's whole path", us["total"], "µs/line",
             context, True, f"{base}, same decoder", us["baseline_total"],
             f"decoding and after-decoding measured apart add up to "
