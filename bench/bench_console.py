@@ -19,6 +19,7 @@ from typing import Any
 from bench_frames import delivery_ms, describe, frame_row
 from bench_ingest import FLOOD, baseline, ingest_row
 from common import (
+    FLOOD_PRIORITY,
     PROBE_PRIORITY,
     frame_figures,
     frame_intervals,
@@ -85,12 +86,9 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
     plan = QUICK if quick else FULL
     base_ingest = readline_baseline(quick)
     with spawn_sim("--flood", str(FLOOD)) as sim_a, spawn_sim() as sim_b:
-        # Both boards stamp what they receive: they are the probes. Board B only stamps, so
-        # it sits above the engine, as in bench_frames. Board A also floods from the same
-        # interpreter: above the engine its flood would starve it (tried: 72 of 115 frames
-        # missed), so it gets the engine's own priority, at which neither preempts the
-        # other. Its flood then pushes harder than a normal-priority one would.
-        realtime(sim_a.pid), realtime(sim_b.pid, PROBE_PRIORITY)
+        # Board B only stamps: a probe, above the engine, as in bench_frames. Board A floods
+        # and stamps from one interpreter: just under the engine (common.FLOOD_PRIORITY).
+        realtime(sim_a.pid, FLOOD_PRIORITY), realtime(sim_b.pid, PROBE_PRIORITY)
         console = ConsoleRun(sim_a.pty, plan["phase1"] + plan["estops"] * 12 + 60, sim_b.pty)
         try:
             keys = drive(console, plan["phase1"], plan["estops"])

@@ -14,7 +14,7 @@ import time
 from typing import Any
 
 from bench_ingest import FLOOD
-from common import PROBE_PRIORITY, demo_config, percentile, realtime, row, spawn_sim
+from common import FLOOD_PRIORITY, demo_config, percentile, realtime, row, spawn_sim
 from peers import Watcher
 
 FULL_ROUNDS, QUICK_ROUNDS = 30, 4
@@ -30,7 +30,7 @@ def rounds(mode: str, count: int) -> tuple[list[float], int]:
     calls: list[int] = []
     stuck = 0
     with spawn_sim("--flood", str(FLOOD)) as sim:
-        realtime(sim.pid, PROBE_PRIORITY)  # the probe stamps the ESTOP: above the engine
+        realtime(sim.pid, FLOOD_PRIORITY)  # floods and stamps: just under the engine
         session = Session(load_creature(demo_config()), {"A": sim.pty}, SessionOptions(mode=mode))
         watcher = Watcher(session)
         session.subscribe(watcher)

@@ -10,7 +10,7 @@ import time
 from typing import Any
 
 from bench_ingest import FLOOD
-from common import median, realtime, row, spawn_sim, tree_rss_kib
+from common import FLOOD_PRIORITY, median, realtime, row, spawn_sim, tree_rss_kib
 from console_run import ConsoleRun
 
 FULL = (60.0, 600.0)
@@ -41,7 +41,7 @@ def near(samples: dict[float, int], at: float, span: float = 2.0) -> float:
 def run(quick: bool = False) -> list[dict[str, Any]]:
     early, late = QUICK if quick else FULL
     with spawn_sim("--flood", str(FLOOD), timing=False) as sim:
-        realtime(sim.pid)
+        realtime(sim.pid, FLOOD_PRIORITY)  # as in bench_console
         console = ConsoleRun(sim.pty, late + 60)
         try:
             samples = sample(console, late)

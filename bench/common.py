@@ -300,6 +300,12 @@ def steal_seconds() -> float:
 # apparatus) PROBE_PRIORITY, above the engine, so it never stamps late behind what it
 # times; the console, a flood, the sleep-loop baseline and the bench's threads stay normal.
 PROBE_PRIORITY = 20
+# A simulator that floods and stamps from one interpreter is load and probe at once: above
+# the engine, or at its priority, its flood starves the engine now and then (bench_console
+# tried both: 72 of 115 frames missed; 250-400 ms stalls in 1 quick run of 4), and at normal
+# priority its stamps wait behind the host it times. Just under the engine it can never
+# delay the engine, and the console and the session wait for it, not it for them.
+FLOOD_PRIORITY = 5
 
 
 def realtime(pid: int, priority: int = 10) -> bool:
