@@ -22,7 +22,6 @@
 typedef struct {
     PyTypeObject *cls;
     Py_ssize_t offsets[5]; /* of each slot in the object: set once, on a new object */
-    int nslots;
 } Kind;
 
 enum { K_LOG, K_PONG, K_BSENSE, K_MSENSE, K_DSENSE, K_DREADING, K_STATS, K_COUNT };
@@ -513,8 +512,7 @@ take_kind(int kind, PyObject *cls, const char *const *names)
     }
     Py_INCREF(cls);
     Py_XSETREF(kinds[kind].cls, (PyTypeObject *)cls);
-    int i = 0;
-    for (; names[i] != NULL; i++) {
+    for (int i = 0; names[i] != NULL; i++) {
         PyObject *d = PyObject_GetAttrString(cls, names[i]);
         if (d == NULL) return -1;
         int ok = Py_IS_TYPE(d, &PyMemberDescr_Type) &&
@@ -527,7 +525,6 @@ take_kind(int kind, PyObject *cls, const char *const *names)
             return -1;
         }
     }
-    kinds[kind].nslots = i;
     return 0;
 }
 

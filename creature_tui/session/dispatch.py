@@ -60,7 +60,7 @@ class Dispatcher:
 
     def wants(self, kind: type) -> bool:
         """Whether any listener takes events of type `kind` (a session skips building them)."""
-        return bool(self._routes.get(kind) or self.listeners_for(kind))
+        return bool(self.listeners_for(kind))
 
     def wants_received_lines(self) -> bool:
         """Whether any listener needs a LineIO event for each line the host received."""
