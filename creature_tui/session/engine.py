@@ -8,7 +8,6 @@ a busy UI can never delay a frame. It talks to the session only through connecti
 from __future__ import annotations
 
 import os
-import select
 import struct
 import time
 from multiprocessing.connection import Connection
@@ -22,6 +21,7 @@ from creature_tui.session.link import ModuleLink
 from creature_tui.session.modport import ModulePort
 from creature_tui.session.opener import Opened, PortOpener, close_quietly
 from creature_tui.session.plan import EngineOptions, ModulePlan
+from creature_tui.session.waiter import EDGE, HUP, READ, WRITE, Waiter
 
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
 # Event batches the session has not read yet, at most: past it the engine drops batches
@@ -46,6 +46,7 @@ class Engine:
         for m in self.modules.values():
             m.link.events = self.outbox  # one ordered stream for every module
         self.ctrl, self.estop_conn, self.out = ctrl, estop, out
+        self._ctrl_fd, self._estop_fd = ctrl.fileno(), estop.fileno()
         self.armed = False
         self.running = True
         self._last_flush = 0.0
@@ -59,6 +60,8 @@ class Engine:
         self._out_fd = out.fileno()
         os.set_blocking(self._out_fd, False)
         self.opener = PortOpener()
+        self.waiter = Waiter()
+        self._control = {ctrl.fileno(): READ, estop.fileno(): READ, self.opener.fileno(): READ}
 
     # ------------------------------------------------------------------ plumbing
     def notice(self, level: Level, text: str, kind: str) -> None:
@@ -105,7 +108,7 @@ class Engine:
         self._emit(("tx", m.module, now, data))
         return True
 
-    def _flush_writes(self, writable: list[Any], now: float) -> None:
+    def _flush_writes(self, writable: set[int], now: float) -> None:
         for m in self.modules.values():
             if m.fd is not None and m.fd in writable:
                 try:
@@ -144,6 +147,8 @@ class Engine:
             close_quietly(result.port)
         else:
             m.attach(result)
+            if m.fd is not None:
+                self.waiter.forget(m.fd)  # a number reused since: watch it afresh
             self._emit(("opened", result.key, now, result.url))
             self._write(m, m.link.opened(now), now)
 
@@ -151,6 +156,8 @@ class Engine:
         m.schedule_retry(now, self.options.reconnect_backoff, self.options.reconnect)
 
     def _close(self, m: ModulePort, now: float, detail: str) -> None:
+        if m.fd is not None:
+            self.waiter.forget(m.fd)  # before the close: its number may be reused at once
         m.close()
         m.link.closed(now, detail)
 
@@ -217,7 +224,8 @@ class Engine:
     # ------------------------------------------------------------------ reading
     def _read(self, m: ModulePort, now: float) -> None:
         try:
-            data = m.read()
+            edge = m.fd is not None and self.waiter.edge_triggered
+            data = m.read_buffered() if edge else m.read()
         except LinkLostError as err:
             self._lose(m, now, str(err))
             return
@@ -246,6 +254,7 @@ class Engine:
             for m in self.modules.values():
                 self._close(m, now, "session stopped")
             self.opener.close()  # an open under way is waited for and closed again
+            self.waiter.close()
             self._flush(now, force=True)
             os.set_blocking(self._out_fd, True)
             self._send_events()
@@ -259,7 +268,7 @@ class Engine:
             self._open_due(time.monotonic())
             ready, writable = self._wait(start + self._tick_no * period)
             now = time.monotonic()
-            if self.estop_conn in ready:
+            if self._estop_fd in ready:
                 self._estop_channel(now)
             # A frame that is due goes out before the input that woke us with it: reading a
             # flood's chunk and its handshake lines would otherwise make it late.
@@ -269,10 +278,10 @@ class Engine:
                     self._opened(result, now)
             if writable:
                 self._flush_writes(writable, now)
-            if self.ctrl in ready:
+            if self._ctrl_fd in ready:
                 self._drain_commands(now)
             for m in self.modules.values():
-                if m.port is not None and (m.fd is None or m.fd in ready):
+                if m.port is not None and (m.fd is None or m.fd in ready or m.pending):
                     self._read(m, now)
             self._tick_if_due(start, period)
             self._flush(time.monotonic())
@@ -287,18 +296,31 @@ class Engine:
             self.overruns += missed
             self._tick_no += 1 + missed
 
-    def _wait(self, deadline: float) -> tuple[list[Any], list[Any]]:
-        """Until the deadline or something to read (or a port that can take what waits)."""
-        fds: list[Any] = [self.estop_conn, self.ctrl, self.opener.fileno()]
-        fds += [m.fd for m in self.modules.values() if m.fd is not None]
-        waiting: list[Any] = [m.fd for m in self.modules.values() if m.backed_up]
-        waiting += [self._out_fd] if self._events else []
-        polled = any(m.port is not None and m.fd is None for m in self.modules.values())
+    def _wait(self, deadline: float) -> tuple[set[int], set[int]]:
+        """Until the deadline or something to read (or a port that can take what waits):
+        the descriptors ready to read (or hung up), and those ready to write."""
+        wanted = dict(self._control)
+        if self._events:
+            wanted[self._out_fd] = WRITE
+        polled = pending = False
+        for m in self.modules.values():
+            if m.fd is not None:
+                wanted[m.fd] = READ | EDGE | (WRITE if m.backed_up else 0)
+                pending = pending or m.pending
+            elif m.port is not None:
+                polled = True
         timeout = max(0.0, deadline - time.monotonic())
         if polled:
             timeout = min(timeout, 0.002)
-        ready, writable, _ = select.select(fds, waiting, [], timeout)
-        return ready, writable
+        if pending:
+            timeout = 0.0  # bytes are left in a port: read them, do not wait for an edge
+        got = self.waiter.wait(wanted, timeout)
+        hung = {fd for fd, mask in got.items() if mask & HUP}
+        for m in self.modules.values():
+            if m.fd in hung:
+                m.hung_up = True
+        ready = {fd for fd, mask in got.items() if mask & (READ | HUP)}
+        return ready, {fd for fd, mask in got.items() if mask & WRITE}
 
     def _drain_commands(self, now: float) -> None:
         try:

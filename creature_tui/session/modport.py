@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
+import struct
+import termios
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +36,10 @@ class ModulePort:
     serial: str | None = None  # USB serial number seen at the first open, to find it again
     queue: WriteQueue | None = None  # non-blocking writes, for ports with a descriptor
     held: bool = False  # frames are being held back: the port has not taken the last ones
+    # Edge-triggered waits (session/waiter.py): bytes are left in the line discipline, or
+    # the port hung up, so it is read again without waiting for another edge.
+    pending: bool = False
+    hung_up: bool = False
 
     @property
     def module(self) -> str:
@@ -52,6 +59,7 @@ class ModulePort:
             self.fd = None  # a URL without a descriptor: polled
         self.queue = WriteQueue(self.fd) if self.fd is not None else None
         self.partial = b""
+        self.pending = self.hung_up = False
         self.attempts = 0
         self.serial = self.serial or result.serial
         self.ever_opened = True
@@ -61,6 +69,7 @@ class ModulePort:
             with contextlib.suppress(serial.SerialException, OSError):
                 self.port.close()
         self.port, self.fd, self.queue, self.held = None, None, None, False
+        self.pending = self.hung_up = False
 
     def write(self, data: bytes, first: bool = False) -> None:
         """Queue `data` without blocking (`first`: ahead of what waits). Raises LinkLostError."""
@@ -92,6 +101,29 @@ class ModulePort:
             raise LinkLostError(str(err)) from err
         if not data:
             raise LinkLostError("the port closed")
+        return data
+
+    def read_buffered(self) -> bytes:
+        """What the line discipline holds now (b"" if nothing), for edge-triggered waits.
+
+        Asks TIOCINQ first: a read of a tty with nothing buffered would, like its poll, wait
+        for the kernel's receive worker. Sets `pending` while more is left. Raises
+        LinkLostError, also once a hung-up port has nothing left."""
+        assert self.fd is not None
+        try:
+            buffered = struct.unpack("i", fcntl.ioctl(self.fd, termios.FIONREAD, b"\0" * 4))[0]
+        except OSError as err:
+            raise LinkLostError(str(err)) from err
+        if buffered <= 0 and not self.hung_up:
+            self.pending = False
+            return b""
+        try:
+            data = os.read(self.fd, min(max(buffered, 1), READ_MAX))
+        except OSError as err:
+            raise LinkLostError(str(err)) from err
+        if not data:
+            raise LinkLostError("the port closed")
+        self.pending = self.hung_up or buffered > len(data)
         return data
 
     def handshake_lines(self, data: bytes, kinds: tuple[bytes, ...]) -> list[bytes]:

@@ -1,0 +1,191 @@
+"""The engine's wait: ports edge-triggered under epoll (never a tty poll that waits for the
+kernel's receive worker), everything else level-triggered, and nothing a burst leaves behind.
+
+Real pseudo-terminals and pipes throughout; the select() fallback is run on the same cases.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+import time
+from collections.abc import Iterator
+
+import pytest
+from conftest import wait_until
+from test_session_link import make_link
+
+from creature_tui.errors import LinkLostError
+from creature_tui.session import EngineOptions, ModulePlan
+from creature_tui.session.modport import READ_MAX, ModulePort
+from creature_tui.session.runner import EngineHandle
+from creature_tui.session.waiter import EDGE, HUP, READ, WRITE, Waiter
+
+EPOLL = Waiter().edge_triggered
+needs_epoll = pytest.mark.skipif(not EPOLL, reason="edge-triggered waits need Linux epoll")
+
+
+@pytest.fixture(params=["epoll", "select"] if EPOLL else ["select"])
+def waiter(request: pytest.FixtureRequest) -> Iterator[Waiter]:
+    w = Waiter(use_epoll=request.param == "epoll")
+    yield w
+    w.close()
+
+
+@pytest.fixture
+def pty() -> Iterator[tuple[int, int]]:
+    """(board side, host side) of a raw pseudo-terminal, the host side non-blocking."""
+    import tty
+
+    board, host = os.openpty()
+    tty.setraw(host)
+    os.set_blocking(host, False)
+    yield board, host
+    for fd in (board, host):
+        with contextlib.suppress(OSError):
+            os.close(fd)
+
+
+def port_on(fd: int) -> ModulePort:
+    m = ModulePort(make_link())
+    m.fd = fd
+    return m
+
+
+def test_a_pipe_is_level_triggered(waiter: Waiter) -> None:
+    r, w = os.pipe()
+    try:
+        assert waiter.wait({r: READ}, 0.0) == {}
+        os.write(w, b"x")
+        assert waiter.wait({r: READ}, 1.0) == {r: READ}
+        assert waiter.wait({r: READ}, 0.0) == {r: READ}, "still unread: still ready"
+        assert waiter.wait({r: READ, w: WRITE}, 0.0) == {r: READ, w: WRITE}
+    finally:
+        os.close(r)
+        os.close(w)
+
+
+@needs_epoll
+def test_a_port_is_edge_triggered_and_reads_what_is_buffered(pty: tuple[int, int]) -> None:
+    board, host = pty
+    waiter = Waiter()
+    m = port_on(host)
+    try:
+        os.write(board, b"INIT\t4\n")
+        assert waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
+        assert waiter.wait({host: READ | EDGE}, 0.05) == {}, "one edge per arrival"
+        assert m.read_buffered() == b"INIT\t4\n"
+        assert not m.pending
+        assert m.read_buffered() == b"", "nothing buffered: no read, so no wait in the kernel"
+        os.write(board, b"READY\t1\n")
+        assert waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
+        assert m.read_buffered() == b"READY\t1\n"
+    finally:
+        waiter.close()
+
+
+def test_a_burst_larger_than_a_read_is_read_to_the_last_byte(
+    waiter: Waiter, pty: tuple[int, int]
+) -> None:
+    board, host = pty
+    burst = b"".join(b"LOG\t%d\t[I]\tline %d\n" % (i, i) for i in range(20_000))
+    assert len(burst) > 10 * READ_MAX
+    writer = threading.Thread(target=lambda: _write_all(board, burst), daemon=True)
+    writer.start()
+    m = port_on(host)
+    got = bytearray()
+    deadline = time.monotonic() + 20.0
+    while len(got) < len(burst) and time.monotonic() < deadline:
+        ready = waiter.wait({host: READ | EDGE}, 0.0 if m.pending else 0.5)
+        if host in ready or m.pending:
+            got += m.read_buffered() if waiter.edge_triggered else m.read()
+    writer.join(5.0)
+    assert bytes(got) == burst, f"{len(got)} of {len(burst)} bytes read, then the port went quiet"
+
+
+@needs_epoll
+def test_a_hang_up_is_reported_and_the_read_says_the_link_is_lost(pty: tuple[int, int]) -> None:
+    board, host = pty
+    waiter = Waiter()
+    m = port_on(host)
+    try:
+        os.write(board, b"PONG\t7\n")
+        assert waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
+        os.close(board)  # a pty's hang-up throws away what was unread, as a board reset does
+        got = waiter.wait({host: READ | EDGE}, 1.0)
+        assert got.get(host, 0) & HUP
+        m.hung_up = True
+        with pytest.raises(LinkLostError):
+            m.read_buffered()
+    finally:
+        waiter.close()
+
+
+@needs_epoll
+def test_a_forgotten_descriptor_reused_is_watched_afresh() -> None:
+    """The engine forgets a port before closing it: epoll drops a closed file by itself,
+    and the same number, reused, would otherwise look registered already."""
+    waiter = Waiter()
+    try:
+        r1, w1 = os.pipe()
+        waiter.wait({r1: READ | EDGE}, 0.0)
+        waiter.forget(r1)
+        os.close(r1)
+        os.close(w1)
+        r2, w2 = os.pipe()  # most likely the same numbers
+        os.write(w2, b"x")
+        assert waiter.wait({r2: READ | EDGE}, 1.0) == {r2: READ}
+        os.close(r2)
+        os.close(w2)
+    finally:
+        waiter.close()
+
+
+def test_the_engine_passes_on_every_byte_of_a_burst_then_silence(pty: tuple[int, int]) -> None:
+    """End to end: an engine on a real pty gets a burst far bigger than one read, after
+    which the board says nothing more: every byte still reaches the session."""
+    board, host = pty
+    url = os.ttyname(host)
+    burst = b"".join(b"MSENSE\tM0 %d 1 2 3\n" % i for i in range(30_000))
+    handle = EngineHandle([ModulePlan("A", url)], EngineOptions(realtime=False), "thread")
+    got: list[bytes] = []
+    stop = threading.Event()
+
+    def drain_board() -> None:  # the engine's own writes (BELL, CONFIG) must go somewhere
+        while not stop.is_set():
+            try:
+                os.read(board, 4096)
+            except OSError:
+                time.sleep(0.01)
+
+    drain = threading.Thread(target=drain_board, daemon=True)
+    try:
+        wait_until(lambda: _collect(handle, got, "opened"), timeout=5.0)
+        drain.start()
+        _write_all(board, burst)
+        wait_until(lambda: _collect(handle, got) and sum(map(len, got)) >= len(burst), 10.0)
+        assert b"".join(got).endswith(burst)
+    finally:
+        stop.set()
+        handle.send("stop")
+        handle.join(5.0)
+        handle.close()
+
+
+def _collect(handle: EngineHandle, got: list[bytes], until: str | None = None) -> bool:
+    seen = False
+    while handle.events.poll(0.01):
+        for item in handle.events.recv() or []:
+            if isinstance(item, tuple) and item[0] == "rx":
+                got.append(item[3])
+            if isinstance(item, tuple) and item[0] == until:
+                seen = True
+    return seen if until else True
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view[:4096])
+        view = view[n:]
