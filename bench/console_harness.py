@@ -50,15 +50,14 @@ def build_app(session: Any, creature: Any, record: dict[str, list[int]]) -> Any:
             super().drain()
 
     # what the creature-tui command gives the console: the safety handle and the recording
-    # control (not recording) as its listeners, and run_console's frozen heap
+    # control (not recording) as its listeners; main() runs it in run_console's
+    # console_process() (frozen heap, GIL switch interval)
     from creature_tui.record import RecordingControl
     from creature_tui.session.safety import install_safety
 
     safety = install_safety(session)
     recorder = RecordingControl(session, creature_name=creature.name)
-    app = BenchApp(session, creature=creature, theme=None, recorder=recorder, watchdog=safety)
-    app.freeze_heap = True
-    return app
+    return BenchApp(session, creature=creature, theme=None, recorder=recorder, watchdog=safety)
 
 
 def _args() -> argparse.Namespace:
@@ -95,8 +94,11 @@ def main() -> int:
     started = time.monotonic_ns()
     session.start()
     app.call_later(lambda: app.set_timer(args.duration, lambda: app.exit(0)))
+    from creature_tui.ui.app import console_process
+
     try:
-        app.run()
+        with console_process(app):
+            app.run()
     finally:
         session.stop()
         app.recorder.close()
@@ -137,9 +139,12 @@ def _report(watcher: Watcher, started: int, record: dict[str, list[int]]) -> dic
     }
 
 
-def _switch_1ms() -> None:
-    # The GIL is handed over every 1 ms instead of 5 ms: the UI loop waits less for it.
-    sys.setswitchinterval(0.001)
+def _switch_5ms() -> None:
+    # CPython's default GIL switch interval, as the console had it before console_process()
+    # set 1 ms: for a before/after. (console_process() puts the interval back when it ends.)
+    from creature_tui.ui import app
+
+    app.SWITCH_INTERVAL_S = 0.005
 
 
 def _log_tail() -> None:
@@ -157,7 +162,7 @@ def _log_tail() -> None:
 
 
 # Proposed changes tried from the bench without touching the console's code.
-EXPERIMENTS = {"switch-1ms": _switch_1ms, "log-tail": _log_tail}
+EXPERIMENTS = {"switch-5ms": _switch_5ms, "log-tail": _log_tail}
 
 
 class ReadyNotes(Watcher):

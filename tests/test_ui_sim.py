@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from test_ui_support import demo_creature, make_app, sim_session, wait_until
 from textual.widgets import Input, Select
 
@@ -245,17 +246,29 @@ async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) ->
         recorder.close()
 
 
-async def test_the_console_freezes_its_heap_once_the_screen_is_up(tmp_path: Path) -> None:
+async def test_the_console_process_freezes_its_heap_and_hands_the_gil_over_every_ms(
+    tmp_path: Path,
+) -> None:
     import gc
+    import sys
+
+    from creature_tui.ui.app import SWITCH_INTERVAL_S, console_process
 
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path, clock=__import__("time").monotonic)
-    app.freeze_heap = True  # as run_console sets it
+    before = sys.getswitchinterval()
     session.start()
     try:
-        async with app.run_test(headless=True, size=SIZE):
-            await wait_until(lambda: gc.get_freeze_count() > 10_000)
-            assert app.query_one(SlidersPanel) is not None
+        with console_process(app):  # as run_console runs the app
+            assert app.freeze_heap
+            assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL_S) != before
+            async with app.run_test(headless=True, size=SIZE):
+                await wait_until(lambda: gc.get_freeze_count() > 10_000)
+                assert app.query_one(SlidersPanel) is not None
+        assert sys.getswitchinterval() == before  # the rest of the test process as it was
+        with pytest.raises(RuntimeError), console_process(app):
+            raise RuntimeError("the app failed")
+        assert sys.getswitchinterval() == before  # put back however the app ends
     finally:
         gc.unfreeze()  # the rest of the test process collects as usual
         session.stop()

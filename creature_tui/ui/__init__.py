@@ -79,9 +79,11 @@ def run_console(
             print(f"creature-tui: {starter.error}", file=sys.stderr)
             session.stop()
             return 1
-    app.freeze_heap = True  # for the console's life; a test's app leaves the heap alone
+    from creature_tui.ui.app import console_process
+
     try:
-        result = app.run()
+        with console_process(app):  # for the console's life; a test's app is left alone
+            result = app.run()
     finally:
         app.session.stop()  # the one running now: choosing another port replaces it
         session.stop()

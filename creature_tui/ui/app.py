@@ -5,8 +5,9 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import gc
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -70,6 +71,28 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
+# How often CPython hands the GIL from one thread to a waiting one in the console's process
+# (its default is 5 ms). Under a flood the session thread and Textual's loop pass it between
+# them; Textual's input thread, which sends the space bar's ESTOP, waited for up to
+# several of those turns: key -> ESTOP at the board p99 17-69 ms over four full bench runs
+# at 5 ms, 1.6-6.1 ms over three at 1 ms, with the ingest still losing nothing.
+SWITCH_INTERVAL_S = 0.001
+
+
+@contextlib.contextmanager
+def console_process(app: CreatureApp) -> Iterator[None]:
+    """What the console's own process gets while `app` runs (run_console, and the bench's
+    console harness through this same function): the heap frozen once the screen is up,
+    and the GIL handed over every SWITCH_INTERVAL_S. The interval is put back afterwards."""
+    app.freeze_heap = True
+    before = sys.getswitchinterval()
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(before)
+
+
 class CreatureApp(ConsoleActions):
     """The console. It never starts the session; `run_console` does (and stops it)."""
 
@@ -94,7 +117,7 @@ class CreatureApp(ConsoleActions):
     ]
 
     freeze_heap = False
-    """run_console sets it: once the screen is up, the heap is frozen (see freeze_heap())."""
+    """console_process() sets it: once the screen is up, the heap is frozen (freeze_heap())."""
 
     def __init__(
         self,
