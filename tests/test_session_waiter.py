@@ -189,3 +189,45 @@ def _write_all(fd: int, data: bytes) -> None:
     while view:
         n = os.write(fd, view[:4096])
         view = view[n:]
+
+
+def test_a_socket_port_whose_peer_closes_is_lost_and_reopened() -> None:
+    """A socket:// port has a descriptor but no tty: it is waited on level-triggered and its
+    end of file (a read of b"") still tells the engine that the link is gone."""
+    import socket
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    server.settimeout(0.05)
+    accepts: list[float] = []
+    done = threading.Event()
+
+    def serve() -> None:  # a board host that hangs up right after every connect
+        while not done.is_set():
+            try:
+                conn, _ = server.accept()
+            except OSError:  # the timeout: look at `done` again
+                continue
+            accepts.append(time.monotonic())
+            conn.settimeout(1.0)
+            with contextlib.suppress(OSError):
+                conn.recv(100)  # take what the engine sent: the close is then a clean FIN
+            time.sleep(0.1)
+            conn.close()
+
+    server_thread = threading.Thread(target=serve, daemon=True)
+    server_thread.start()
+    url = f"socket://127.0.0.1:{server.getsockname()[1]}"
+    options = EngineOptions(realtime=False, reconnect_backoff=(0.05,))
+    handle = EngineHandle([ModulePlan("A", url)], options, "thread")
+    got: list[bytes] = []
+    try:
+        wait_until(lambda: _collect(handle, got) and len(accepts) >= 3, timeout=10.0)
+    finally:
+        handle.send("stop")
+        handle.join(5.0)
+        handle.close()
+        done.set()
+        server_thread.join(5.0)
+        server.close()

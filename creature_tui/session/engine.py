@@ -224,7 +224,7 @@ class Engine:
     # ------------------------------------------------------------------ reading
     def _read(self, m: ModulePort, now: float) -> None:
         try:
-            edge = m.fd is not None and self.waiter.edge_triggered
+            edge = m.tty and self.waiter.edge_triggered
             data = m.read_buffered() if edge else m.read()
         except LinkLostError as err:
             self._lose(m, now, str(err))
@@ -305,7 +305,8 @@ class Engine:
         polled = pending = False
         for m in self.modules.values():
             if m.fd is not None:
-                wanted[m.fd] = READ | EDGE | (WRITE if m.backed_up else 0)
+                edge = EDGE if m.tty else 0  # a socket's end of file needs a plain read
+                wanted[m.fd] = READ | edge | (WRITE if m.backed_up else 0)
                 pending = pending or m.pending
             elif m.port is not None:
                 polled = True

@@ -40,6 +40,7 @@ class ModulePort:
     # the port hung up, so it is read again without waiting for another edge.
     pending: bool = False
     hung_up: bool = False
+    tty: bool = False  # a terminal device: only these are waited on edge-triggered
 
     @property
     def module(self) -> str:
@@ -58,6 +59,9 @@ class ModulePort:
         except (AttributeError, NotImplementedError, OSError, serial.SerialException):
             self.fd = None  # a URL without a descriptor: polled
         self.queue = WriteQueue(self.fd) if self.fd is not None else None
+        # A socket:// port has a descriptor too, but no line discipline to wait for: it
+        # stays level-triggered, and its end of file is a plain read of b"".
+        self.tty = self.fd is not None and os.isatty(self.fd)
         self.partial = b""
         self.pending = self.hung_up = False
         self.attempts = 0
@@ -69,7 +73,7 @@ class ModulePort:
             with contextlib.suppress(serial.SerialException, OSError):
                 self.port.close()
         self.port, self.fd, self.queue, self.held = None, None, None, False
-        self.pending = self.hung_up = False
+        self.pending = self.hung_up = self.tty = False
 
     def write(self, data: bytes, first: bool = False) -> None:
         """Queue `data` without blocking (`first`: ahead of what waits). Raises LinkLostError."""

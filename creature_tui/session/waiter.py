@@ -6,13 +6,19 @@ first waiting for the kernel worker that moves received bytes into the line disc
 a line flood, with a busy console beside it, a `select()` over the port could return
 milliseconds after its own timeout: the engine, however high its priority, waited for it.
 
-So on Linux the engine's ports sit in an epoll set, edge-triggered: epoll then polls a port
+So on Linux the engine's tty ports sit in an epoll set, edge-triggered: epoll then polls a port
 only when the line discipline has just woken its readers with new bytes (input is there,
 nothing to wait for), or once when the port is added or its mask changes. Readiness is an
 edge: the engine reads what is buffered (`ModulePort.read_buffered`, sized by TIOCINQ,
 which does not wait either) and marks the port pending while more is left. The control
 pipes, with the epoll descriptor, are in a plain `select()`. Elsewhere (macOS, BSD) it is
-`select()` over everything, as before.
+`select()` over everything, as before. A port that is not a tty (`socket://`) has no line
+discipline to wait for: it stays in the `select()`, level-triggered, where its end of file
+is a plain read of b"".
+
+Left to do: polling the epoll descriptor still polls each tty on epoll's ready list, and a
+tty whose bytes were read after its last wake-up is polled there with no input (so, now and
+then, the same wait). Only a wait that never polls a tty removes it; see BENCHMARKS.md.
 """
 
 from __future__ import annotations
