@@ -47,6 +47,14 @@ def pty() -> Iterator[tuple[int, int]]:
             os.close(fd)
 
 
+@pytest.fixture
+def edge_waiter() -> Iterator[Waiter]:
+    """The epoll waiter, where ports are edge-triggered."""
+    w = Waiter()
+    yield w
+    w.close()
+
+
 def port_on(fd: int) -> ModulePort:
     m = ModulePort(make_link())
     m.fd = fd
@@ -67,22 +75,20 @@ def test_a_pipe_is_level_triggered(waiter: Waiter) -> None:
 
 
 @needs_epoll
-def test_a_port_is_edge_triggered_and_reads_what_is_buffered(pty: tuple[int, int]) -> None:
+def test_a_port_is_edge_triggered_and_reads_what_is_buffered(
+    edge_waiter: Waiter, pty: tuple[int, int]
+) -> None:
     board, host = pty
-    waiter = Waiter()
     m = port_on(host)
-    try:
-        os.write(board, b"INIT\t4\n")
-        assert waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
-        assert waiter.wait({host: READ | EDGE}, 0.05) == {}, "one edge per arrival"
-        assert m.read_buffered() == b"INIT\t4\n"
-        assert not m.pending
-        assert m.read_buffered() == b"", "nothing buffered: no read, so no wait in the kernel"
-        os.write(board, b"READY\t1\n")
-        assert waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
-        assert m.read_buffered() == b"READY\t1\n"
-    finally:
-        waiter.close()
+    os.write(board, b"INIT\t4\n")
+    assert edge_waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
+    assert edge_waiter.wait({host: READ | EDGE}, 0.05) == {}, "one edge per arrival"
+    assert m.read_buffered() == b"INIT\t4\n"
+    assert not m.pending
+    assert m.read_buffered() == b"", "nothing buffered: no read, so no wait in the kernel"
+    os.write(board, b"READY\t1\n")
+    assert edge_waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
+    assert m.read_buffered() == b"READY\t1\n"
 
 
 def test_a_burst_larger_than_a_read_is_read_to_the_last_byte(
@@ -105,21 +111,19 @@ def test_a_burst_larger_than_a_read_is_read_to_the_last_byte(
 
 
 @needs_epoll
-def test_a_hang_up_is_reported_and_the_read_says_the_link_is_lost(pty: tuple[int, int]) -> None:
+def test_a_hang_up_is_reported_and_the_read_says_the_link_is_lost(
+    edge_waiter: Waiter, pty: tuple[int, int]
+) -> None:
     board, host = pty
-    waiter = Waiter()
     m = port_on(host)
-    try:
-        os.write(board, b"PONG\t7\n")
-        assert waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
-        os.close(board)  # a pty's hang-up throws away what was unread, as a board reset does
-        got = waiter.wait({host: READ | EDGE}, 1.0)
-        assert got.get(host, 0) & HUP
-        m.hung_up = True
-        with pytest.raises(LinkLostError):
-            m.read_buffered()
-    finally:
-        waiter.close()
+    os.write(board, b"PONG\t7\n")
+    assert edge_waiter.wait({host: READ | EDGE}, 1.0) == {host: READ}
+    os.close(board)  # a pty's hang-up throws away what was unread, as a board reset does
+    got = edge_waiter.wait({host: READ | EDGE}, 1.0)
+    assert got.get(host, 0) & HUP
+    m.hung_up = True
+    with pytest.raises(LinkLostError):
+        m.read_buffered()
 
 
 @needs_epoll

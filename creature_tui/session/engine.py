@@ -61,7 +61,7 @@ class Engine:
         os.set_blocking(self._out_fd, False)
         self.opener = PortOpener()
         self.waiter = Waiter()
-        self._control = {ctrl.fileno(): READ, estop.fileno(): READ, self.opener.fileno(): READ}
+        self._control = {self._ctrl_fd: READ, self._estop_fd: READ, self.opener.fileno(): READ}
 
     # ------------------------------------------------------------------ plumbing
     def notice(self, level: Level, text: str, kind: str) -> None:

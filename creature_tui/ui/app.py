@@ -74,8 +74,9 @@ def freeze_heap() -> None:
 # How often CPython hands the GIL from one thread to a waiting one in the console's process
 # (its default is 5 ms). Under a flood the session thread and Textual's loop pass it between
 # them; Textual's input thread, which sends the space bar's ESTOP, waited for up to
-# several of those turns: key -> ESTOP at the board p99 17-69 ms over four full bench runs
-# at 5 ms, 1.6-6.1 ms over three at 1 ms, with the ingest still losing nothing.
+# several of those turns: key -> ESTOP at the board p99 7-69 ms over six full bench runs at
+# 5 ms, 1.6-12.8 ms over six at 1 ms. The price is Textual's loop: key -> handler p99 19-60
+# ms at 5 ms, 32-133 ms at 1 ms (BENCHMARKS.md). ESTOP is the safety figure.
 SWITCH_INTERVAL_S = 0.001
 
 
