@@ -16,6 +16,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -139,12 +140,15 @@ def _report(watcher: Watcher, started: int, record: dict[str, list[int]]) -> dic
     }
 
 
-def _switch_5ms() -> None:
-    # CPython's default GIL switch interval, as the console had it before console_process()
-    # set 1 ms: for a before/after. (console_process() puts the interval back when it ends.)
-    from creature_tui.ui import app
+def _switch(seconds: float) -> Callable[[], None]:
+    # Another GIL switch interval than console_process()'s 1 ms (5 ms is CPython's default,
+    # as the console had it before): for a before/after. console_process() puts it back.
+    def experiment() -> None:
+        from creature_tui.ui import app
 
-    app.SWITCH_INTERVAL_S = 0.005
+        app.SWITCH_INTERVAL_S = seconds
+
+    return experiment
 
 
 def _log_tail() -> None:
@@ -161,8 +165,34 @@ def _log_tail() -> None:
     LogPane.add = add_tail  # type: ignore[method-assign]
 
 
+def _session_nice(value: int) -> Callable[[], None]:
+    # The session thread (it decodes the flood) at a higher nice: Textual's loop and the
+    # pty's kernel worker win the CPU from it sooner. (Linux: setpriority is per thread.)
+    def experiment() -> None:
+        import os
+
+        from creature_tui.session.core import Session
+
+        dispatch = Session._dispatch
+
+        def niced(self: Any) -> None:
+            os.setpriority(os.PRIO_PROCESS, 0, value)
+            dispatch(self)
+
+        Session._dispatch = niced  # type: ignore[method-assign]
+
+    return experiment
+
+
 # Proposed changes tried from the bench without touching the console's code.
-EXPERIMENTS = {"switch-5ms": _switch_5ms, "log-tail": _log_tail}
+EXPERIMENTS = {
+    "switch-2ms": _switch(0.002),
+    "switch-3ms": _switch(0.003),
+    "switch-5ms": _switch(0.005),
+    "log-tail": _log_tail,
+    "session-nice5": _session_nice(5),
+    "session-nice10": _session_nice(10),
+}
 
 
 class ReadyNotes(Watcher):

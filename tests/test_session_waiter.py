@@ -1,5 +1,6 @@
-"""The engine's wait: ports edge-triggered under epoll (never a tty poll that waits for the
-kernel's receive worker), everything else level-triggered, and nothing a burst leaves behind.
+"""The engine's wait: ports edge-triggered under epoll, or not polled at all and woken by
+SIGIO (never a tty poll that waits for the kernel's receive worker), everything else
+level-triggered, and nothing a burst leaves behind.
 
 Real pseudo-terminals and pipes throughout; the select() fallback is run on the same cases.
 """
@@ -10,7 +11,8 @@ import contextlib
 import os
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from typing import Any, Literal
 
 import pytest
 from conftest import wait_until
@@ -20,15 +22,37 @@ from creature_tui.errors import LinkLostError
 from creature_tui.session import EngineOptions, ModulePlan
 from creature_tui.session.modport import READ_MAX, ModulePort
 from creature_tui.session.runner import EngineHandle
-from creature_tui.session.waiter import EDGE, HUP, READ, WRITE, Waiter
+from creature_tui.session.waiter import (
+    _HAS_SIGIO,
+    EDGE,
+    HUP,
+    READ,
+    WAIT_ENV,
+    WRITE,
+    PortWaiter,
+    SignalWaiter,
+    Waiter,
+    make_waiter,
+)
 
 EPOLL = Waiter().edge_triggered
 needs_epoll = pytest.mark.skipif(not EPOLL, reason="edge-triggered waits need Linux epoll")
+needs_sigio = pytest.mark.skipif(not _HAS_SIGIO, reason="the SIGIO wait is for Linux")
+KINDS = (["signal"] if _HAS_SIGIO else []) + (["epoll"] if EPOLL else []) + ["select"]
 
 
-@pytest.fixture(params=["epoll", "select"] if EPOLL else ["select"])
-def waiter(request: pytest.FixtureRequest) -> Iterator[Waiter]:
-    w = Waiter(use_epoll=request.param == "epoll")
+@pytest.fixture(params=KINDS)
+def waiter(request: pytest.FixtureRequest) -> Iterator[PortWaiter]:
+    w: PortWaiter = (
+        SignalWaiter() if request.param == "signal" else Waiter(request.param == "epoll")
+    )
+    yield w
+    w.close()
+
+
+@pytest.fixture
+def signal_waiter() -> Iterator[SignalWaiter]:
+    w = SignalWaiter()
     yield w
     w.close()
 
@@ -61,7 +85,7 @@ def port_on(fd: int) -> ModulePort:
     return m
 
 
-def test_a_pipe_is_level_triggered(waiter: Waiter) -> None:
+def test_a_pipe_is_level_triggered(waiter: PortWaiter) -> None:
     r, w = os.pipe()
     try:
         assert waiter.wait({r: READ}, 0.0) == {}
@@ -92,7 +116,7 @@ def test_a_port_is_edge_triggered_and_reads_what_is_buffered(
 
 
 def test_a_burst_larger_than_a_read_is_read_to_the_last_byte(
-    waiter: Waiter, pty: tuple[int, int]
+    waiter: PortWaiter, pty: tuple[int, int]
 ) -> None:
     board, host = pty
     burst = b"".join(b"LOG\t%d\t[I]\tline %d\n" % (i, i) for i in range(20_000))
@@ -149,10 +173,21 @@ def test_a_forgotten_descriptor_reused_is_watched_afresh() -> None:
 def test_the_engine_passes_on_every_byte_of_a_burst_then_silence(pty: tuple[int, int]) -> None:
     """End to end: an engine on a real pty gets a burst far bigger than one read, after
     which the board says nothing more: every byte still reaches the session."""
+    burst = b"".join(b"MSENSE\tM0 %d 1 2 3\n" % i for i in range(30_000))
+    _burst_through_engine(pty, "thread", burst)
+
+
+def _burst_through_engine(
+    pty: tuple[int, int],
+    mode: Literal["thread", "process"],
+    burst: bytes,
+    first: Callable[[EngineHandle, str], bool] | None = None,
+) -> None:
+    """An engine of `mode` on the pty's host side; once it is open (and `first` holds),
+    the board writes `burst` and then nothing: every byte must reach the session."""
     board, host = pty
     url = os.ttyname(host)
-    burst = b"".join(b"MSENSE\tM0 %d 1 2 3\n" % i for i in range(30_000))
-    handle = EngineHandle([ModulePlan("A", url)], EngineOptions(realtime=False), "thread")
+    handle = EngineHandle([ModulePlan("A", url)], EngineOptions(realtime=False), mode)
     got: list[bytes] = []
     stop = threading.Event()
 
@@ -165,8 +200,10 @@ def test_the_engine_passes_on_every_byte_of_a_burst_then_silence(pty: tuple[int,
 
     drain = threading.Thread(target=drain_board, daemon=True)
     try:
-        wait_until(lambda: _collect(handle, got, "opened"), timeout=5.0)
+        wait_until(lambda: _collect(handle, got, "opened"), timeout=10.0)
         drain.start()
+        if first is not None:
+            wait_until(lambda: first(handle, url), timeout=5.0)
         _write_all(board, burst)
         wait_until(lambda: _collect(handle, got) and sum(map(len, got)) >= len(burst), 10.0)
         assert b"".join(got).endswith(burst)
@@ -235,3 +272,132 @@ def test_a_socket_port_whose_peer_closes_is_lost_and_reopened() -> None:
         done.set()
         server_thread.join(5.0)
         server.close()
+
+
+# ---------------------------------------------------------------------- the SIGIO wait
+@needs_sigio
+def test_the_signal_wait_never_puts_a_tty_in_a_poll(
+    signal_waiter: SignalWaiter, pty: tuple[int, int], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The whole point: no poll() or select() of the port, which could wait for the kernel's
+    receive worker. Data still wakes the wait at once, and the wait sleeps its full time
+    when nothing comes."""
+    import select
+
+    board, host = pty
+    polled: list[int] = []
+    real = select.select
+
+    def watching(r: list[int], w: list[int], x: list[int], timeout: float) -> Any:
+        polled.extend(r + w + x)
+        return real(r, w, x, timeout)
+
+    monkeypatch.setattr(select, "select", watching)
+    m = port_on(host)
+    start = time.monotonic()
+    assert signal_waiter.wait({host: READ | EDGE}, 0.2) == {host: READ}, "every wait: read it"
+    assert time.monotonic() - start >= 0.19, "no signal, no early wake-up"
+    assert m.read_buffered() == b""
+    threading.Timer(0.05, lambda: os.write(board, b"INIT\t4\n")).start()
+    start = time.monotonic()
+    assert signal_waiter.wait({host: READ | EDGE}, 5.0) == {host: READ}
+    assert time.monotonic() - start < 2.0, "the line discipline's SIGIO woke the wait"
+    assert m.read_buffered() == b"INIT\t4\n"
+    assert host not in polled and polled, "pipes were selected, the tty never"
+
+
+@needs_sigio
+def test_the_signal_wait_finds_a_hang_up_at_the_next_wake_up(
+    signal_waiter: SignalWaiter, pty: tuple[int, int]
+) -> None:
+    board, host = pty
+    m = port_on(host)
+    signal_waiter.wait({host: READ | EDGE}, 0.0)
+    os.close(board)  # a hang-up raises no SIGIO; the read after any wake-up finds it
+    assert signal_waiter.wait({host: READ | EDGE}, 0.05) == {host: READ}
+    with pytest.raises(LinkLostError):
+        m.read_buffered()
+
+
+@needs_sigio
+def test_a_port_waiting_to_write_is_retried_without_a_poll(
+    signal_waiter: SignalWaiter, pty: tuple[int, int]
+) -> None:
+    _, host = pty
+    start = time.monotonic()
+    got = signal_waiter.wait({host: READ | WRITE | EDGE}, 5.0)
+    assert got == {host: READ | WRITE}
+    assert time.monotonic() - start < 1.0, "its room to write is tried every few ms"
+
+
+@needs_sigio
+def test_the_signal_wait_gives_back_what_it_took(pty: tuple[int, int]) -> None:
+    """SIGIO is the port's only while watched: forgotten, it has no O_ASYNC; closed, the
+    waiter puts back the wake-up descriptor and leaves SIGIO ignored (its default would end
+    the process)."""
+    import fcntl
+    import signal
+
+    _, host = pty
+    before = signal.getsignal(signal.SIGIO)
+    w = SignalWaiter()
+    w.wait({host: READ | EDGE}, 0.0)
+    assert fcntl.fcntl(host, fcntl.F_GETFL) & os.O_ASYNC
+    w.forget(host)
+    assert not fcntl.fcntl(host, fcntl.F_GETFL) & os.O_ASYNC
+    w.wait({host: READ | EDGE}, 0.0)
+    w.close()
+    w.close()  # twice is harmless
+    assert not fcntl.fcntl(host, fcntl.F_GETFL) & os.O_ASYNC
+    assert signal.set_wakeup_fd(-1) == -1, "no wake-up descriptor left behind"
+    expected = signal.SIG_IGN if before in (signal.SIG_DFL, None) else before
+    assert signal.getsignal(signal.SIGIO) == expected
+    signal.signal(signal.SIGIO, before)
+
+
+@needs_sigio
+def test_only_the_main_thread_may_wait_by_signal_and_the_others_get_epoll() -> None:
+    got: list[object] = []
+    thread = threading.Thread(target=lambda: got.append(make_waiter(signals=True)))
+    thread.start()
+    thread.join()
+    assert isinstance(got[0], Waiter)
+    got[0].close()  # type: ignore[attr-defined]
+
+
+@needs_sigio
+@pytest.mark.parametrize(("asked", "kind"), [("", SignalWaiter), ("epoll", Waiter)])
+def test_the_environment_may_turn_the_signal_wait_off(
+    monkeypatch: pytest.MonkeyPatch, asked: str, kind: type
+) -> None:
+    monkeypatch.setenv(WAIT_ENV, asked)
+    w = make_waiter(signals=True)
+    try:
+        assert type(w) is kind
+    finally:
+        w.close()
+    monkeypatch.setenv(WAIT_ENV, "select")
+    w = make_waiter(signals=True)
+    assert isinstance(w, Waiter) and not w.edge_triggered
+    w.close()
+
+
+@needs_sigio
+def test_an_engine_in_its_own_process_takes_its_port_by_signal(pty: tuple[int, int]) -> None:
+    """End to end, as the console runs it: the engine child's port has O_ASYNC (seen in
+    /proc), and a burst then silence still arrives whole."""
+    burst = b"".join(b"DSENSE\tD1 %d 2 3 4 1\n" % i for i in range(20_000))
+    _burst_through_engine(pty, "process", burst, lambda h, url: _async_flag(h._worker.pid, url))
+
+
+def _async_flag(pid: int, path: str) -> bool:
+    """Whether process `pid` has `path` open with O_ASYNC (its /proc fdinfo flags, octal)."""
+    fds = f"/proc/{pid}/fd"
+    for name in os.listdir(fds):
+        with contextlib.suppress(OSError):
+            if os.readlink(f"{fds}/{name}") == path:
+                with open(f"/proc/{pid}/fdinfo/{name}") as info:
+                    flags = next(line for line in info if line.startswith("flags:"))
+                if int(flags.split()[1], 8) & os.O_ASYNC:
+                    return True
+    return False

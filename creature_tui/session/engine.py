@@ -21,7 +21,7 @@ from creature_tui.session.link import ModuleLink
 from creature_tui.session.modport import ModulePort
 from creature_tui.session.opener import Opened, PortOpener, close_quietly
 from creature_tui.session.plan import EngineOptions, ModulePlan
-from creature_tui.session.waiter import EDGE, HUP, READ, WRITE, Waiter
+from creature_tui.session.waiter import EDGE, HUP, READ, WRITE, make_waiter
 
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
 # Event batches the session has not read yet, at most: past it the engine drops batches
@@ -39,7 +39,10 @@ class Engine:
         ctrl: Connection,
         estop: Connection,
         out: Connection,
+        own_process: bool = False,
     ) -> None:
+        """`own_process`: the engine runs in the main thread of a process of its own, so it
+        may take SIGIO (session/waiter.py: a wait that never polls a tty)."""
         self.options = options
         self.outbox: list[Any] = []
         self.modules = {p.module: ModulePort(ModuleLink(p, options)) for p in plans}
@@ -60,7 +63,7 @@ class Engine:
         self._out_fd = out.fileno()
         os.set_blocking(self._out_fd, False)
         self.opener = PortOpener()
-        self.waiter = Waiter()
+        self.waiter = make_waiter(signals=own_process)
         self._control = {self._ctrl_fd: READ, self._estop_fd: READ, self.opener.fileno(): READ}
 
     # ------------------------------------------------------------------ plumbing

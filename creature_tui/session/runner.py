@@ -30,7 +30,7 @@ def _serve(
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     # Here, on the engine's own thread: the policy applies to the calling thread only.
     got = raise_priority(options.realtime, thread_only=not child)
-    engine = Engine(plans, options, ctrl, estop, out)
+    engine = Engine(plans, options, ctrl, estop, out, own_process=child)
     engine.notice(Level.INFO, got.text, REALTIME_KIND)  # once per engine, before any frame
     engine.run()
 

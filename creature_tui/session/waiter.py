@@ -16,16 +16,32 @@ pipes, with the epoll descriptor, are in a plain `select()`. Elsewhere (macOS, B
 discipline to wait for: it stays in the `select()`, level-triggered, where its end of file
 is a plain read of b"".
 
-Left to do: polling the epoll descriptor still polls each tty on epoll's ready list, and a
-tty whose bytes were read after its last wake-up is polled there with no input (so, now and
-then, the same wait). Only a wait that never polls a tty removes it; see BENCHMARKS.md.
+Polling the epoll descriptor still polls each tty on epoll's ready list, though, and a tty
+whose bytes were read after its last wake-up is polled there with no input (so, now and then,
+the same wait). The engine's own process (the console's) therefore waits with no tty in any
+poll at all (`SignalWaiter`): each tty is opened for SIGIO (O_ASYNC), sent to the engine's
+thread alone (F_SETOWN_EX), and Python's C-level handler writes the signal into a wake-up
+pipe (`signal.set_wakeup_fd`) that sits in the `select()` with the control pipes. The line
+discipline raises SIGIO where it wakes its readers, so the wake-up comes as early as epoll's;
+and since every tty is read (by TIOCINQ) after every wake-up, a signal only makes a wake-up
+early, and one that came to nothing costs nothing. A hang-up raises no SIGIO: a hung-up tty
+answers TIOCINQ with EIO at the next wake-up (the engine wakes at least at every frame
+deadline). That needs the process's main thread (Python delivers signals there), so a
+thread engine keeps epoll. `CREATURE_TUI_ENGINE_WAIT=epoll` (or `select`) turns it off.
 """
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
+import os
 import select
+import signal
+import struct
+import sys
+import threading
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 READ = 1
 WRITE = 2
@@ -33,6 +49,36 @@ EDGE = 4  # a port: edge-triggered where the platform allows it
 HUP = 8  # in results: the descriptor hung up or failed
 
 _HAS_EPOLL = hasattr(select, "epoll")
+_HAS_SIGIO = sys.platform.startswith("linux") and hasattr(signal, "SIGIO")
+WAIT_ENV = "CREATURE_TUI_ENGINE_WAIT"  # "signal", "epoll" or "select": the best there is if unset
+# fcntl's F_SETOWN_EX and F_OWNER_TID (Linux), which Python 3.11's fcntl does not name.
+_F_SETOWN_EX, _F_OWNER_TID = 15, 0
+# While a port is backed up its room to write is tried this often: asking a tty's poll
+# whether it can take more would wait for its receive worker just as asking about input.
+WRITE_RETRY_S = 0.002
+
+
+class PortWaiter(Protocol):
+    """What the engine needs of a wait (Waiter, SignalWaiter)."""
+
+    @property
+    def edge_triggered(self) -> bool: ...
+
+    def wait(self, wanted: dict[int, int], timeout: float) -> dict[int, int]: ...
+
+    def forget(self, fd: int) -> None: ...
+
+    def close(self) -> None: ...
+
+
+def make_waiter(signals: bool) -> PortWaiter:
+    """The engine's wait: `signals` where the engine owns its process (a SignalWaiter needs
+    the main thread), else epoll, else select; `CREATURE_TUI_ENGINE_WAIT` may ask for less."""
+    asked = os.environ.get(WAIT_ENV, "").strip().lower()
+    if signals and asked in ("", "signal") and _HAS_SIGIO:
+        with contextlib.suppress(ValueError, OSError):  # not the main thread, after all
+            return SignalWaiter()
+    return Waiter(use_epoll=_HAS_EPOLL and asked != "select")
 
 
 @dataclass(slots=True)
@@ -125,3 +171,99 @@ def _select(wanted: dict[int, int], timeout: float) -> dict[int, int]:
     for fd in writable:
         out[fd] = out.get(fd, 0) | WRITE
     return out
+
+
+def _noop(signum: int, frame: Any) -> None:
+    """SIGIO's Python handler: its C half has written the wake-up byte already."""
+
+
+class SignalWaiter:
+    """Waits without ever polling a tty: ttys wake it by SIGIO, through a wake-up pipe.
+
+    The ports (EDGE) are not in the wait. Each is opened for SIGIO, owned by the thread
+    that made this waiter (it must be the main thread: Python runs signal handlers there,
+    and only there may `set_wakeup_fd` be called), so that the signal interrupts no other
+    thread's system calls. Every wait returns every port as READ (and WRITE while it waits
+    to write): the caller reads each by TIOCINQ, which finds a hang-up too (EIO).
+    """
+
+    edge_triggered = True
+
+    def __init__(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            raise ValueError("a SignalWaiter needs the main thread")
+        self._tid = threading.get_native_id()
+        self._r, self._w = os.pipe()
+        for fd in (self._r, self._w):
+            os.set_blocking(fd, False)
+        self._ports: dict[int, bool] = {}  # each port: whether it signals (else it is polled)
+        self._closed = False
+        self._old_handler = signal.signal(signal.SIGIO, _noop)
+        try:
+            self._old_wakeup = signal.set_wakeup_fd(self._w, warn_on_full_buffer=False)
+        except ValueError:
+            signal.signal(signal.SIGIO, self._old_handler)
+            self._close_pipe()
+            raise
+
+    def wait(self, wanted: dict[int, int], timeout: float) -> dict[int, int]:
+        """Until a control descriptor or a port's SIGIO, or `timeout`: {fd: READ|WRITE}.
+
+        Descriptors without EDGE (pipes, sockets) are in a `select()` as in Waiter."""
+        ports = {fd: mask for fd, mask in wanted.items() if mask & EDGE}
+        for fd in [fd for fd in self._ports if fd not in ports]:
+            self.forget(fd)
+        for fd in ports:
+            if fd not in self._ports:
+                self._own(fd)
+        rest = {fd: mask for fd, mask in wanted.items() if not mask & EDGE}
+        rest[self._r] = READ
+        if any(mask & WRITE for mask in ports.values()) or not all(self._ports.values()):
+            timeout = min(timeout, WRITE_RETRY_S)
+        out = _select(rest, timeout)
+        if out.pop(self._r, 0):
+            self._drain()  # before the ports are read: a byte that comes later is a new wake-up
+        for fd, mask in ports.items():
+            out[fd] = out.get(fd, 0) | READ | (mask & WRITE)
+        return out
+
+    def _own(self, fd: int) -> None:
+        """SIGIO for `fd`, to our thread; a descriptor that refuses it is polled instead."""
+        try:
+            # O_ASYNC first: a tty takes it as the moment to make the process the owner.
+            flags = fcntl.fcntl(fd, fcntl.F_GETFL)
+            fcntl.fcntl(fd, fcntl.F_SETFL, flags | os.O_ASYNC)
+            fcntl.fcntl(fd, _F_SETOWN_EX, struct.pack("ii", _F_OWNER_TID, self._tid))
+        except OSError:
+            self._ports[fd] = False
+        else:
+            self._ports[fd] = True
+
+    def _drain(self) -> None:
+        with contextlib.suppress(BlockingIOError):
+            while os.read(self._r, 4096):
+                pass
+
+    def forget(self, fd: int) -> None:
+        """Stop the signals of `fd`; before it is closed (its number may be reused at once)."""
+        if self._ports.pop(fd, None) is not None:
+            with contextlib.suppress(OSError):
+                fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_ASYNC)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        for fd in list(self._ports):
+            self.forget(fd)
+        with contextlib.suppress(ValueError):
+            signal.set_wakeup_fd(self._old_wakeup)
+        # SIGIO's default ends the process: a port left with O_ASYNC must not do that.
+        old = self._old_handler
+        signal.signal(signal.SIGIO, signal.SIG_IGN if old in (signal.SIG_DFL, None) else old)
+        self._close_pipe()
+
+    def _close_pipe(self) -> None:
+        for fd in (self._r, self._w):
+            with contextlib.suppress(OSError):
+                os.close(fd)
