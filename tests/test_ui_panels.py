@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 from test_ui_support import T0, demo_creature, dsense, make_app, script, unstarted_session
@@ -181,9 +182,13 @@ async def test_log_scrollback_is_bounded_and_drops_are_reported(tmp_path: Path) 
                 session.emit(MessageReceived("A", T0, msg))
             app.drain()
             await pilot.pause()
-        assert len(pane.lines) == pane.lines.maxlen
+        assert len(pane.lines) == pane.scrollback == 20_000
         assert pane.dropped == 2 * 1_000  # the bridge keeps 20,000 between two drains
-        assert len(app.query_one("#log", Log).lines) <= pane.lines.maxlen + 3
+        assert len(app.query_one("#log", Log).lines) <= pane.scrollback + 3
+        # Kept as plain tuples, which the collector stops tracking: no full collection
+        # (the GIL held, ESTOP's input thread waiting) walks the 20,000 lines again.
+        gc.collect()
+        assert not any(gc.is_tracked(row) for row in pane._rows)
 
 
 async def test_sliders_one_per_motor_locked_until_ready(tmp_path: Path) -> None:

@@ -46,7 +46,16 @@ class LogLine(NamedTuple):
         return "VDIWEF"[self.level]
 
     def render(self) -> str:
-        return f"{self.t:10.3f} {self.source:<4} [{self.letter}] {self.text}"
+        return render(self)
+
+
+Row = tuple[int, str, float, str]  # a LogLine's fields as a plain tuple (the log pane keeps these)
+
+
+def render(line: Row) -> str:
+    """A LogLine, or its fields as a plain tuple, as the log pane shows it."""
+    level, source, t, text = line
+    return f"{t:10.3f} {source:<4} [{'VDIWEF'[level]}] {text}"
 
 
 def _relative(line: LogLine, t0: float) -> LogLine:

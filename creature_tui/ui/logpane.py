@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import re
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from typing import cast
 
 from rich.highlighter import Highlighter
 from rich.text import Text
@@ -12,8 +13,9 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.widgets import Input, Log, Select, Static
 
-from creature_tui.ui.bridge import LogLine
+from creature_tui.ui.bridge import LogLine, Row, render
 
+_plain = cast("Callable[[LogLine], Row]", tuple)  # a named tuple's fields, as a plain tuple
 WRITE_MAX = 1_000  # lines rendered per batch at most
 SCROLLBACK = 20_000  # lines kept for re-filtering; the Log widget holds as many
 LEVELS = [("V verbose", 0), ("D debug", 1), ("I info", 2), ("W warning", 3), ("E error", 4),
@@ -78,7 +80,10 @@ class LogPane(Vertical):
 
     def __init__(self, scrollback: int = SCROLLBACK, **kwargs: object) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
-        self.lines: deque[LogLine] = deque(maxlen=scrollback)
+        # Plain tuples, not LogLines: Python's collector stops tracking a tuple of numbers
+        # and strings, never a named tuple's. Under a flood the scrollback is 20,000 lines
+        # that every full collection (the GIL held) would otherwise walk again.
+        self._rows: deque[Row] = deque(maxlen=scrollback)
         self.min_level = 1  # debug and up; verbose is opt-in
         self.pattern: re.Pattern[str] | None = None
         self.dropped = 0
@@ -91,26 +96,36 @@ class LogPane(Vertical):
             yield Input(placeholder="filter (regex; \\s for a space)", id="log-filter",
                         compact=True)  # fmt: skip
             yield FollowToggle(id="log-follow")
-        log = Log(max_lines=self.lines.maxlen, highlight=True, id="log")
+        log = Log(max_lines=self.scrollback, highlight=True, id="log")
         log.highlighter = LevelHighlighter()
         yield log
+
+    @property
+    def lines(self) -> list[LogLine]:
+        """The scrollback, oldest first."""
+        return [LogLine._make(row) for row in self._rows]
+
+    @property
+    def scrollback(self) -> int:
+        """How many lines the scrollback keeps."""
+        return self._rows.maxlen or 0
 
     @property
     def log_widget(self) -> Log:
         return self.query_one("#log", Log)
 
-    def shown(self, line: LogLine) -> bool:
-        if line.level < self.min_level:
+    def shown(self, line: Row) -> bool:
+        if line[0] < self.min_level:
             return False
-        return self.pattern is None or self.pattern.search(line.render()) is not None
+        return self.pattern is None or self.pattern.search(render(line)) is not None
 
     def add(self, batch: Iterable[LogLine], dropped: int = 0) -> None:
         """Append a batch: one write for all the lines that pass the filter."""
         batch = list(batch)
-        self.lines.extend(batch)
+        self._rows.extend(map(_plain, batch))
         # In a flood only the newest lines can be read anyway: render at most a screenful
         # or two per batch (the rest stay in the scrollback and return on a refilter).
-        visible = [line.render() for line in batch[-WRITE_MAX:] if self.shown(line)]
+        visible = [render(line) for line in batch[-WRITE_MAX:] if self.shown(line)]
         if dropped:
             self.dropped += dropped
             visible.append(f"{'':10} host [W] {dropped} log lines dropped in a flood")
@@ -120,14 +135,14 @@ class LogPane(Vertical):
 
     def clear(self) -> None:
         """Forget every line (a replay's backward seek: what was shown is not history now)."""
-        self.lines.clear()
+        self._rows.clear()
         self.dropped = 0
         self.log_widget.clear()
 
     def refilter(self) -> None:
         log = self.log_widget
         log.clear()
-        log.write_lines([line.render() for line in self.lines if self.shown(line)])
+        log.write_lines([render(row) for row in self._rows if self.shown(row)])
 
     def set_follow(self, follow: bool) -> None:
         self.log_widget.auto_scroll = follow
