@@ -246,7 +246,7 @@ async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) ->
         recorder.close()
 
 
-async def test_the_console_process_freezes_its_heap_and_hands_the_gil_over_every_ms(
+async def test_the_console_process_freezes_its_heap_and_hands_the_gil_over_sooner(
     tmp_path: Path,
 ) -> None:
     import gc

@@ -73,11 +73,13 @@ def freeze_heap() -> None:
 
 # How often CPython hands the GIL from one thread to a waiting one in the console's process
 # (its default is 5 ms). Under a flood the session thread and Textual's loop pass it between
-# them; Textual's input thread, which sends the space bar's ESTOP, waited for up to
-# several of those turns: key -> ESTOP at the board p99 7-69 ms over six full bench runs at
-# 5 ms, 1.6-12.8 ms over six at 1 ms. The price is Textual's loop: key -> handler p99 19-60
-# ms at 5 ms, 32-133 ms at 1 ms (BENCHMARKS.md). ESTOP is the safety figure.
-SWITCH_INTERVAL_S = 0.001
+# them; Textual's input thread, which sends the space bar's ESTOP, waited for up to several
+# of those turns: key -> ESTOP at the board p99 7-69 ms over six full bench runs at 5 ms.
+# 1 ms made Textual's loop fall behind the keys (key -> handler missed 100 ms in 2 runs of
+# 10); 2 ms missed it in none of 18, with ESTOP as at 1 ms (a miss in 1 of 10 at 1 ms, 2 of
+# 18 at 2 ms). Those ESTOP misses were garbage collections, not the interval: 65-72 ms from
+# the key to the input thread's read, under 1 ms after it (BENCHMARKS.md).
+SWITCH_INTERVAL_S = 0.002
 
 
 @contextlib.contextmanager
