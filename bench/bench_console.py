@@ -169,10 +169,19 @@ def input_thread_note(report: dict[str, Any], keys: dict[str, Any]) -> str:
         return "the input thread's ESTOP never ran"
     key = lags_ms(keys["estops"], seen)
     call = [(b - a) / 1e6 for a, b in zip(seen, done, strict=False)]
-    return (
+    note = (
         f"key to the input thread's ESTOP p99 {percentile(key, 99):.1f} / max {max(key):.1f} ms, "
         f"session.estop() there p99 {percentile(call, 99):.1f} ms"
     )
+    reads = report.get("space_read", [])
+    if reads:
+        to_read = lags_ms(keys["estops"], reads)
+        note += (
+            f"; key to the input thread's read p99 {percentile(to_read, 99):.1f} / "
+            f"max {max(to_read):.1f} ms (the terminal's pty), "
+            f"read to its ESTOP p99 {percentile(lags_ms(reads, seen), 99):.1f} ms (Python)"
+        )
+    return note
 
 
 def ui_rows(

@@ -26,6 +26,68 @@ from common import demo_config
 from peers import SleepLoopSender, Watcher, demo_lines
 
 
+def _gc_log() -> None:
+    """With BENCH_GC_LOG set, every garbage collection of 1 ms or more is appended to that
+    file: pid, generation, start (monotonic ns), milliseconds. This module is also the
+    engine child's __mp_main__ (multiprocessing spawns it), so the engine's are there too."""
+    import gc
+    import os
+
+    path = os.environ.get("BENCH_GC_LOG")
+    if not path:
+        return
+    out = open(path, "a", buffering=1)  # noqa: SIM115 (open for the process's life)
+    started = [0, 0]
+    import threading
+
+    def note(phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            started[:] = time.monotonic_ns(), time.thread_time_ns()
+            return
+        ms = (time.monotonic_ns() - started[0]) / 1e6
+        if ms >= 1.0:
+            cpu = (time.thread_time_ns() - started[1]) / 1e6
+            who = threading.current_thread().name
+            line = f"{os.getpid()} {info['generation']} {started[0]} {ms:.2f} cpu {cpu:.2f}"
+            out.write(f"{line} collected {info['collected']} {who}\n")
+
+    gc.callbacks.append(note)
+    if os.environ.get("BENCH_GC_TYPES"):  # a diagnostic run: what the full collections walk
+        import collections
+
+        def census() -> None:
+            while True:
+                time.sleep(20.0)
+                objs = gc.get_objects(generation=2)
+                kinds = collections.Counter(type(o).__qualname__ for o in objs)
+                top = ", ".join(f"{k} {n}" for k, n in kinds.most_common(12))
+                frozen = gc.get_freeze_count()
+                out.write(f"{os.getpid()} census {len(objs)} frozen {frozen}: {top}\n")
+                del objs
+
+        threading.Thread(target=census, name="bench-gc-census", daemon=True).start()
+    if os.environ.get("BENCH_GC_GARBAGE"):  # a diagnostic run: what the collections free
+        import collections
+
+        gc.set_debug(gc.DEBUG_SAVEALL)
+
+        def garbage() -> None:
+            while True:
+                time.sleep(15.0)
+                kinds = collections.Counter(
+                    f"{type(o).__module__}.{type(o).__qualname__}" for o in gc.garbage
+                )
+                n = len(gc.garbage)
+                gc.garbage.clear()
+                top = ", ".join(f"{k} {c}" for k, c in kinds.most_common(25))
+                out.write(f"{os.getpid()} garbage {n}: {top}\n")
+
+        threading.Thread(target=garbage, name="bench-gc-garbage", daemon=True).start()
+
+
+_gc_log()
+
+
 def build_app(session: Any, creature: Any, record: dict[str, list[int]]) -> Any:
     """CreatureApp with the bench's probe binding and timing wrappers.
 
@@ -123,6 +185,22 @@ def note_input_thread_estop(record: dict[str, list[int]]) -> None:
 
     EstopSender.from_input_thread = timed  # type: ignore[method-assign]
 
+    # And when the input thread's read returned the space: what lies before is the key's
+    # way through the terminal's pty, what lies after is Python (the GIL, Textual's parser).
+    import os
+    import threading
+
+    read = os.read
+    record["space_read"] = []
+
+    def stamped(fd: int, n: int) -> bytes:
+        data = read(fd, n)
+        if b" " in data and threading.current_thread().name == "textual-input":
+            record["space_read"].append(time.monotonic_ns())
+        return data
+
+    os.read = stamped
+
 
 def _report(watcher: Watcher, started: int, record: dict[str, list[int]]) -> dict[str, Any]:
     led = watcher.ledger
@@ -141,7 +219,7 @@ def _report(watcher: Watcher, started: int, record: dict[str, list[int]]) -> dic
 
 
 def _switch(seconds: float) -> Callable[[], None]:
-    # Another GIL switch interval than console_process()'s 1 ms (5 ms is CPython's default,
+    # Another GIL switch interval than console_process()'s 2 ms (5 ms is CPython's default,
     # as the console had it before): for a before/after. console_process() puts it back.
     def experiment() -> None:
         from creature_tui.ui import app
@@ -184,12 +262,49 @@ def _session_nice(value: int) -> Callable[[], None]:
     return experiment
 
 
+def _memory_samples() -> None:
+    # Every 5 s, to the file BENCH_MEMORY_SAMPLES names: seconds, the process's RSS (KiB)
+    # and Python's allocated blocks. Blocks flat while RSS grows is the allocator's arenas
+    # (fragmentation), not objects kept.
+    import os
+    import threading
+
+    out = open(os.environ["BENCH_MEMORY_SAMPLES"], "w")  # noqa: SIM115 (the thread's own)
+    page_kib = os.sysconf("SC_PAGE_SIZE") // 1024
+    start = time.monotonic()
+
+    def sample() -> None:
+        while True:
+            with open("/proc/self/statm") as statm:
+                rss = int(statm.read().split()[1]) * page_kib
+            out.write(f"{time.monotonic() - start:.1f} {rss} {sys.getallocatedblocks()}\n")
+            out.flush()
+            time.sleep(5.0)
+
+    threading.Thread(target=sample, name="bench-memory", daemon=True).start()
+
+
+def _gc_threshold(*thresholds: int) -> Callable[[], None]:
+    # The console process's collector thresholds (CPython's are 700, 10, 10).
+    def experiment() -> None:
+        import gc
+
+        gc.set_threshold(*thresholds)
+
+    return experiment
+
+
 # Proposed changes tried from the bench without touching the console's code.
 EXPERIMENTS = {
+    "switch-1ms": _switch(0.001),
     "switch-2ms": _switch(0.002),
     "switch-3ms": _switch(0.003),
     "switch-5ms": _switch(0.005),
     "log-tail": _log_tail,
+    "gc-10k": _gc_threshold(10_000, 10, 10),
+    "gc-50k": _gc_threshold(50_000, 10, 10),
+    "gc-t2-100": _gc_threshold(700, 10, 100),
+    "memory-samples": _memory_samples,
     "session-nice5": _session_nice(5),
     "session-nice10": _session_nice(10),
 }
