@@ -401,3 +401,30 @@ def _async_flag(pid: int, path: str) -> bool:
                 if int(flags.split()[1], 8) & os.O_ASYNC:
                     return True
     return False
+
+
+@needs_sigio
+def test_a_port_opener_thread_takes_no_sigio(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Only the engine's thread may take SIGIO: an open runs in a thread of its own, whose
+    system calls a port just given O_ASYNC (owned by the process for a moment) must not
+    interrupt."""
+    import signal
+
+    from creature_tui.errors import PortNotFoundError
+    from creature_tui.session import opener as opener_module
+
+    masks: list[set[int]] = []
+
+    def fake_open(url: str) -> object:
+        masks.append(set(signal.pthread_sigmask(signal.SIG_BLOCK, [])))
+        raise PortNotFoundError(f"{url}: no such port")
+
+    monkeypatch.setattr(opener_module, "open_port", fake_open)
+    opener = opener_module.PortOpener()
+    try:
+        opener.start("A", "/dev/ttyNOPE", None, True)
+        wait_until(lambda: bool(masks), timeout=5.0)
+        assert signal.SIGIO in masks[0]
+        assert signal.SIGIO not in signal.pthread_sigmask(signal.SIG_BLOCK, []), "ours only"
+    finally:
+        opener.close()

@@ -2,7 +2,9 @@
 
 A `socket://` or `rfc2217://` board whose host is down takes seconds to fail (pyserial's
 connect timeout); a device path can block in the kernel. Each open runs in a short-lived
-thread and hands its result back through a pipe the engine selects on.
+thread and hands its result back through a pipe the engine selects on. The thread blocks
+SIGIO: the engine's ports wake the engine's own thread with it (session/waiter.py), and an
+open's system calls must not be interrupted by a port that has just been given O_ASYNC.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import queue
+import signal
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -81,6 +84,8 @@ class PortOpener:
             os.close(self._w)
 
     def _open(self, key: str, url: str, serial_number: str | None, first: bool) -> None:
+        if hasattr(signal, "SIGIO") and hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGIO})  # the engine's alone
         if serial_number and not first:
             # a board that reset or was replugged may come back under another device name
             url = device_with_serial(serial_number) or url
