@@ -294,6 +294,7 @@ def test_the_signal_wait_never_puts_a_tty_in_a_poll(
 
     monkeypatch.setattr(select, "select", watching)
     m = port_on(host)
+    assert signal_waiter.wait({host: READ | EDGE}, 5.0) == {host: READ}, "a new port: at once"
     start = time.monotonic()
     assert signal_waiter.wait({host: READ | EDGE}, 0.2) == {host: READ}, "every wait: read it"
     assert time.monotonic() - start >= 0.19, "no signal, no early wake-up"
@@ -428,3 +429,42 @@ def test_a_port_opener_thread_takes_no_sigio(monkeypatch: pytest.MonkeyPatch) ->
         assert signal.SIGIO not in signal.pthread_sigmask(signal.SIG_BLOCK, []), "ours only"
     finally:
         opener.close()
+
+
+@needs_sigio
+def test_what_a_port_received_before_it_was_watched_is_read_at_once(
+    signal_waiter: SignalWaiter, pty: tuple[int, int]
+) -> None:
+    """Bytes that came before O_ASYNC raised no SIGIO (a board answering the engine's first
+    bytes, a port reopened under a reused number): the port's first wait does not sleep."""
+    board, host = pty
+    os.write(board, b"INIT\t4\n")
+    time.sleep(0.05)  # in the line discipline before the port is watched
+    m = port_on(host)
+    start = time.monotonic()
+    assert signal_waiter.wait({host: READ | EDGE}, 5.0) == {host: READ}
+    assert time.monotonic() - start < 1.0
+    assert m.read_buffered() == b"INIT\t4\n"
+    signal_waiter.forget(host)  # as the engine does for a reopened port: the same again
+    os.write(board, b"READY\t1\n")
+    time.sleep(0.05)
+    start = time.monotonic()
+    assert signal_waiter.wait({host: READ | EDGE}, 5.0) == {host: READ}
+    assert time.monotonic() - start < 1.0
+    assert m.read_buffered() == b"READY\t1\n"
+
+
+@needs_sigio
+def test_a_port_closes_with_sigio_held_off(signal_waiter: SignalWaiter) -> None:
+    """A serial port's close waits for its output to drain; a signal would cut that short
+    and what was not sent yet (an ESTOP) would be lost. SIGIO stays pending meanwhile."""
+    import signal
+
+    assert signal.SIGIO not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    with signal_waiter.quiet():
+        assert signal.SIGIO in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    assert signal.SIGIO not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    other = Waiter()
+    with other.quiet():  # the other waits have nothing to hold off
+        assert signal.SIGIO not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    other.close()

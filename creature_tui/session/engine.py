@@ -161,7 +161,8 @@ class Engine:
     def _close(self, m: ModulePort, now: float, detail: str) -> None:
         if m.fd is not None:
             self.waiter.forget(m.fd)  # before the close: its number may be reused at once
-        m.close()
+        with self.waiter.quiet():  # no signal cuts short a serial port's drain on close
+            m.close()
         m.link.closed(now, detail)
 
     def _lose(self, m: ModulePort, now: float, detail: str) -> None:
@@ -254,10 +255,12 @@ class Engine:
             self._emit(SessionError(None, time.monotonic(), f"engine failed: {err}", repr(err)))
         finally:
             now = time.monotonic()
-            for m in self.modules.values():
-                self._close(m, now, "session stopped")
-            self.opener.close()  # an open under way is waited for and closed again
-            self.waiter.close()
+            try:
+                self.waiter.close()  # first: no port signals the engine while the ports close
+            finally:
+                for m in self.modules.values():
+                    self._close(m, now, "session stopped")
+                self.opener.close()  # an open under way is waited for and closed again
             self._flush(now, force=True)
             os.set_blocking(self._out_fd, True)
             self._send_events()

@@ -111,7 +111,8 @@ class ModulePort:
         """What the line discipline holds now (b"" if nothing), for edge-triggered waits.
 
         Asks TIOCINQ first: a read of a tty with nothing buffered would, like its poll, wait
-        for the kernel's receive worker. Sets `pending` while more is left. Raises
+        for the kernel's receive worker (TIOCINQ waits at most, for microseconds, for one
+        that is copying bytes in). Sets `pending` while more is left. Raises
         LinkLostError, also once a hung-up port has nothing left."""
         assert self.fd is not None
         try:

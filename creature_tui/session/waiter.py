@@ -10,8 +10,10 @@ So on Linux the engine's tty ports sit in an epoll set, edge-triggered: epoll th
 only when the line discipline has just woken its readers with new bytes (input is there,
 nothing to wait for), or once when the port is added or its mask changes. Readiness is an
 edge: the engine reads what is buffered (`ModulePort.read_buffered`, sized by TIOCINQ,
-which does not wait either) and marks the port pending while more is left. The control
-pipes, with the epoll descriptor, are in a plain `select()`. Elsewhere (macOS, BSD) it is
+which never waits for the worker to be scheduled, only, for microseconds, for one that is
+copying bytes in: it takes the termios lock the worker holds meanwhile) and marks the port
+pending while more is left. The control pipes, with the epoll descriptor, are in a plain
+`select()`. Elsewhere (macOS, BSD) it is
 `select()` over everything, as before. A port that is not a tty (`socket://`) has no line
 discipline to wait for: it stays in the `select()`, level-triggered, where its end of file
 is a plain read of b"".
@@ -24,10 +26,13 @@ thread alone (F_SETOWN_EX), and Python's C-level handler writes the signal into 
 pipe (`signal.set_wakeup_fd`) that sits in the `select()` with the control pipes. The line
 discipline raises SIGIO where it wakes its readers, so the wake-up comes as early as epoll's;
 and since every tty is read (by TIOCINQ) after every wake-up, a signal only makes a wake-up
-early, and one that came to nothing costs nothing. A hang-up raises no SIGIO: a hung-up tty
+early, and one that came to nothing costs nothing; a port's first wait does not sleep (what
+it received before O_ASYNC raised no signal). A hang-up raises no SIGIO: a hung-up tty
 answers TIOCINQ with EIO at the next wake-up (the engine wakes at least at every frame
-deadline). That needs the process's main thread (Python delivers signals there), so a
-thread engine keeps epoll. `CREATURE_TUI_ENGINE_WAIT=epoll` (or `select`) turns it off.
+deadline, so within 20 ms). The engine closes a port with SIGIO held off (`quiet`), and
+ends by closing the waiter first. Taking SIGIO needs the process's main thread (Python
+delivers signals there), so a thread engine keeps epoll. `CREATURE_TUI_ENGINE_WAIT=epoll` (or
+`select`) turns it off.
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ import signal
 import struct
 import sys
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -67,6 +73,8 @@ class PortWaiter(Protocol):
     def wait(self, wanted: dict[int, int], timeout: float) -> dict[int, int]: ...
 
     def forget(self, fd: int) -> None: ...
+
+    def quiet(self) -> contextlib.AbstractContextManager[None]: ...
 
     def close(self) -> None: ...
 
@@ -155,6 +163,10 @@ class Waiter:
         if self._epoll is not None and fd in self._registered:
             self._forget(fd)
 
+    def quiet(self) -> contextlib.AbstractContextManager[None]:
+        """Nothing to hold off here (see SignalWaiter.quiet)."""
+        return contextlib.nullcontext()
+
     def close(self) -> None:
         if self._epoll is not None:
             self._epoll.close()
@@ -213,12 +225,14 @@ class SignalWaiter:
         ports = {fd: mask for fd, mask in wanted.items() if mask & EDGE}
         for fd in [fd for fd in self._ports if fd not in ports]:
             self.forget(fd)
-        for fd in ports:
-            if fd not in self._ports:
-                self._own(fd)
+        fresh = [fd for fd in ports if fd not in self._ports]
+        for fd in fresh:
+            self._own(fd)
         rest = {fd: mask for fd, mask in wanted.items() if not mask & EDGE}
         rest[self._r] = READ
-        if any(mask & WRITE for mask in ports.values()) or not all(self._ports.values()):
+        if fresh:
+            timeout = 0.0  # what a new port received before O_ASYNC raised no signal: read it
+        elif any(mask & WRITE for mask in ports.values()) or not all(self._ports.values()):
             timeout = min(timeout, WRITE_RETRY_S)
         out = _select(rest, timeout)
         if out.pop(self._r, 0):
@@ -235,14 +249,28 @@ class SignalWaiter:
             fcntl.fcntl(fd, fcntl.F_SETFL, flags | os.O_ASYNC)
             fcntl.fcntl(fd, _F_SETOWN_EX, struct.pack("ii", _F_OWNER_TID, self._tid))
         except OSError:
+            with contextlib.suppress(OSError):  # not left signalling the whole process
+                fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_ASYNC)
             self._ports[fd] = False
         else:
             self._ports[fd] = True
 
     def _drain(self) -> None:
+        # One read: a byte per signal, and more than 4096 left only makes the next wait
+        # return at once.
         with contextlib.suppress(BlockingIOError):
-            while os.read(self._r, 4096):
-                pass
+            os.read(self._r, 4096)
+
+    @contextlib.contextmanager
+    def quiet(self) -> Iterator[None]:
+        """SIGIO held off in this thread (it stays pending). Closing a serial port waits for
+        its output to drain, and a signal would cut that wait short: the bytes not yet sent
+        (an ESTOP, say) would be thrown away."""
+        before = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGIO})
+        try:
+            yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, before)
 
     def forget(self, fd: int) -> None:
         """Stop the signals of `fd`; before it is closed (its number may be reused at once)."""
