@@ -294,7 +294,7 @@ def test_the_signal_wait_never_puts_a_tty_in_a_poll(
 
     monkeypatch.setattr(select, "select", watching)
     m = port_on(host)
-    assert signal_waiter.wait({host: READ | EDGE}, 5.0) == {host: READ}, "a new port: at once"
+    assert signal_waiter.wait({host: READ | EDGE}, 5.0) == {host: READ}, "a new port: read it"
     start = time.monotonic()
     assert signal_waiter.wait({host: READ | EDGE}, 0.2) == {host: READ}, "every wait: read it"
     assert time.monotonic() - start >= 0.19, "no signal, no early wake-up"

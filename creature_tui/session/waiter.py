@@ -185,6 +185,12 @@ def _select(wanted: dict[int, int], timeout: float) -> dict[int, int]:
     return out
 
 
+def _no_async(fd: int) -> None:
+    """`fd` without O_ASYNC (a closed one has no signals to stop)."""
+    with contextlib.suppress(OSError):
+        fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_ASYNC)
+
+
 def _noop(signum: int, frame: Any) -> None:
     """SIGIO's Python handler: its C half has written the wake-up byte already."""
 
@@ -249,8 +255,7 @@ class SignalWaiter:
             fcntl.fcntl(fd, fcntl.F_SETFL, flags | os.O_ASYNC)
             fcntl.fcntl(fd, _F_SETOWN_EX, struct.pack("ii", _F_OWNER_TID, self._tid))
         except OSError:
-            with contextlib.suppress(OSError):  # not left signalling the whole process
-                fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_ASYNC)
+            _no_async(fd)  # not left signalling the whole process
             self._ports[fd] = False
         else:
             self._ports[fd] = True
@@ -275,8 +280,7 @@ class SignalWaiter:
     def forget(self, fd: int) -> None:
         """Stop the signals of `fd`; before it is closed (its number may be reused at once)."""
         if self._ports.pop(fd, None) is not None:
-            with contextlib.suppress(OSError):
-                fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_ASYNC)
+            _no_async(fd)
 
     def close(self) -> None:
         if self._closed:
