@@ -85,7 +85,8 @@ def estop_ms(presses: list[int], log: list[tuple[int, str]]) -> list[float]:
 def run(quick: bool = False) -> list[dict[str, Any]]:
     plan = QUICK if quick else FULL
     base_ingest = readline_baseline(quick)
-    with spawn_sim("--flood", str(FLOOD)) as sim_a, spawn_sim() as sim_b:
+    listen = ("--listen", "0") if os.environ.get("BENCH_CONSOLE_BOARD") == "tcp" else ()
+    with spawn_sim("--flood", str(FLOOD), *listen) as sim_a, spawn_sim() as sim_b:
         # Board B only stamps: a probe, above the engine, as in bench_frames. Board A floods
         # and stamps from one interpreter: just under the engine (common.FLOOD_PRIORITY).
         realtime(sim_a.pid, FLOOD_PRIORITY), realtime(sim_b.pid, PROBE_PRIORITY)

@@ -117,7 +117,8 @@ def sim_command() -> list[str]:
 
 @contextlib.contextmanager
 def spawn_sim(*args: str, timing: bool = True, start_timeout: float = 10.0) -> Iterator[Sim]:
-    """Run `creature-sim ARGS` and yield once it printed its pty path on its first line.
+    """Run `creature-sim ARGS` and yield once it printed its pty path (or, with `--listen`,
+    its socket:// URL) on its first line.
 
     With `timing`, the simulator logs every host line it receives to a temporary file.
     Raises RuntimeError when the simulator does not start.
@@ -132,7 +133,7 @@ def spawn_sim(*args: str, timing: bool = True, start_timeout: float = 10.0) -> I
     try:
         first = _first_line(proc, start_timeout)
         path = first.split()[-1] if first.split() else ""
-        if not path.startswith("/dev/"):
+        if not path.startswith(("/dev/", "socket://")):
             proc.kill()
             err = proc.communicate()[1].decode(errors="replace")
             raise RuntimeError(f"creature-sim did not print a pty path: {first!r} {err[-500:]}")

@@ -25,6 +25,16 @@ def run_sim(*args: str) -> subprocess.Popen[str]:
     )
 
 
+def reap(proc: subprocess.Popen[str]) -> None:
+    """Kill the simulator if it still runs, and close its pipes."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    for stream in (proc.stdout, proc.stderr):
+        if stream is not None:
+            stream.close()
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_prints_path_first_and_exits_0_on_signal(sig: signal.Signals) -> None:
     proc = run_sim("--board-version", "3", "--init-period", "0.2")
@@ -37,12 +47,7 @@ def test_prints_path_first_and_exits_0_on_signal(sig: signal.Signals) -> None:
         proc.send_signal(sig)
         assert proc.wait(timeout=10) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        for stream in (proc.stdout, proc.stderr):
-            if stream is not None:
-                stream.close()
+        reap(proc)
 
 
 def test_timing_log_is_flushed_on_exit(tmp_path: Path) -> None:
@@ -58,12 +63,7 @@ def test_timing_log_is_flushed_on_exit(tmp_path: Path) -> None:
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        for stream in (proc.stdout, proc.stderr):
-            if stream is not None:
-                stream.close()
+        reap(proc)
     kinds = [line.split("\t")[1] for line in log.read_text().splitlines()]
     assert kinds == ["BELL", "PING"]
 

@@ -1,4 +1,4 @@
-"""`creature-sim`: serve a simulated board on a pty and print its path first."""
+"""`creature-sim`: serve a simulated board on a pty (or a TCP port) and print its path first."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from types import FrameType
 from creature_tui.sim.board import FAULTS
 from creature_tui.sim.options import SimOptions, option_fields, option_name
 from creature_tui.sim.pty_server import PtyBoardServer
+from creature_tui.sim.tcp_server import TcpBoardServer, parse_listen
 
 _METAVARS = {
     "period": "SECONDS",
@@ -37,6 +38,13 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         epilog=f"faults a test can also inject at will: {', '.join(FAULTS)}",
     )
+    parser.add_argument(
+        "--listen",
+        metavar="[HOST:]PORT",
+        help="serve the board on a TCP port instead of a pty (one client at a time; the "
+        "first line of output is then its socket:// URL; port 0 picks a free one; the "
+        "host defaults to 127.0.0.1)",
+    )
     for f in option_fields():
         flag = "--" + option_name(f.name)
         parse = f.metadata["parse"]
@@ -55,9 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the simulator; returns the exit status (0 after SIGINT/SIGTERM, 2 on bad flags)."""
-    args = build_parser().parse_args(argv)
+    args = vars(build_parser().parse_args(argv))
+    listen = args.pop("listen")
     try:
-        options = SimOptions(**vars(args))
+        options = SimOptions(**args)
+        address = parse_listen(listen) if listen is not None else None
     except ValueError as err:
         print(f"creature-sim: {err}", file=sys.stderr)
         return 2
@@ -66,10 +76,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     def on_signal(signum: int, frame: FrameType | None) -> None:
         done.set()
 
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    server = PtyBoardServer(options).start()
+    server: PtyBoardServer | TcpBoardServer
     try:
-        print(server.path, flush=True)
+        server = (PtyBoardServer(options) if address is None
+                  else TcpBoardServer(options, *address)).start()  # fmt: skip
+    except OSError as err:
+        where = "a pseudo-terminal" if address is None else f"{address[0]}:{address[1]}"
+        print(f"creature-sim: cannot serve on {where}: {err.strerror or err}", file=sys.stderr)
+        return 1
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        print(server.path if isinstance(server, PtyBoardServer) else server.url, flush=True)
         # A short wait in a loop: signal handlers run between waits, and a dead board ends us.
         while not done.wait(0.2):
             if not server.running:

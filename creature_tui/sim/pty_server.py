@@ -7,25 +7,21 @@ import math
 import os
 import select
 import termios
-import threading
 import time
 import tty
-from types import TracebackType
-from typing import IO
+from typing import Self
 
-from creature_tui.sim.board import SimBoard
 from creature_tui.sim.options import SimOptions
 from creature_tui.sim.pty_watch import OpenWatch
+from creature_tui.sim.serving import MAX_WAIT_S, BoardServer
 
 ABSENT_POLL_S = 0.005  # how often we look for a client while nobody has the slave open
 OPEN_SETTLE_S = 0.02  # pyserial flushes its input right after opening: INIT must come after
-MAX_WAIT_S = 0.05
 LATE_INPUT_S = 0.03  # how long a closing client's last bytes may lag its close
-OUT_LIMIT_BYTES = 256 * 1024  # past this the host is not draining: drop, count OUT_DROP
 _HUP = select.POLLHUP | select.POLLERR | select.POLLNVAL
 
 
-class PtyBoardServer:
+class PtyBoardServer(BoardServer):
     """Serves one simulated board on a pty; clients open `path` like any serial port.
 
     We keep no slave fd of our own, so the master sees POLLHUP while no client has the
@@ -35,26 +31,18 @@ class PtyBoardServer:
     """
 
     def __init__(self, options: SimOptions | None = None, *, use_inotify: bool = True) -> None:
-        self.options = options or SimOptions()
+        super().__init__(options)
         self.use_inotify = use_inotify  # False: POLLHUP only (what non-Linux systems get)
-        self.board = SimBoard(self.options)
         self.path = ""
         self.connections = 0  # client opens seen so far
         self.client_connected = False
-        self.error: BaseException | None = None  # what ended the thread, if not stop()
         self._master = -1
-        self._wake_r, self._wake_w = -1, -1
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._pending = bytearray()
-        self._timing: IO[str] | None = None
-        self._read_ns = 0
         self._watch: OpenWatch | None = None
         self._opens = 0  # clients holding the slave open, as inotify counts them
         self._open_at: float | None = None  # when to open the board for a new client
 
     # ------------------------------------------------------------------ lifecycle
-    def start(self) -> PtyBoardServer:
+    def start(self) -> Self:
         """Create the pty and start serving. Raises OSError if no pty can be had."""
         master, slave = os.openpty()
         # Raw: no echo (our own output would come back to us as input), no \r\n mapping,
@@ -65,64 +53,34 @@ class PtyBoardServer:
         os.set_blocking(master, False)
         self._watch = OpenWatch.create(self.path) if self.use_inotify else None
         self._master = master
-        self._wake_r, self._wake_w = os.pipe()
-        if self.options.timing_log:
-            self._timing = open(self.options.timing_log, "a", buffering=1 << 20)  # noqa: SIM115
-            self.board.on_host_line = self._log_timing
-        self._thread = threading.Thread(target=self._run, name=f"sim-board {self.path}")
-        self._thread.daemon = True
-        self._thread.start()
+        self._start_thread(f"sim-board {self.path}")
         return self
 
-    def stop(self) -> None:
-        """Stop serving, join the thread, close the pty and flush the timing log."""
-        self._stop.set()
-        if self._wake_w >= 0:
-            os.write(self._wake_w, b"x")
-        if self._thread is not None:
-            self._thread.join(5.0)
-            self._thread = None
-        for fd in (self._master, self._wake_r, self._wake_w):
-            if fd >= 0:
-                os.close(fd)
-        self._master, self._wake_r, self._wake_w = -1, -1, -1
+    def _close_transport(self) -> None:
+        if self._master >= 0:
+            os.close(self._master)
+            self._master = -1
         if self._watch is not None:
             self._watch.close()
             self._watch = None
-        if self._timing is not None:
-            self._timing.close()
-            self._timing = None
-
-    @property
-    def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
-
-    def __enter__(self) -> PtyBoardServer:
-        return self.start() if self._thread is None else self
-
-    def __exit__(
-        self, kind: type[BaseException] | None, err: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.stop()
 
     # ------------------------------------------------------------------ the thread
-    def _run(self) -> None:
-        try:
-            while not self._stop.is_set() and self._master >= 0:
-                if self._watch is not None:
-                    self._tick_watched()
-                elif self.client_connected:
-                    self._tick_connected()
-                else:
-                    self._look_for_client()
-        except BaseException as err:  # kept for tests and the CLI: a dead board must be seen
-            self.error = err
-            raise
-        finally:
-            if self.client_connected and self._master >= 0:
-                self._read_late_input()  # what the client sent just before we were stopped
-            if self.client_connected:
-                self.board.close(time.monotonic())
+    def _serve(self) -> bool:
+        if self._master < 0:
+            return False  # hung up
+        if self._watch is not None:
+            self._tick_watched()
+        elif self.client_connected:
+            self._tick_connected()
+        else:
+            self._look_for_client()
+        return self._master >= 0
+
+    def _finish(self) -> None:
+        if self.client_connected and self._master >= 0:
+            self._read_late_input()  # what the client sent just before we were stopped
+        if self.client_connected:
+            self.board.close(time.monotonic())
 
     def _poller(self) -> select.poll:
         poller = select.poll()
@@ -198,14 +156,6 @@ class PtyBoardServer:
         self.board.open(time.monotonic())
         self._pump_output()
 
-    def _wait_s(self) -> float:
-        if self.options.flood:
-            return 0.001  # spread the flood evenly: a burst every millisecond
-        due = self.board.next_due()
-        if due is None:
-            return MAX_WAIT_S
-        return max(0.0, min(MAX_WAIT_S, due - time.monotonic()))
-
     def _read_all(self) -> bool:
         """Read and feed everything waiting; False once the slave is closed and drained."""
         while True:
@@ -217,10 +167,9 @@ class PtyBoardServer:
                 if err.errno != errno.EIO:
                     raise
                 return False
-            self._read_ns = time.monotonic_ns()  # one arrival time per read, as promised
             if not data:
                 return True
-            self.board.feed(data, self._read_ns / 1e9)
+            self._feed(data)
 
     def _client_gone(self) -> None:
         self._read_late_input()
@@ -240,17 +189,6 @@ class PtyBoardServer:
             self._read_all()
             self._sleep(0.002)
 
-    def _pump_output(self) -> None:
-        out = self.board.poll(time.monotonic())
-        if out:
-            if len(self._pending) + len(out) > OUT_LIMIT_BYTES:
-                self.board.note_out_drop(out.count(b"\n"))
-            else:
-                self._pending += out
-        self._write_pending()
-        if self.board.hung_up:
-            self._hang_up()
-
     def _write_pending(self) -> None:
         while self._pending:
             try:
@@ -263,12 +201,8 @@ class PtyBoardServer:
                 return  # the client went; POLLHUP tells us on the next round
             del self._pending[:n]
 
-    def _hang_up(self) -> None:
+    def _on_hang_up(self) -> None:
         # The board side hangs up: close the master, so the client's port reports an error.
         os.close(self._master)
         self._master = -1
         self.client_connected = False
-
-    def _log_timing(self, kind: str) -> None:
-        if self._timing is not None:
-            self._timing.write(f"{self._read_ns}\t{kind}\n")
