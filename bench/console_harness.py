@@ -294,8 +294,18 @@ def _gc_threshold(*thresholds: int) -> Callable[[], None]:
     return experiment
 
 
+def _no_slices() -> None:
+    # The session's dispatch thread and the UI loop keep the kernel's default slice (they
+    # ask for realtime.BULK_SLICE_NS): the way back, to measure what the long slices do.
+    import creature_tui.session.core as core
+    import creature_tui.ui.app as app
+
+    core.set_slice = app.set_slice = lambda ns, tid=0: False
+
+
 # Proposed changes tried from the bench without touching the console's code.
 EXPERIMENTS = {
+    "no-slices": _no_slices,
     "switch-1ms": _switch(0.001),
     "switch-2ms": _switch(0.002),
     "switch-3ms": _switch(0.003),

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import subprocess
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -18,12 +19,15 @@ from conftest import wait_until
 from creature_tui.config import demo_creature_path, load_creature
 from creature_tui.session import EngineOptions, Event, Level, Notice, Session, SessionOptions
 from creature_tui.session.realtime import (
+    BULK_SLICE_NS,
     FIFO_PRIORITY,
     NICE,
     REALTIME_KIND,
     Priority,
     SchedCalls,
     raise_priority,
+    set_slice,
+    slice_of,
     system_calls,
 )
 from creature_tui.sim import PtyBoardServer, SimOptions
@@ -232,3 +236,107 @@ def test_headless_prints_the_notice_and_obeys_no_realtime(flags: tuple[str, ...]
     assert notice["module"] is None and notice["level"] == "INFO"
     off = "real-time scheduling turned off" in notice["text"]
     assert off == bool(flags)
+
+
+# ---------------------------------------------------------------- EEVDF slices
+SLICES = slice_of() is not None and set_slice(0)  # Linux 6.12+ reports and takes them
+needs_slices = pytest.mark.skipif(not SLICES, reason="this kernel has no per-task slices")
+
+
+def _slice_in_thread(before: Callable[[], object] = lambda: None) -> int | None:
+    got: list[int | None] = []
+
+    def body() -> None:
+        before()
+        got.append(slice_of())
+
+    thread = threading.Thread(target=body)
+    thread.start()
+    thread.join()
+    return got[0]
+
+
+@needs_slices
+def test_a_slice_is_per_thread_inherited_by_new_threads_and_0_puts_the_default_back() -> None:
+    default = slice_of()
+    other = threading.Thread(target=threading.Event().wait, args=(0.5,))
+    other.start()
+    try:
+        assert set_slice(BULK_SLICE_NS)
+        assert slice_of() == BULK_SLICE_NS
+        assert slice_of(other.native_id or 0) == default  # another thread: untouched
+        assert _slice_in_thread() == BULK_SLICE_NS  # a thread started now inherits it
+        assert _slice_in_thread(lambda: set_slice(0)) == default
+        assert slice_of() == BULK_SLICE_NS  # that thread's own change stayed its own
+    finally:
+        assert set_slice(0)
+        other.join()
+    assert slice_of() == default
+
+
+@needs_slices
+def test_a_slice_keeps_the_threads_nice() -> None:
+    def niced() -> None:
+        os.setpriority(os.PRIO_PROCESS, 0, 7)  # this thread only (Linux)
+        set_slice(BULK_SLICE_NS)
+        seen.extend([slice_of(), os.getpriority(os.PRIO_PROCESS, 0)])
+
+    seen: list[int | None] = []
+    thread = threading.Thread(target=niced)
+    thread.start()
+    thread.join()
+    assert seen == [BULK_SLICE_NS, 7]
+
+
+@needs_slices
+def test_a_real_time_thread_is_left_alone() -> None:
+    def fifo_then_slice() -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        except PermissionError:
+            pytest.skip("real-time scheduling is not permitted here")
+        result.append(set_slice(BULK_SLICE_NS))
+
+    result: list[bool] = []
+    thread = threading.Thread(target=fifo_then_slice)
+    thread.start()
+    thread.join()
+    assert result == [False]
+
+
+@needs_slices
+@pytest.mark.parametrize("mode", ["thread", "process"])
+def test_the_dispatch_thread_asks_for_a_long_slice_and_the_engine_for_the_default(
+    mode: str, board: PtyBoardServer, no_leaks: None
+) -> None:
+    # Decoding is bulk work; the engine is latency work, and asks for the default back
+    # whatever the thread that started it had (here: a long slice), with or without
+    # SCHED_FIFO after it.
+    default = slice_of()
+    options = SessionOptions(engine=EngineOptions(realtime=False), mode=mode)  # type: ignore[arg-type]
+    session = Session(load_creature(demo_creature_path()), {"A": board.path}, options)
+    notices = Notices()
+    session.subscribe(notices)
+    assert set_slice(BULK_SLICE_NS)  # inherited by the threads and processes started now
+    try:
+        session.start()
+        wait_until(lambda: notices.items)  # the engine has run _serve's first lines
+        threads = {t.name: t.native_id for t in threading.enumerate()}
+        assert slice_of(threads["creature-session"] or 0) == BULK_SLICE_NS
+        if mode == "thread":
+            assert slice_of(threads["creature-engine"] or 0) == default
+        else:
+            [engine] = [p for p in multiprocessing.active_children() if p.name == "creature-engine"]
+            assert engine.pid is not None and _proc_slice(engine.pid) == default
+    finally:
+        session.stop()
+        set_slice(0)
+    assert slice_of() == default
+
+
+def _proc_slice(pid: int) -> int | None:
+    with open(f"/proc/{pid}/sched") as f:
+        for line in f:
+            if line.startswith("se.slice"):
+                return int(line.split(":")[1])
+    return None

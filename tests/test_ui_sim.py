@@ -252,20 +252,26 @@ async def test_the_console_process_freezes_its_heap_and_hands_the_gil_over_soone
     import gc
     import sys
 
+    from creature_tui.session.realtime import BULK_SLICE_NS, slice_of
     from creature_tui.ui.app import SWITCH_INTERVAL_S, console_process
 
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path, clock=__import__("time").monotonic)
     before = sys.getswitchinterval()
+    default_slice = slice_of()  # None where the kernel has no per-task slices
     session.start()
     try:
         with console_process(app):  # as run_console runs the app
-            assert app.freeze_heap
+            assert app.freeze_heap and app.bulk_slice
             assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL_S) != before
+            assert slice_of() == default_slice  # not before the screen is up
             async with app.run_test(headless=True, size=SIZE):
                 await wait_until(lambda: gc.get_freeze_count() > 10_000)
                 assert app.query_one(SlidersPanel) is not None
+                if default_slice is not None:  # the UI loop's thread (this one, here)
+                    await wait_until(lambda: slice_of() == BULK_SLICE_NS)
         assert sys.getswitchinterval() == before  # the rest of the test process as it was
+        assert slice_of() == default_slice
         with pytest.raises(RuntimeError), console_process(app):
             raise RuntimeError("the app failed")
         assert sys.getswitchinterval() == before  # put back however the app ends

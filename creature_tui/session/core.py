@@ -25,6 +25,7 @@ from creature_tui.session.events import (
 )
 from creature_tui.session.ingest import Ingest, LineCounts
 from creature_tui.session.plan import EngineOptions, ModulePlan, MotorPlan
+from creature_tui.session.realtime import BULK_SLICE_NS, set_slice
 from creature_tui.session.runner import EngineHandle, Mode
 from creature_tui.session.telemetry import TelemetryStore
 
@@ -249,6 +250,9 @@ class Session(Dispatcher):
     def _dispatch(self) -> None:
         assert self._handle is not None
         conn = self._handle.events
+        # Decoding and dispatch are bulk work: a long slice lets whatever wakes beside
+        # this thread (the kernel's tty workers, the console's loop) have the CPU first.
+        set_slice(BULK_SLICE_NS)
         try:
             while True:
                 try:

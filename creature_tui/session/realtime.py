@@ -10,6 +10,10 @@ On Linux, sched_setscheduler(0, ...) and setpriority(PRIO_PROCESS, 0, ...) chang
 calling thread only, so the engine's thread can have it inside a session process without
 lifting the session's other threads. Elsewhere setpriority changes the whole process, so
 a thread engine does not try it there.
+
+Below, the other side of the same wait: long scheduler slices for bulk work (the session's
+decoding, the console's rendering), so that what wakes beside it (the kernel's tty
+workers) gets a CPU first.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -163,3 +168,64 @@ def _nice(calls: SchedCalls, why: str) -> Priority:
             continue
         return Priority("nice", value, why)
     return Priority("normal", 0, f"{why}, nor a lower nice")
+
+
+# ---------------------------------------------------------------------- EEVDF slices
+# Linux's fair scheduler (EEVDF, 6.6+) lets a running task keep its CPU against one that
+# wakes until the running one has used its slice (RUN_TO_PARITY), and often notices only
+# at the next tick (4 ms at HZ=250). Since 6.12 a task may ask for its own slice, and one
+# that wakes with a shorter slice than the running task's takes the CPU at once
+# (PREEMPT_SHORT). The kernel workers that move a tty's bytes keep the default slice; so
+# while the session's dispatch thread (decoding a flood) and the console's UI loop
+# (rendering it) ask for a long one, such a worker no longer waits behind them, and
+# neither do the frames it carries to the board. The engine asks for the default back
+# (runner._serve), and Textual's input thread (the space bar's ESTOP) keeps it: they are
+# latency work. BENCHMARKS.md has the figures.
+BULK_SLICE_NS = 10_000_000
+_SCHED_OTHER = 0
+# sched_getattr / sched_setattr by machine: Python's os module has neither.
+_SYSCALLS = {"x86_64": (315, 314), "aarch64": (275, 274), "riscv64": (275, 274),
+             "armv7l": (381, 380), "armv6l": (381, 380), "i686": (352, 351)}  # fmt: skip
+
+
+def set_slice(ns: int, tid: int = 0) -> bool:
+    """Ask for an EEVDF slice of `ns` for thread `tid` (0: the calling thread); 0 is the
+    default slice again. Only a normal (SCHED_OTHER) thread is changed, its nice kept.
+    True if the kernel took the call (before 6.12 it takes it and has no slice to change);
+    False where there is no such call or the thread is not a normal one. Never raises."""
+    calls = _SYSCALLS.get(os.uname().machine) if sys.platform.startswith("linux") else None
+    if calls is None:
+        return False
+    try:
+        import ctypes
+
+        class Attr(ctypes.Structure):  # struct sched_attr, the size of its first version
+            _fields_ = [("size", ctypes.c_uint32), ("policy", ctypes.c_uint32),
+                        ("flags", ctypes.c_uint64), ("nice", ctypes.c_int32),
+                        ("priority", ctypes.c_uint32), ("runtime", ctypes.c_uint64),
+                        ("deadline", ctypes.c_uint64), ("period", ctypes.c_uint64)]  # fmt: skip
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        attr = Attr()
+        if libc.syscall(calls[0], tid, ctypes.byref(attr), ctypes.sizeof(attr), 0) != 0:
+            return False
+        if attr.policy != _SCHED_OTHER:
+            return False  # a real-time thread has no slice to change
+        # Only SCHED_FLAG_RESET_ON_FORK carries over: the others need fields we leave out.
+        attr.size, attr.flags, attr.runtime = ctypes.sizeof(attr), attr.flags & 1, ns
+        return bool(libc.syscall(calls[1], tid, ctypes.byref(attr), 0) == 0)
+    except Exception:  # a scheduling hint must never stop the console
+        return False
+
+
+def slice_of(tid: int = 0) -> int | None:
+    """Thread `tid`'s slice in ns as the kernel reports it, or None where it does not."""
+    path = f"/proc/self/task/{tid or threading.get_native_id()}/sched"
+    try:
+        with open(path) as f:
+            for line in f:
+                if line.startswith("se.slice"):
+                    return int(line.split(":")[1])
+    except (OSError, ValueError):
+        return None
+    return None

@@ -12,7 +12,7 @@ from typing import Any, Literal
 from creature_tui.session.engine import Engine
 from creature_tui.session.events import Level
 from creature_tui.session.plan import EngineOptions, ModulePlan
-from creature_tui.session.realtime import REALTIME_KIND, raise_priority
+from creature_tui.session.realtime import REALTIME_KIND, raise_priority, set_slice
 
 Mode = Literal["thread", "process"]
 
@@ -28,7 +28,10 @@ def _serve(
     if child:
         # The parent owns Ctrl+C and tells us to stop; a dying parent closes our pipes.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # Here, on the engine's own thread: the policy applies to the calling thread only.
+    # Here, on the engine's own thread: the policy applies to the calling thread only. The
+    # default slice first, whatever its parent asked for: the engine is latency work, and
+    # it keeps that slice where real-time scheduling is refused.
+    set_slice(0)
     got = raise_priority(options.realtime, thread_only=not child)
     engine = Engine(plans, options, ctrl, estop, out, own_process=child)
     engine.notice(Level.INFO, got.text, REALTIME_KIND)  # once per engine, before any frame

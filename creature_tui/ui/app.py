@@ -20,6 +20,7 @@ from textual.screen import Screen
 from textual.widgets import Footer, Input
 
 from creature_tui.config.model import Safety
+from creature_tui.session.realtime import BULK_SLICE_NS, set_slice
 from creature_tui.ui.actions import ConsoleActions
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
@@ -86,13 +87,16 @@ SWITCH_INTERVAL_S = 0.002
 def console_process(app: CreatureApp) -> Iterator[None]:
     """What the console's own process gets while `app` runs (run_console, and the bench's
     console harness through this same function): the heap frozen once the screen is up,
-    and the GIL handed over every SWITCH_INTERVAL_S. The interval is put back afterwards."""
-    app.freeze_heap = True
+    the GIL handed over every SWITCH_INTERVAL_S, and a long scheduler slice for the UI
+    loop's thread once Textual's input thread is running (see `bulk_slice`). The interval
+    and the slice are put back afterwards."""
+    app.freeze_heap = app.bulk_slice = True
     before = sys.getswitchinterval()
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     try:
         yield
     finally:
+        set_slice(0)
         sys.setswitchinterval(before)
 
 
@@ -121,6 +125,12 @@ class CreatureApp(ConsoleActions):
 
     freeze_heap = False
     """console_process() sets it: once the screen is up, the heap is frozen (freeze_heap())."""
+    bulk_slice = False
+    """console_process() sets it: once the screen is up, the UI loop's thread asks for a long
+    scheduler slice (realtime.BULK_SLICE_NS): under a flood its rendering is bulk work, and
+    the kernel's tty workers that wake beside it go first. Only then, so that Textual's
+    input thread (the space bar's ESTOP) keeps the default slice; the thread workers the
+    loop starts later inherit the long one."""
 
     def __init__(
         self,
@@ -213,6 +223,8 @@ class CreatureApp(ConsoleActions):
             self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
             if self.freeze_heap:
                 self.call_after_refresh(freeze_heap)
+            if self.bulk_slice:
+                self.call_after_refresh(set_slice, BULK_SLICE_NS)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
