@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import os
 import random
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,7 @@ from bench_frames import delivery_ms, describe, frame_row
 from bench_ingest import FLOOD, baseline, ingest_row
 from common import (
     FLOOD_PRIORITY,
+    FRAME_PERIOD_NS,
     PROBE_PRIORITY,
     frame_figures,
     frame_intervals,
@@ -27,6 +30,7 @@ from common import (
     realtime,
     row,
     spawn_sim,
+    steal_seconds,
 )
 from console_run import ConsoleRun
 from peers import Ledger
@@ -43,6 +47,45 @@ def readline_baseline(quick: bool) -> Ledger:
     return baseline(quick)
 
 
+class StealSampler:
+    """The hypervisor's steal every 5 ms of phase 1 (/proc/stat: 10 ms ticks), so that the
+    worst frame can be set beside what the VM lost around it."""
+
+    def __init__(self) -> None:
+        self.samples: list[tuple[int, float]] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="bench-steal", daemon=True)
+
+    def __enter__(self) -> StealSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(1.0)
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.005):
+            self.samples.append((time.monotonic_ns(), steal_seconds()))
+
+    def around(self, t_ns: int, half_ns: int = 30_000_000) -> float:
+        """Seconds of steal in [t - half, t + half], as well as 10 ms ticks tell it."""
+        inside = [v for t, v in self.samples if t_ns - half_ns <= t <= t_ns + half_ns]
+        return inside[-1] - inside[0] if len(inside) >= 2 else math.nan
+
+    @property
+    def total(self) -> float:
+        return self.samples[-1][1] - self.samples[0][1] if len(self.samples) >= 2 else math.nan
+
+
+def worst_frame(log: list[tuple[int, str]], since: int, until: int) -> tuple[int, float]:
+    """When the worst frame interval of [since, until] ended, and its error in ms."""
+    times = [ns for ns, kind in log if kind == "POS" and since <= ns <= until]
+    pairs = [(abs((b - a) - FRAME_PERIOD_NS) / 1e6, b) for a, b in itertools.pairwise(times)]
+    error, at = max(pairs, default=(math.nan, 0))
+    return at, error
+
+
 def drive(console: ConsoleRun, phase1: float, estops: int) -> dict[str, Any]:
     """Press the keys; returns the press times and the phase-1 window."""
     if not console.wait_ready(1):
@@ -52,11 +95,12 @@ def drive(console: ConsoleRun, phase1: float, estops: int) -> dict[str, Any]:
     time.sleep(1.0)
     rnd = random.Random(8)
     probes: list[int] = []
-    since = time.monotonic_ns()
-    while time.monotonic_ns() - since < phase1 * 1e9:
-        probes.append(console.press("probe"))
-        time.sleep(rnd.uniform(0.15, 0.25))
-    until = time.monotonic_ns()
+    with StealSampler() as steal:
+        since = time.monotonic_ns()
+        while time.monotonic_ns() - since < phase1 * 1e9:
+            probes.append(console.press("probe"))
+            time.sleep(rnd.uniform(0.15, 0.25))
+        until = time.monotonic_ns()
     presses: list[int] = []
     for i in range(estops):
         presses.append(console.press("estop"))
@@ -64,7 +108,7 @@ def drive(console: ConsoleRun, phase1: float, estops: int) -> dict[str, Any]:
         console.press("rearm")
         console.wait_ready(2 + i, timeout=10.0)
         time.sleep(rnd.uniform(0.2, 0.4))
-    return {"probes": probes, "since": since, "until": until, "estops": presses}
+    return {"probes": probes, "since": since, "until": until, "estops": presses, "steal": steal}
 
 
 def lags_ms(pressed: list[int], handled: list[int]) -> list[float]:
@@ -119,9 +163,15 @@ def rows_for(
     window = [(ns, k) for ns, k in log_a if ns <= until]
     frames = frame_figures(frame_intervals(window, since))
     base_frames = frame_figures(frame_intervals([(ns, k) for ns, k in log_b if ns <= until], since))
-    frame = frame_row(
-        "flood + console, engine process", frames, base_frames, engine_half(report, keys, log_a, q)
-    )
+    note = engine_half(report, keys, log_a, q)
+    steal = keys.get("steal")
+    if steal is not None:
+        at, error = worst_frame(log_a, since, until)
+        note += (
+            f"; hypervisor steal in the window {steal.total * 1e3:.0f} ms, within 30 ms of the"
+            f" worst frame ({error:.2f} ms) {steal.around(at) * 1e3:.0f} ms (10 ms ticks)"
+        )
+    frame = frame_row("flood + console, engine process", frames, base_frames, note)
     return [
         ingest,
         frame,
