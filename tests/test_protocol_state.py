@@ -1,13 +1,8 @@
-"""The link state table: every legal transition, and HandshakeError for everything else."""
+"""The link state table: exactly the legal transitions, and ESTOP's only way out."""
 
 from __future__ import annotations
 
-import itertools
-
-import pytest
-
-from creature_tui.errors import HandshakeError
-from creature_tui.protocol import TRANSITIONS, LinkEvent, LinkState, next_state
+from creature_tui.protocol import TRANSITIONS, LinkEvent, LinkState
 
 S, E = LinkState, LinkEvent
 
@@ -34,7 +29,9 @@ EXPECTED = {
     (S.ESTOPPED, E.ESTOP): S.ESTOPPED,
     (S.ESTOPPED, E.INIT): S.ESTOPPED,
     (S.ESTOPPED, E.READY): S.ESTOPPED,
-    (S.ESTOPPED, E.CLOSED): S.DISCONNECTED,
+    (S.ESTOPPED, E.OPENED): S.ESTOPPED,
+    (S.ESTOPPED, E.CLOSED): S.ESTOPPED,
+    (S.ESTOPPED, E.POWER_CYCLED): S.WAITING_INIT,
 }
 
 
@@ -42,29 +39,14 @@ def test_table_is_exactly_the_expected_one() -> None:
     assert TRANSITIONS == EXPECTED
 
 
-@pytest.mark.parametrize(("key", "after"), EXPECTED.items(), ids=lambda x: str(x))
-def test_legal_transition(key: tuple[LinkState, LinkEvent], after: LinkState) -> None:
-    assert next_state(*key) is after
+def test_only_a_power_cycle_ends_an_estop() -> None:
+    # the firmware loops for ever after ESTOP: closing or reopening the port does not clear it
+    exits = {(event, after) for (before, event), after in EXPECTED.items() if before is S.ESTOPPED}
+    assert {after for _, after in exits} == {S.ESTOPPED, S.WAITING_INIT}
+    assert [event for event, after in exits if after is not S.ESTOPPED] == [E.POWER_CYCLED]
 
 
-ILLEGAL = [k for k in itertools.product(LinkState, LinkEvent) if k not in EXPECTED]
-
-
-@pytest.mark.parametrize(("state", "event"), ILLEGAL, ids=lambda x: str(x))
-def test_illegal_transition_raises(state: LinkState, event: LinkEvent) -> None:
-    with pytest.raises(HandshakeError, match="illegal transition") as info:
-        next_state(state, event)
-    assert event.value in str(info.value) and state.value in str(info.value)
-
-
-def test_a_session_walks_the_handshake() -> None:
-    state = S.DISCONNECTED
-    for event in (E.OPENED, E.INIT, E.CONFIG_TIMEOUT, E.INIT, E.READY, E.ESTOP, E.CLOSED):
-        state = next_state(state, event)
-    assert state is S.DISCONNECTED
-
-
-def test_no_way_out_of_estop_but_closing() -> None:
-    exits = {after for (before, _), after in EXPECTED.items() if before is S.ESTOPPED}
-    assert exits == {S.ESTOPPED, S.DISCONNECTED}
-    assert (S.ESTOPPED, E.OPENED) in ILLEGAL
+def test_every_state_can_be_stopped() -> None:
+    for state in S:
+        if state is not S.DISCONNECTED:
+            assert TRANSITIONS[(state, E.ESTOP)] is S.ESTOPPED

@@ -24,7 +24,8 @@ from creature_tui.session import (
     Session,
     SessionError,
 )
-from creature_tui.session.dispatch import Dispatcher
+from creature_tui.session.commands import Received, Sent
+from creature_tui.session.dispatch import Dispatcher, takes
 from creature_tui.session.events import EVENT_TYPES, Level, all_but
 from creature_tui.session.ingest import Ingest
 from creature_tui.session.reconcile import Reconciler
@@ -75,17 +76,6 @@ def test_a_listener_gets_only_the_types_it_accepts() -> None:
     assert everything.events == absent.events == [LOG, LINK, NOTE, LOG]
 
 
-def test_a_subclass_of_an_accepted_type_reaches_the_listener() -> None:
-    class Special(Notice):
-        __slots__ = ()
-
-    probe = Probe(frozenset({Notice}))
-    d = dispatcher(probe)
-    special = Special(None, 1.0, Level.INFO, "x")
-    d.emit(special)
-    assert probe.events == [special]
-
-
 def test_a_failing_listener_becomes_a_session_error_for_those_that_take_one() -> None:
     bad = Probe(frozenset({MessageReceived, SessionError}), fail=True)
     errors = Probe(frozenset({SessionError}))
@@ -97,36 +87,31 @@ def test_a_failing_listener_becomes_a_session_error_for_those_that_take_one() ->
     assert bad.kinds() == [MessageReceived, SessionError]  # its own error reaches it too
 
 
-def test_subscribe_after_emit_and_reroute_refresh_the_routes() -> None:
+def test_a_listener_may_change_what_it_takes_at_any_time() -> None:
     first = Probe(frozenset({Notice}))
     d = dispatcher(first)
     d.emit(LOG)
-    assert not d.wants(MessageReceived)
     late = Probe(frozenset({MessageReceived}))
-    d.subscribe(late)  # after the route for MessageReceived was cached
-    assert d.wants(MessageReceived)
+    d.subscribe(late)
     d.emit(LOG)
     assert late.events == [LOG]
-    late.accepts = frozenset({Notice})
-    d.emit(LOG)
-    assert late.events == [LOG, LOG]  # the cached route holds until told
-    d.reroute()
+    late.accepts = frozenset({Notice})  # read at every event: no routes to refresh
     d.emit(LOG)
     d.emit(NOTE)
-    assert late.events == [LOG, LOG, NOTE] and first.events == [NOTE]
+    assert late.events == [LOG, NOTE] and first.events == [NOTE]
 
 
 def test_wants_received_lines_ignores_a_listener_that_takes_only_sent_ones() -> None:
     sent_only = Probe(frozenset({LineIO}))
     sent_only.received_lines = False  # type: ignore[attr-defined]
     d = dispatcher(sent_only, Probe(all_but(LineIO)))
-    assert d.wants(LineIO) and not d.wants_received_lines()
+    assert not d.wants_received_lines()
     d.subscribe(Probe(frozenset({LineIO})))
     assert d.wants_received_lines()
 
 
 def test_all_but_and_event_types() -> None:
-    assert LineIO in EVENT_TYPES and len(EVENT_TYPES) == 12
+    assert LineIO in EVENT_TYPES and len(EVENT_TYPES) == 13
     assert all_but(LineIO) == EVENT_TYPES - {LineIO}
 
 
@@ -144,7 +129,7 @@ def test_no_line_event_is_built_when_no_listener_takes_one() -> None:
     probe = Probe(all_but(LineIO))
     s.subscribe(probe)
     assert not s.wants_received_lines()
-    s._handle_batch([("rx", "A", 1.0, CHUNK), ("rx", "A", 1.1, REST)])
+    s._handle_batch([Received("A", 1.0, CHUNK), Received("A", 1.1, REST)])
     assert probe.kinds() == [MessageReceived, MessageReceived, BadLineReceived, MessageReceived]
     counts = s.line_counts("A")
     assert (counts.lines_in, counts.bytes_in) == (4, len(CHUNK + REST))
@@ -157,7 +142,7 @@ def test_lines_are_built_in_order_once_a_listener_takes_them() -> None:
     s = session()
     lines = Probe(frozenset({LineIO, MessageReceived}))
     s.subscribe(lines)
-    s._handle_batch([("rx", "A", 1.0, CHUNK), ("tx", "A", 1.2, b"\x07PING\t1\n")])
+    s._handle_batch([Received("A", 1.0, CHUNK), Sent("A", 1.2, b"\x07PING\t1\n")])
     received = [LineIO, MessageReceived, LineIO, MessageReceived, LineIO]  # the bad line: no
     assert lines.kinds() == [*received, LineIO, LineIO]  # then the bell and PING sent
     assert [e.raw for e in lines.events if isinstance(e, LineIO)] == [
@@ -180,7 +165,7 @@ def test_the_consoles_listeners_take_no_received_line() -> None:
     install_safety(s)
     RecordingControl(s)
     s.subscribe(Bridge())
-    assert s.wants(LineIO)  # the reconciler's sent lines
+    assert any(takes(x, LineIO) for x in s._listeners)  # the reconciler's sent lines
     assert not s.wants_received_lines()
 
 
@@ -212,14 +197,14 @@ def test_a_recording_gets_every_line_both_ways_while_it_runs(tmp_path: Path) -> 
     install_safety(s)
     control = RecordingControl(s, directory=tmp_path)
     s.subscribe(Bridge())
-    s._handle_batch([("rx", "A", 1.0, b"LOG\t1\t[I]\tbefore\n")])
+    s._handle_batch([Received("A", 1.0, b"LOG\t1\t[I]\tbefore\n")])
     path = control.start(tmp_path / "rec.jsonl")
     assert s.wants_received_lines()
-    s._handle_batch([("rx", "A", 2.0, CHUNK), ("tx", "A", 2.1, b"PING\t1\n")])
-    s._handle_batch([("rx", "A", 2.2, REST)])
+    s._handle_batch([Received("A", 2.0, CHUNK), Sent("A", 2.1, b"PING\t1\n")])
+    s._handle_batch([Received("A", 2.2, REST)])
     control.stop()
     assert not s.wants_received_lines()
-    s._handle_batch([("rx", "A", 3.0, b"LOG\t1\t[I]\tafter\n")])
+    s._handle_batch([Received("A", 3.0, b"LOG\t1\t[I]\tafter\n")])
     lines = [(r["d"], r["line"] if "line" in r else r["b64"]) for r in rows(path) if "d" in r]
     assert lines == [
         ("in", "LOG\t5\t[I]\thello"), ("in", "PONG\t7"), ("in", "//4gZ2FyYmFnZQ=="),
@@ -286,6 +271,6 @@ def test_safety_counts_received_lines_once_whether_or_not_lines_are_built() -> N
         safety = install_safety(s)
         if lines_built:
             s.subscribe(Probe(frozenset({LineIO})))
-        s._handle_batch([("rx", "A", 1.0, stats(4)), ("rx", "A", 2.0, stats(8))])
+        s._handle_batch([Received("A", 1.0, stats(4)), Received("A", 2.0, stats(8))])
         got = safety.reconciliation("A")
         assert got is not None and (got.received, got.missing) == (4, 0), lines_built

@@ -17,6 +17,8 @@ from creature_tui.protocol import (
     Estop,
     Init,
     LinkState,
+    Log,
+    LogLevel,
     Ping,
     Pong,
     Pos,
@@ -285,15 +287,55 @@ def test_from_fraction_applies_inverted() -> None:
     assert m.from_fraction(math.nan) == 1500 and m.from_fraction(-3) == 2000
 
 
-def test_estop_stops_frames_until_reopened() -> None:
+def test_estop_halts_until_the_board_is_power_cycled() -> None:
     link = ready_link()
+    link.set_target("0", 1900)
     assert host(link.estop(1.0, "test")) == Estop()
     assert link.state is LinkState.ESTOPPED
+    assert link.targets["0"] == 1500, "targets go back to their defaults"
+    halted = [e for e in link.events if isinstance(e, Notice) and e.kind == "halted"]
+    assert len(halted) == 1 and "power-cycle" in halted[0].text
     assert link.frame() == b"" and link.due(2.0, 0.0) == b""
-    assert link.on_message(Init(4), 3.0) == b"", "no CONFIG to a stopped board"
-    link.closed(4.0, "re-arm")
+    assert link.on_message(Init(4), 3.0) == b"", "no CONFIG on the connection that stopped it"
+    link.closed(4.0, "reopen")
+    assert link.state is LinkState.ESTOPPED, "closing the port does not clear a halt"
     link.opened(4.0)
-    assert link.on_message(Init(4), 4.1) == CONFIG
+    assert link.state is LinkState.ESTOPPED, "nor does reopening it"
+    assert link.on_message(Init(4), 5.0) == CONFIG, "one CONFIG per connection asks"
+    assert link.on_message(Init(4), 6.0) == b"", "and only one: no CONFIG loop at a halted board"
+    assert link.on_message(Ready(), 6.5) == CONFIG, "it answered: power-cycled, configure it"
+    assert link.state is LinkState.CONFIGURING
+    link.on_message(Ready(), 6.6)
+    assert link.state is LinkState.READY and link.targets["0"] == 1500
+
+
+def test_a_board_clock_that_restarts_ends_the_halt() -> None:
+    link = ready_link()
+    link.estop(1.0, "test")
+    link.on_message(Log(60_000, LogLevel.WARNING, "system in emergency stop state"), 2.0)
+    link.on_message(Log(61_000, LogLevel.DEBUG, "sent init request"), 3.0)
+    assert link.state is LinkState.ESTOPPED, "a clock that goes on is the same halted board"
+    link.on_message(Log(1_000, LogLevel.DEBUG, "sent init request"), 4.0)
+    assert link.state is LinkState.WAITING_INIT
+    assert [e.kind for e in link.events if isinstance(e, Notice)][-1] == "power-cycled"
+    assert link.on_message(Init(4), 5.0) == CONFIG
+
+
+def test_ready_in_the_chunk_of_its_init_is_not_an_answer() -> None:
+    link = make_link()
+    link.opened(0.0)
+    assert link.on_message(Init(4), 0.1) == CONFIG
+    link.on_message(Ready(), 0.1)  # the same read: the board had not seen our CONFIG
+    assert link.state is LinkState.CONFIGURING
+    link.on_message(Ready(), 0.2)
+    assert link.state is LinkState.READY
+
+
+def test_a_board_reset_puts_every_target_back_to_its_default() -> None:
+    link = ready_link()
+    link.set_target("0", 1900)
+    link.on_message(Init(4), 1.0)  # INIT while READY: the board reset
+    assert link.targets["0"] == 1500 and link.positions()["0"] == 1500
 
 
 # ---------------------------------------------------------------- property: never out of range

@@ -32,6 +32,7 @@ from creature_tui.session import (
     SessionError,
     SessionOptions,
 )
+from creature_tui.session.commands import SetTarget
 from creature_tui.sim import SimOptions
 
 DEMO = load_creature(demo_creature_path())  # one version-4 board: servos and Dynamixels
@@ -517,7 +518,7 @@ def test_an_engine_failure_reaches_subscribers(
 ) -> None:
     peer = board_factory("pty", FAST)
     session, events = start(DEMO, {"A": peer.url}, arm=False)
-    session._send("target", "A")  # a malformed command: the engine loop fails on it
+    session._send(SetTarget("A", "0", "x"))  # type: ignore[arg-type]  # the engine fails on it
     wait_until(lambda: events.of(SessionError))
     assert "engine failed" in events.of(SessionError)[0].text
     wait_until(lambda: not session.running)

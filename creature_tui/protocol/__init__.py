@@ -30,7 +30,7 @@ from creature_tui.protocol.messages import (
     Stats,
     Unknown,
 )
-from creature_tui.protocol.state import TRANSITIONS, LinkEvent, LinkState, next_state
+from creature_tui.protocol.state import TRANSITIONS, LinkEvent, LinkState
 
 __all__ = [
     "TRANSITIONS",
@@ -68,6 +68,5 @@ __all__ = [
     "encode_board",
     "frame",
     "limits",
-    "next_state",
     "parse_host_line",
 ]

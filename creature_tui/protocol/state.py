@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import enum
 
-from creature_tui.errors import HandshakeError
-
 
 class LinkState(enum.Enum):
     """Where one module's link stands."""
@@ -14,7 +12,7 @@ class LinkState(enum.Enum):
     WAITING_INIT = "waiting for INIT"
     CONFIGURING = "configuring"
     READY = "READY"
-    ESTOPPED = "ESTOP"
+    ESTOPPED = "ESTOP"  # halted until the board is power-cycled, whatever the port does
 
 
 class LinkEvent(enum.Enum):
@@ -26,6 +24,7 @@ class LinkEvent(enum.Enum):
     CONFIG_TIMEOUT = "no READY in time"  # CONFIG is resent
     READY = "READY received"
     ESTOP = "ESTOP sent"
+    POWER_CYCLED = "board power-cycled"  # it answers again after an ESTOP
     CLOSED = "port closed"
 
 
@@ -49,20 +48,14 @@ TRANSITIONS: dict[tuple[LinkState, LinkEvent], LinkState] = {
     (S.CONFIGURING, E.ESTOP): S.ESTOPPED,
     (S.READY, E.ESTOP): S.ESTOPPED,
     (S.ESTOPPED, E.ESTOP): S.ESTOPPED,
-    # once stopped the board ignores everything until the port is reopened
+    # a halted board processes nothing until it is power-cycled; reopening does not clear it
     (S.ESTOPPED, E.INIT): S.ESTOPPED,
     (S.ESTOPPED, E.READY): S.ESTOPPED,
+    (S.ESTOPPED, E.OPENED): S.ESTOPPED,
+    (S.ESTOPPED, E.CLOSED): S.ESTOPPED,
+    (S.ESTOPPED, E.POWER_CYCLED): S.WAITING_INIT,
     (S.WAITING_INIT, E.CLOSED): S.DISCONNECTED,
     (S.CONFIGURING, E.CLOSED): S.DISCONNECTED,
     (S.READY, E.CLOSED): S.DISCONNECTED,
-    (S.ESTOPPED, E.CLOSED): S.DISCONNECTED,
     (S.DISCONNECTED, E.CLOSED): S.DISCONNECTED,
 }
-
-
-def next_state(state: LinkState, event: LinkEvent) -> LinkState:
-    """The state after `event`. Raises HandshakeError for a transition the table lacks."""
-    try:
-        return TRANSITIONS[(state, event)]
-    except KeyError:
-        raise HandshakeError(f"illegal transition: {event.value} while {state.value}") from None

@@ -2,41 +2,33 @@
 
 from __future__ import annotations
 
+import queue
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from creature_tui.errors import (
-    CreatureError,
-    PortBusyError,
-    PortNotFoundError,
-    PortPermissionError,
-    TransportError,
-)
-from creature_tui.protocol import encode, limits
+from creature_tui.errors import CreatureError, TransportError
+from creature_tui.protocol import LinkState, encode, limits
+from creature_tui.session import commands as cmd
 from creature_tui.session.dispatch import Dispatcher
 from creature_tui.session.events import (
     ArmedChanged,
     Level,
+    LinkStateChanged,
     Notice,
     SessionError,
+    TargetsReset,
 )
 from creature_tui.session.ingest import Ingest, LineCounts
+from creature_tui.session.link import HALTED
 from creature_tui.session.plan import EngineOptions, ModulePlan, MotorPlan
-from creature_tui.session.realtime import BULK_SLICE_NS, set_slice
 from creature_tui.session.runner import EngineHandle, Mode
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
-
-_ERRORS: dict[str, type[TransportError]] = {
-    "PortNotFoundError": PortNotFoundError,
-    "PortPermissionError": PortPermissionError,
-    "PortBusyError": PortBusyError,
-}
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,8 +54,17 @@ def build_plans(
         config_line = b""
         needs_dxl = False
         if creature is not None and creature.motors_for(module):
+            # Dynamixels smooth on the servo (Profile Velocity, from the same setting), so
+            # their targets go out raw, as the reference host sends them.
             motors = tuple(
-                MotorPlan(m.wire_pin, m.min, m.max, m.smoothing, m.default_value, m.inverted)
+                MotorPlan(
+                    m.wire_pin,
+                    m.min,
+                    m.max,
+                    0.0 if m.wire_pin.startswith("D") else m.smoothing,
+                    m.default_value,
+                    m.inverted,
+                )
                 for m in creature.motors_for(module)
             )
             config_line = encode(creature.config_for(module))
@@ -107,10 +108,11 @@ class Session(Dispatcher):
         self._targets: dict[tuple[str, str], int] = {k: m.default for k, m in self.motors.items()}
         self._handle: EngineHandle | None = None
         self._thread: threading.Thread | None = None
-        self._opened: dict[str, str | None] = {}
+        self._opened: dict[str, TransportError | None] = {}
         self._open_done = threading.Event()
         self._arm_guards: list[Callable[[], str | None]] = []
         self._timers: list[list[Any]] = []  # [period, next due, callback]
+        self._states: dict[str, LinkState] = {p.module: LinkState.DISCONNECTED for p in self.plans}
         self.armed = False
         self.running = False
 
@@ -156,20 +158,25 @@ class Session(Dispatcher):
         if not wait_open:
             return
         if not self._open_done.wait(self.options.open_timeout):
+            waiting = [
+                f"{p.port} (module {p.module})" for p in self.plans if p.module not in self._opened
+            ]
             self.stop()
-            raise TransportError("the ports did not open in time")
-        failures = [text for text in self._opened.values() if text]
+            raise TransportError(
+                f"{', '.join(waiting) or 'the ports'}: did not open within "
+                f"{self.options.open_timeout:g} s (is the host reachable?)"
+            )
+        failures = [err for err in self._opened.values() if err is not None]
         if failures:
-            kind = self._first_failure_kind
             self.stop()
-            raise _ERRORS.get(kind, TransportError)(failures[0])
+            raise failures[0]
 
     def stop(self) -> None:
         """Stop frames, close every port, join the engine and the dispatch thread."""
         if self._handle is None:
             return
         handle, self._handle = self._handle, None
-        handle.send("stop")
+        handle.send(cmd.Stop())
         if self._thread is not None:
             self._thread.join(5.0)
         handle.join(5.0)
@@ -194,7 +201,7 @@ class Session(Dispatcher):
         motor = self.motors[(module, wire_pin)]
         v = motor.clamp(value)
         self._targets[(module, wire_pin)] = v
-        self._send("target", module, wire_pin, v)
+        self._send(cmd.SetTarget(module, wire_pin, v))
         return v
 
     def set_fraction(self, module: str, wire_pin: str, fraction: float) -> int:
@@ -219,47 +226,62 @@ class Session(Dispatcher):
             refusal = guard()
             if refusal:
                 # Told through the engine so the notice takes its place in the event stream.
-                self._send("notice", None, Level.WARNING.value, f"cannot arm: {refusal}", "arm")
+                self._send(cmd.PostNotice(None, Level.WARNING, f"cannot arm: {refusal}", "arm"))
                 return refusal
-        self._send("arm", True, reason)
+        self._send(cmd.Arm(True, reason))
         return None
 
     def disarm(self, reason: str = "operator") -> None:
         """Stop frames and hold the last positions."""
-        self._send("arm", False, reason)
+        self._send(cmd.Arm(False, reason))
 
-    def rearm(self, module: str | None = None) -> None:
-        """After ESTOP: reconnect and run the handshake again (the board needs a reopen)."""
-        self._send("rearm", module)
+    def halted(self) -> list[str]:
+        """The modules an ESTOP halted that have not come back from a power cycle yet."""
+        return [m for m, state in self._states.items() if state is LinkState.ESTOPPED]
+
+    def rearm(self, module: str | None = None) -> str | None:
+        """After an ESTOP: why arming cannot come yet (a halted board), or None.
+
+        A real board stays halted until it is power-cycled: no reconnect clears it."""
+        halted = [m for m in self.halted() if module in (None, m)]
+        if not halted:
+            return None
+        text = f"module {', '.join(halted)}: {HALTED}"
+        self._send(cmd.PostNotice(None, Level.WARNING, text, "halted"))
+        return text
 
     def connect(self, module: str | None = None) -> None:
-        self._send("connect", module)
+        self._send(cmd.Connect(module))
 
     def disconnect(self, module: str | None = None) -> None:
-        self._send("disconnect", module)
+        self._send(cmd.Disconnect(module))
 
     def flush(self, module: str | None = None) -> None:
         """Send the bell: the board drops its partial input line."""
-        self._send("flush", module)
+        self._send(cmd.Flush(module))
 
-    def _send(self, *cmd: Any) -> None:
+    def power_cycle_simulated(self, module: str | None = None) -> None:
+        """Power-cycle the simulated board(s) behind `sim://` ports (the demo's stand-in for
+        unplugging a real board's power after an ESTOP)."""
+        self._send(cmd.PowerCycleSimulated(module))
+
+    def _send(self, command: cmd.Command) -> None:
         if self._handle is not None:
-            self._handle.send(*cmd)
+            self._handle.send(command)
 
     # ------------------------------------------------------------------ dispatch
     def _dispatch(self) -> None:
         assert self._handle is not None
-        conn = self._handle.events
-        # Decoding and dispatch are bulk work: a long slice lets whatever wakes beside
-        # this thread (the kernel's tty workers, the console's loop) have the CPU first.
-        set_slice(BULK_SLICE_NS)
+        handle = self._handle
         try:
             while True:
                 try:
-                    if not conn.poll(0.1):
-                        self._run_timers()
-                        continue
-                    batch = conn.recv()
+                    batch = handle.events.get(timeout=0.1)
+                except queue.Empty:
+                    self._run_timers()
+                    if not handle.alive():
+                        break  # ended without its end of stream (killed)
+                    continue
                 except (EOFError, OSError):
                     break
                 if batch is None:
@@ -275,37 +297,34 @@ class Session(Dispatcher):
     def _handle_batch(self, batch: Iterable[Any]) -> None:
         emit = self.emit
         for item in batch:
-            if not isinstance(item, tuple):
+            if isinstance(item, cmd.Received):
+                # Asked per chunk: without a listener that needs them (a recording), no
+                # LineIO is built for a received line.
+                ingest = self._ingest[item.module]
+                ingest.dispatch(item.t, item.data, emit, self.wants_received_lines())
+            elif isinstance(item, cmd.Sent):
+                for event in self._ingest[item.module].sent(item.t, item.data):
+                    emit(event)
+            elif isinstance(item, cmd.PortOpened | cmd.OpenFailed):
+                self._on_open_result(item)
+            else:
                 if isinstance(item, ArmedChanged):
                     self.armed = item.armed
+                elif isinstance(item, LinkStateChanged):
+                    self._states[item.module] = item.state
+                elif isinstance(item, TargetsReset):
+                    for pin, value in item.targets:
+                        self._targets[(item.module, pin)] = value
                 emit(item)
-                continue
-            kind = item[0]
-            if kind == "rx":
-                # Asked per chunk: without a listener that needs them (a recording), no
-                # LineIO is built for a received line; one that starts gets the next chunk's.
-                self._ingest[item[1]].dispatch(item[2], item[3], emit, self.wants_received_lines())
-            elif kind == "tx":
-                for event in self._ingest[item[1]].sent(item[2], item[3]):
-                    emit(event)
-            elif kind == "armed":
-                self.armed = item[2]
-                emit(ArmedChanged(item[1], item[2], item[3]))
-            elif kind in ("opened", "open-failed"):
-                self._on_open_result(item)
 
-    def _on_open_result(self, item: tuple[Any, ...]) -> None:
-        kind, module, t, text = item[:4]
-        first = module not in self._opened
-        if kind == "opened":
+    def _on_open_result(self, item: cmd.PortOpened | cmd.OpenFailed) -> None:
+        module, t = item.module, item.t
+        if isinstance(item, cmd.PortOpened):
             self._opened[module] = None
-            self.emit(Notice(module, t, Level.INFO, f"module {module}: {text} open", "opened"))
+            self.emit(Notice(module, t, Level.INFO, f"module {module}: {item.url} open", "opened"))
         else:
-            if first:
-                self._opened[module] = text
-                self._first_failure_kind = item[4]
-            self.emit(Notice(module, t, Level.ERROR, text, "open-failed"))
+            if module not in self._opened:
+                self._opened[module] = item.error
+            self.emit(Notice(module, t, Level.ERROR, str(item.error), "open-failed"))
         if len(self._opened) == len(self.plans):
             self._open_done.set()
-
-    _first_failure_kind = ""

@@ -1,32 +1,58 @@
-"""The link engine: owns the ports, reads in chunks, keeps the 50 Hz deadlines, sends ESTOP first.
+"""The link engine: owns the modules' ports, keeps the 50 Hz deadlines, sends ESTOP first.
 
-It runs in one thread of its own (headless, tests) or in a child process (the console), so
-a busy UI can never delay a frame. It talks to the session only through connections:
-`ctrl` (commands in), `estop` (a priority channel in) and `out` (batches of events out).
+It runs in a thread of its own (headless, tests) or in a child process (the console), so a
+busy UI can never delay a frame. It hears the session on two connections, `commands` and
+`estop` (ESTOP has its own, so it never waits behind a queue of commands), and reports on
+`events`, a queue that never blocks it: batches of session events and engine reports.
 """
 
 from __future__ import annotations
 
-import os
-import struct
+import selectors
 import time
 from multiprocessing.connection import Connection
-from multiprocessing.reduction import ForkingPickler
-from typing import Any
+from typing import Any, Protocol
 
 from creature_tui.errors import LinkLostError
 from creature_tui.protocol import BadLine, LinkState, decode_line, limits
-from creature_tui.session.events import EstopSent, Level, Notice, SessionError
+from creature_tui.session.commands import (
+    Arm,
+    Command,
+    Connect,
+    Disconnect,
+    Flush,
+    OpenFailed,
+    Play,
+    PortOpened,
+    PostNotice,
+    PowerCycleSimulated,
+    Received,
+    Sent,
+    SetTarget,
+    Stop,
+    StopMotion,
+)
+from creature_tui.session.events import ArmedChanged, EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ModuleLink
 from creature_tui.session.modport import ModulePort
-from creature_tui.session.opener import Opened, PortOpener, close_quietly
 from creature_tui.session.plan import EngineOptions, ModulePlan
-from creature_tui.session.waiter import EDGE, HUP, READ, WRITE, make_waiter
+from creature_tui.transport.opener import Opened, PortOpener
 
+_READ, _WRITE = selectors.EVENT_READ, selectors.EVENT_WRITE
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
-# Event batches the session has not read yet, at most: past it the engine drops batches
-# rather than stop its frames (the session counts on it staying on time, not on being read).
-EVENTS_MAX = 64 * 1024 * 1024
+_HALTED = (*_HANDSHAKE, b"LOG")  # a halted module: board times tell of a power cycle
+POLL_NO_FD = 0.002  # how often a port without a descriptor (loop://) is read
+# Batches the session has not taken yet, at most (~20 s): past it the engine drops them
+# rather than grow without bound; frames stay on time either way.
+BACKLOG_MAX = 2000
+
+
+class EventSink(Protocol):
+    """Where the engine puts its batches: a queue that never blocks on `put`."""
+
+    def put(self, item: Any) -> None: ...
+
+    def qsize(self) -> int: ...
 
 
 class Engine:
@@ -36,133 +62,105 @@ class Engine:
         self,
         plans: list[ModulePlan],
         options: EngineOptions,
-        ctrl: Connection,
+        commands: Connection,
         estop: Connection,
-        out: Connection,
-        own_process: bool = False,
+        events: EventSink,
     ) -> None:
-        """`own_process`: the engine runs in the main thread of a process of its own, so it
-        may take SIGIO (session/waiter.py: a wait that never polls a tty)."""
         self.options = options
         self.outbox: list[Any] = []
         self.modules = {p.module: ModulePort(ModuleLink(p, options)) for p in plans}
         for m in self.modules.values():
             m.link.events = self.outbox  # one ordered stream for every module
-        self.ctrl, self.estop_conn, self.out = ctrl, estop, out
-        self._ctrl_fd, self._estop_fd = ctrl.fileno(), estop.fileno()
+        self.commands, self.estop_conn, self.events = commands, estop, events
         self.armed = False
         self.running = True
+        self.playback: Any = None  # drives targets while armed (creature_tui.motion)
+        self.dropped = 0
         self._last_flush = 0.0
-        self.overruns = 0
-        self.frames_skipped = 0  # frames not sent because the port had not taken the last
-        self._tick_no = 1  # the frame whose deadline is next: start + _tick_no * period
-        # Event batches wait here until the pipe takes them: a slow session never holds a frame.
-        self._events = bytearray()
-        self.events_dropped = 0
-        self._dropped_told = 0
-        self._out_fd = out.fileno()
-        os.set_blocking(self._out_fd, False)
         self.opener = PortOpener()
-        self.waiter = make_waiter(signals=own_process)
-        self._control = {self._ctrl_fd: READ, self._estop_fd: READ, self.opener.fileno(): READ}
+        self.selector = selectors.DefaultSelector()
+        self.selector.register(commands, _READ, "commands")
+        self.selector.register(estop, _READ, "estop")
+        self.selector.register(self.opener.fileno(), _READ, "opener")
 
-    # ------------------------------------------------------------------ plumbing
-    def notice(self, level: Level, text: str, kind: str) -> None:
-        """A notice about the engine from whoever runs it (the scheduling it got)."""
-        self._emit(Notice(None, time.monotonic(), level, text, kind))
-
-    def _emit(self, item: Any) -> None:
-        self.outbox.append(item)
+    # ------------------------------------------------------------------ events out
+    def notice(self, level: Level, text: str, kind: str, module: str | None = None) -> None:
+        self.outbox.append(Notice(module, time.monotonic(), level, text, kind))
 
     def _flush(self, now: float, force: bool = False) -> None:
-        if self.outbox and (force or now - self._last_flush >= self.options.flush_every):
-            batch = list(self.outbox)
-            self.outbox.clear()
-            self._last_flush = now
-            payload = ForkingPickler.dumps(batch)
-            if len(self._events) > EVENTS_MAX:
-                self.events_dropped += len(batch)  # the session stopped reading: keep running
-            else:
-                # The framing Connection.recv() reads: a 4-byte big-endian length, the pickle.
-                self._events += struct.pack("!i", len(payload)) + payload
-        self._send_events()
+        if not self.outbox or not (force or now - self._last_flush >= self.options.flush_every):
+            return
+        batch, self.outbox[:] = list(self.outbox), []
+        self._last_flush = now
+        if not force and _backlog(self.events) > BACKLOG_MAX:
+            self.dropped += len(batch)  # the session stopped reading: keep the frames going
+            return
+        if self.dropped:
+            text = f"the session fell behind: {self.dropped} events dropped (frames kept on time)"
+            batch.append(Notice(None, now, Level.ERROR, text, "events-dropped"))
+            self.dropped = 0
+        self.events.put(batch)
 
-    def _send_events(self) -> None:
-        while self._events:
-            try:
-                n = os.write(self._out_fd, self._events)
-            except BlockingIOError:
-                return
-            del self._events[:n]
-        if self.events_dropped > self._dropped_told:
-            lost, self._dropped_told = self.events_dropped - self._dropped_told, self.events_dropped
-            text = f"the session fell behind: {lost} events dropped (frames kept on time)"
-            self._emit(Notice(None, time.monotonic(), Level.ERROR, text, "events-dropped"))
-
-    def _write(self, m: ModulePort, data: bytes, now: float, first: bool = False) -> bool:
-        """Queue `data` for the port without blocking (`first`: ahead of what waits)."""
+    # ------------------------------------------------------------------ writing
+    def _write(self, m: ModulePort, data: bytes, now: float) -> bool:
         if not data or m.port is None:
             return False
         try:
-            m.write(data, first)
+            m.port.write(data)
         except LinkLostError as err:
             self._lose(m, now, str(err))
             return False
-        self._emit(("tx", m.module, now, data))
+        self.outbox.append(Sent(m.module, now, data))
+        self._watch(m)
         return True
 
-    def _flush_writes(self, writable: set[int], now: float) -> None:
-        for m in self.modules.values():
-            if m.fd is not None and m.fd in writable:
-                try:
-                    m.flush()
-                except LinkLostError as err:
-                    self._lose(m, now, str(err))
-                    continue
-                if m.held and not m.backed_up:
-                    m.held = False
-                    self._port_full(m, now, False)
+    def _watch(self, m: ModulePort) -> None:
+        """Wait for the port to take what waits only while something does."""
+        if m.port is not None and m.port.fd is not None:
+            self.selector.modify(m.port.fd, _READ | (_WRITE if m.backed_up else 0), m)
 
-    def _port_full(self, m: ModulePort, now: float, full: bool) -> None:
-        module = m.module
-        if full:
-            text = f"module {module} is not taking data: frames held back until it does"
-        else:
-            text = f"module {module} is taking data again"
-        level = Level.WARNING if full else Level.INFO
-        self._emit(Notice(module, now, level, text, "port-full"))
+    def _drained(self, m: ModulePort, now: float) -> None:
+        assert m.port is not None
+        try:
+            m.port.flush()
+        except LinkLostError as err:
+            self._lose(m, now, str(err))
+            return
+        self._watch(m)
+        if m.held and not m.backed_up:
+            m.held = False
+            text = f"module {m.module} is taking data again"
+            self.notice(Level.INFO, text, "port-full", m.module)
 
     # ------------------------------------------------------------------ ports
     def _open_due(self, now: float) -> None:
-        """Start opening every wanted port whose retry time has come."""
         for key, m in self.modules.items():
             if m.port is None and m.wanted and now >= m.retry_at and not self.opener.busy(key):
                 plan = m.link.plan
-                serial_number = m.serial or plan.prefer_serial
-                self.opener.start(key, plan.port, serial_number, not m.ever_opened)
+                self.opener.start(key, plan.port, m.serial or plan.prefer_serial)
 
     def _opened(self, result: Opened, now: float) -> None:
         m = self.modules[result.key]
         if result.port is None:
-            self._emit(("open-failed", result.key, now, result.error, result.kind))
+            assert result.error is not None
+            self.outbox.append(OpenFailed(result.key, now, result.error))
             self._retry(m, now)
         elif not m.wanted or m.port is not None:  # disconnected while it was opening
-            close_quietly(result.port)
+            result.port.close()
         else:
-            m.attach(result)
-            if m.fd is not None:
-                self.waiter.forget(m.fd)  # a number reused since: watch it afresh
-            self._emit(("opened", result.key, now, result.url))
+            m.attach(result.port)
+            if result.port.fd is not None:
+                self.selector.register(result.port.fd, _READ, m)
+            self.outbox.append(PortOpened(result.key, now, result.port.url))
             self._write(m, m.link.opened(now), now)
 
     def _retry(self, m: ModulePort, now: float) -> None:
         m.schedule_retry(now, self.options.reconnect_backoff, self.options.reconnect)
 
     def _close(self, m: ModulePort, now: float, detail: str) -> None:
-        if m.fd is not None:
-            self.waiter.forget(m.fd)  # before the close: its number may be reused at once
-        with self.waiter.quiet():  # no signal cuts short a serial port's drain on close
-            m.close()
+        if m.port is not None and m.port.fd is not None:
+            self.selector.unregister(m.port.fd)  # before the close: its number may be reused
+        m.close()
         m.link.closed(now, detail)
 
     def _lose(self, m: ModulePort, now: float, detail: str) -> None:
@@ -171,79 +169,98 @@ class Engine:
         self._set_armed(False, now, f"module {m.module} link lost")
 
     def _set_armed(self, armed: bool, now: float, reason: str) -> None:
+        if not armed:
+            self.playback = None  # ESTOP, disarm, link loss and board reset stop motion
         if armed != self.armed:
             self.armed = armed
-            self._emit(("armed", now, armed, reason))
+            self.outbox.append(ArmedChanged(now, armed, reason))
 
     # ------------------------------------------------------------------ commands
     def estop_all(self, now: float, reason: str) -> None:
-        """ESTOP to every open module, before anything else; disarms."""
+        """ESTOP to every open module, ahead of anything waiting; disarms."""
+        self._set_armed(False, now, "ESTOP")
         sent = []
         for m in self.modules.values():
             if m.port is None:
                 continue
-            if self._write(m, m.link.estop(now, reason), now, first=True):
-                sent.append(m.module)
-        self._set_armed(False, now, "ESTOP")
-        self._emit(EstopSent(now, tuple(sent), reason))
+            try:
+                written = m.port.write_first(m.link.estop(now, reason))
+            except LinkLostError as err:
+                self._lose(m, now, str(err))
+                continue
+            self.outbox.append(Sent(m.module, now, written))
+            self._watch(m)
+            sent.append(m.module)
+        self.outbox.append(EstopSent(now, tuple(sent), reason))
         self._flush(now, force=True)
 
-    def _command(self, cmd: tuple[Any, ...], now: float) -> None:
-        op = cmd[0]
-        if op == "target":
-            _, module, pin, value = cmd
-            if module in self.modules:
-                self.modules[module].link.set_target(pin, value)
-        elif op == "arm":
-            self._arm(bool(cmd[1]), now, str(cmd[2]))
-        elif op == "rearm":
-            for m in self._selected(cmd[1]):
-                self._close(m, now, "re-arm: reconnecting for a fresh handshake")
-                m.wanted, m.retry_at, m.attempts = True, now + self.options.reopen_gap, 0
-        elif op == "connect":
-            for m in self._selected(cmd[1]):
+    def _command(self, cmd: Command, now: float) -> None:
+        if isinstance(cmd, SetTarget):
+            if cmd.module in self.modules:
+                self.modules[cmd.module].link.set_target(cmd.wire_pin, cmd.value)
+        elif isinstance(cmd, Arm):
+            self._arm(cmd.armed, now, cmd.reason)
+        elif isinstance(cmd, Connect):
+            for m in self._selected(cmd.module):
                 m.wanted, m.retry_at, m.attempts = True, now, 0
-        elif op == "disconnect":
-            for m in self._selected(cmd[1]):
+        elif isinstance(cmd, Disconnect):
+            for m in self._selected(cmd.module):
                 m.wanted = False
                 self._close(m, now, "disconnected by the operator")
             self._set_armed(False, now, "disconnected")
-        elif op == "notice":
-            self._emit(Notice(cmd[1], now, Level(cmd[2]), str(cmd[3]), str(cmd[4])))
-        elif op == "flush":
-            for m in self._selected(cmd[1]):
+        elif isinstance(cmd, Flush):
+            for m in self._selected(cmd.module):
                 self._write(m, limits.BELL, now)
-        elif op == "stop":
+        elif isinstance(cmd, PowerCycleSimulated):
+            self._power_cycle(cmd.module, now)
+        elif isinstance(cmd, PostNotice):
+            self.outbox.append(Notice(cmd.module, now, cmd.level, cmd.text, cmd.kind))
+        elif isinstance(cmd, Play):
+            self.playback = cmd.playback if self.armed else None
+        elif isinstance(cmd, StopMotion):
+            self.playback = None
+        elif isinstance(cmd, Stop):
             self.running = False
 
     def _arm(self, armed: bool, now: float, reason: str) -> None:
         if armed and not any(m.link.state is LinkState.READY for m in self.modules.values()):
-            self._emit(Notice(None, now, Level.WARNING, "cannot arm: no module is READY", "arm"))
+            self.notice(Level.WARNING, "cannot arm: no module is READY", "arm")
             return
         self._set_armed(armed, now, reason)
+
+    def _power_cycle(self, module: str | None, now: float) -> None:
+        for m in self._selected(module):
+            if m.port is not None and m.port.power_cycle_simulated():
+                text = f"module {m.module}: the simulated board was power-cycled"
+                self.notice(Level.INFO, text, "sim-power-cycle", m.module)
+            else:
+                text = f"module {m.module}: not a simulated board; power-cycle it by hand"
+                self.notice(Level.WARNING, text, "sim-power-cycle", m.module)
 
     def _selected(self, module: str | None) -> list[ModulePort]:
         return [m for k, m in self.modules.items() if module in (None, k)]
 
     # ------------------------------------------------------------------ reading
     def _read(self, m: ModulePort, now: float) -> None:
+        assert m.port is not None
         try:
-            edge = m.tty and self.waiter.edge_triggered
-            data = m.read_buffered() if edge else m.read()
+            data = m.port.read()
         except LinkLostError as err:
             self._lose(m, now, str(err))
             return
         if not data:
             return
-        self._emit(("rx", m.module, now, data))
-        # Only the handshake concerns the engine; the session decodes everything else.
-        for line in m.handshake_lines(data, _HANDSHAKE):
+        self.outbox.append(Received(m.module, now, data))
+        # Only the handshake concerns the engine; the session decodes everything.
+        link = m.link
+        kinds = _HALTED if link.state is LinkState.ESTOPPED else _HANDSHAKE
+        for line in m.lines(data, kinds):
             msg = decode_line(line)
             if msg is None or isinstance(msg, BadLine):
                 continue
-            before = m.link.state
-            self._write(m, m.link.on_message(msg, now), now)
-            if before is LinkState.READY and m.link.state is not LinkState.READY:
+            before = link.state
+            self._write(m, link.on_message(msg, now), now)
+            if before is LinkState.READY and link.state is not LinkState.READY:
                 self._set_armed(False, now, f"module {m.module} reset")
 
     # ------------------------------------------------------------------ the loop
@@ -252,110 +269,86 @@ class Engine:
         try:
             self._loop()
         except Exception as err:  # reported, never swallowed
-            self._emit(SessionError(None, time.monotonic(), f"engine failed: {err}", repr(err)))
+            self.outbox.append(
+                SessionError(None, time.monotonic(), f"engine failed: {err}", repr(err))
+            )
         finally:
             now = time.monotonic()
-            try:
-                self.waiter.close()  # first: no port signals the engine while the ports close
-            finally:
-                for m in self.modules.values():
-                    self._close(m, now, "session stopped")
-                self.opener.close()  # an open under way is waited for and closed again
+            for m in self.modules.values():
+                self._close(m, now, "session stopped")
+            self.opener.close()  # an open under way is waited for and closed again
+            self.selector.close()
             self._flush(now, force=True)
-            os.set_blocking(self._out_fd, True)
-            self._send_events()
-            self.out.send(None)  # end of stream
+            self.events.put(None)  # end of stream
 
     def _loop(self) -> None:
         period = self.options.frame_period
         start = time.monotonic()
-        self._tick_no = 1
+        tick = 1  # the frame whose deadline is next: start + tick * period
         while self.running:
             self._open_due(time.monotonic())
-            ready, writable = self._wait(start + self._tick_no * period)
+            deadline = start + tick * period
+            ready = self._wait(deadline)
             now = time.monotonic()
-            if self._estop_fd in ready:
+            if "estop" in ready:
                 self._estop_channel(now)
-            # A frame that is due goes out before the input that woke us with it: reading a
-            # flood's chunk and its handshake lines would otherwise make it late.
-            self._tick_if_due(start, period)
-            if self.opener.fileno() in ready:
-                for result in self.opener.results():
-                    self._opened(result, now)
-            if writable:
-                self._flush_writes(writable, now)
-            if self._ctrl_fd in ready:
-                self._drain_commands(now)
+            if now >= deadline:  # the frame first: reading a chunk must not make it late
+                self._tick(now)
+                tick += 1 + int((now - deadline) / period)  # a late frame is not sent twice
+            for source in ready:
+                if source == "opener":
+                    for result in self.opener.results():
+                        self._opened(result, now)
+                elif source == "commands":
+                    self._drain_commands(now)
+                elif isinstance(source, ModulePort) and source.port is not None:
+                    if source.backed_up:
+                        self._drained(source, now)
+                    if source.port is not None:
+                        self._read(source, now)
             for m in self.modules.values():
-                if m.port is not None and (m.fd is None or m.fd in ready or m.pending):
-                    self._read(m, now)
-            self._tick_if_due(start, period)
+                if m.port is not None and m.port.fd is None:
+                    self._read(m, now)  # no descriptor to wait on: polled
             self._flush(time.monotonic())
 
-    def _tick_if_due(self, start: float, period: float) -> None:
-        """The frame of the current deadline, if it has come; a late one counts its misses."""
-        deadline = start + self._tick_no * period
-        now = time.monotonic()
-        if now >= deadline:
-            self._tick(now)
-            missed = int((now - deadline) / period)
-            self.overruns += missed
-            self._tick_no += 1 + missed
-
-    def _wait(self, deadline: float) -> tuple[set[int], set[int]]:
-        """Until the deadline or something to read (or a port that can take what waits):
-        the descriptors ready to read (or hung up), and those ready to write."""
-        wanted = dict(self._control)
-        if self._events:
-            wanted[self._out_fd] = WRITE
-        polled = pending = False
-        for m in self.modules.values():
-            if m.fd is not None:
-                edge = EDGE if m.tty else 0  # a socket's end of file needs a plain read
-                wanted[m.fd] = READ | edge | (WRITE if m.backed_up else 0)
-                pending = pending or m.pending
-            elif m.port is not None:
-                polled = True
+    def _wait(self, deadline: float) -> list[Any]:
+        """Until the deadline or something to read: what woke us (the keys' data)."""
         timeout = max(0.0, deadline - time.monotonic())
-        if polled:
-            timeout = min(timeout, 0.002)
-        if pending:
-            timeout = 0.0  # bytes are left in a port: read them, do not wait for an edge
-        got = self.waiter.wait(wanted, timeout)
-        hung = {fd for fd, mask in got.items() if mask & HUP}
-        for m in self.modules.values():
-            if m.fd in hung:
-                m.hung_up = True
-        ready = {fd for fd, mask in got.items() if mask & (READ | HUP)}
-        return ready, {fd for fd, mask in got.items() if mask & WRITE}
+        if any(m.port is not None and m.port.fd is None for m in self.modules.values()):
+            timeout = min(timeout, POLL_NO_FD)
+        ready = [key.data for key, _ in self.selector.select(timeout)]
+        ready.sort(key=lambda source: source != "estop")  # ESTOP first, whatever woke with it
+        return ready
 
     def _drain_commands(self, now: float) -> None:
         try:
-            while self.running and self.ctrl.poll():
+            while self.running and self.commands.poll():
                 if self.estop_conn.poll():  # ESTOP never waits behind a long queue
                     self._estop_channel(time.monotonic())
-                self._command(self.ctrl.recv(), now)
+                self._command(self.commands.recv(), now)
         except (EOFError, OSError):
             self.running = False  # the session is gone: stop frames, close ports
 
     def _estop_channel(self, now: float) -> None:
         try:
-            reason = self.estop_conn.recv()
+            reason = str(self.estop_conn.recv())
         except (EOFError, OSError):
             self.running = False
             reason = "session gone"
-        self.estop_all(now, str(reason))
+        self.estop_all(now, reason)
 
     def _tick(self, now: float) -> None:
+        if self.armed and self.playback is not None:
+            self._play(now)
         epoch = time.time()
         for m in self.modules.values():
             if m.port is None:
                 continue
             if self.armed and m.backed_up:
-                self.frames_skipped += 1  # a stale frame helps no one: the next one is fresh
-                if not m.held:
+                if not m.held:  # a stale frame helps no one: the next one is fresh
                     m.held = True
-                    self._port_full(m, now, True)
+                    text = f"module {m.module} is not taking data: frames held back until it does"
+                    self.notice(Level.WARNING, text, "port-full", m.module)
             elif self.armed:
                 self._write(m, m.link.frame(), now)
             self._write(m, m.link.due(now, epoch), now)
@@ -363,3 +356,19 @@ class Engine:
                 # A board that answers no PING may not be moving what we send: stop, hold.
                 lost_after = self.options.lost_after
                 self._set_armed(False, now, f"module {m.module} lost: no PONG for {lost_after:g} s")
+
+    def _play(self, now: float) -> None:
+        targets = self.playback.targets_at(now)
+        if targets is None:
+            self.playback = None
+            return
+        for (module, wire_pin), value in targets.items():
+            if module in self.modules:
+                self.modules[module].link.set_target(wire_pin, value)
+
+
+def _backlog(events: EventSink) -> int:
+    try:
+        return events.qsize()
+    except NotImplementedError:  # macOS has no sem_getvalue: no bound there
+        return 0

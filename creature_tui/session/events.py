@@ -92,6 +92,15 @@ class EstopSent:
     reason: str
 
 
+@dataclass(frozen=True, slots=True)
+class TargetsReset:
+    """A module's targets went back to their defaults (after an ESTOP or a board reset)."""
+
+    module: str
+    t: float
+    targets: tuple[tuple[str, int], ...]  # (wire pin, value)
+
+
 class Level(enum.IntEnum):
     """Severity of the console's own notices (same order as the board's log levels)."""
 
@@ -156,6 +165,7 @@ Event = (
     | ModuleLost
     | ArmedChanged
     | EstopSent
+    | TargetsReset
     | Notice
     | SafetyAlert
     | StaleChanged

@@ -12,6 +12,7 @@ from creature_tui.protocol import (
     Init,
     LinkEvent,
     LinkState,
+    Log,
     Ping,
     Pong,
     Pos,
@@ -26,10 +27,17 @@ from creature_tui.session.events import (
     ModuleLost,
     Notice,
     PingMeasured,
+    TargetsReset,
 )
 from creature_tui.session.plan import EngineOptions, ModulePlan
 
 ESTOP_LINE = encode(Estop())
+# A board time this far below the last one seen means the board started again from power-on.
+RESTART_MS = 500
+HALTED = (
+    "board halted by ESTOP — power-cycle it (unplug its power, or press the board's reset); "
+    "it takes nothing until then"
+)
 
 
 class ModuleLink:
@@ -53,7 +61,8 @@ class ModuleLink:
         self._config_sent_at = 0.0
         self._refused: int | None = None
         self._lost = False
-        self.frames_sent = 0
+        self._probe_sent = False  # a halted module's one CONFIG on this connection
+        self._board_ms: int | None = None  # the last board time seen (LOG, PONG)
 
     # ------------------------------------------------------------------ state
     def _move(self, event: LinkEvent, now: float, detail: str = "") -> bool:
@@ -77,8 +86,12 @@ class ModuleLink:
         self._refused = None
         self._pings.clear()
         self._lost = False
+        self._probe_sent = False
         self._move(LinkEvent.OPENED, now, f"port {self.plan.port} open")
+        if self.state is LinkState.ESTOPPED:
+            self._notice(now, Level.ERROR, f"module {self.plan.module}: {HALTED}", "halted")
         return limits.BELL if self.options.send_bell_on_open else b""
+
 
     def closed(self, now: float, detail: str) -> None:
         """The port closed or vanished; the board forgets its configuration."""
@@ -90,10 +103,9 @@ class ModuleLink:
         if isinstance(msg, Init):
             return self._on_init(msg.version, now)
         if isinstance(msg, Ready):
-            if self.state is LinkState.CONFIGURING:
-                self._move(LinkEvent.READY, now, "READY: the board loaded our CONFIG")
-                self._next_ping = now
-            return b""
+            return self._on_ready(now)
+        if isinstance(msg, Log | Pong) and msg.board_ms is not None:
+            self._on_board_time(msg.board_ms, now)
         if isinstance(msg, Pong) and self._pings:
             sent = self._pings.popleft()
             self._pings.clear()  # one answer shows the board is alive
@@ -103,9 +115,44 @@ class ModuleLink:
                 self.events.append(ModuleLost(self.plan.module, now, False))
         return b""
 
+    def _on_ready(self, now: float) -> bytes:
+        if now <= self._config_sent_at:
+            # Read with the INIT we answered (the engine gives one chunk's lines one time):
+            # the board cannot have read our CONFIG yet, so this READY answers none of ours.
+            return b""
+        if self.state is LinkState.ESTOPPED and self._probe_sent:
+            # a halted board answers nothing: this one has been power-cycled
+            self._power_cycled(now, "it answered a CONFIG after the port reopened")
+            return self._send_config(now, "sending CONFIG again")
+        if self.state is LinkState.CONFIGURING:
+            self._move(LinkEvent.READY, now, "READY: the board loaded our CONFIG")
+            self._next_ping = now
+        return b""
+
+    def _on_board_time(self, board_ms: int, now: float) -> None:
+        last, self._board_ms = self._board_ms, board_ms
+        if self.state is LinkState.ESTOPPED and last is not None and board_ms + RESTART_MS < last:
+            self._power_cycled(now, f"its clock restarted ({last} ms, then {board_ms} ms)")
+
+    def _power_cycled(self, now: float, how: str) -> None:
+        module = self.plan.module
+        text = f"module {module}: the board is back from a power cycle ({how}); arm again to move"
+        self._notice(now, Level.INFO, text, "power-cycled")
+        self._move(LinkEvent.POWER_CYCLED, now, "the board was power-cycled")
+
+    def _send_config(self, now: float, detail: str) -> bytes:
+        self._move(LinkEvent.INIT, now, detail)
+        self._config_sent_at = now
+        return self.plan.config_line
+
     def _on_init(self, version: int, now: float) -> bytes:
         if self.state is LinkState.ESTOPPED:
-            return b""
+            if self._probe_sent or not self.plan.config_line:
+                return b""
+            # One CONFIG per connection: a board that answers it was power-cycled.
+            self._probe_sent = True
+            self._config_sent_at = now
+            return self.plan.config_line
         self.version = version
         refusal = self._refusal(version)
         if refusal:
@@ -127,11 +174,10 @@ class ModuleLink:
             return b""
         if self.state is LinkState.READY:
             self._notice(now, Level.WARNING, "INIT while READY: the board reset", "board-reset")
+            self._reset_targets(now)
         elif self.state is LinkState.CONFIGURING:
             self._notice(now, Level.INFO, "INIT again: resending CONFIG", "config-resent")
-        self._move(LinkEvent.INIT, now, f"INIT version {version}: sending CONFIG")
-        self._config_sent_at = now
-        return self.plan.config_line
+        return self._send_config(now, f"INIT version {version}: sending CONFIG")
 
     def _refusal(self, version: int) -> str:
         """Why this board must get nothing, in words naming its version; "" if it is fine."""
@@ -189,6 +235,13 @@ class ModuleLink:
         if motor is not None:
             self.targets[wire_pin] = motor.clamp(value)
 
+    def _reset_targets(self, now: float) -> None:
+        """Every target and position back to its motor's default: after an ESTOP or a board
+        reset nothing jumps back to where it was before."""
+        for m in self.plan.motors:
+            self.targets[m.wire_pin] = self._current[m.wire_pin] = m.default
+        self.events.append(TargetsReset(self.plan.module, now, tuple(self.targets.items())))
+
     def frame(self) -> bytes:
         """One POS carrying every motor of this module, smoothed and clamped; b"" if none.
 
@@ -205,7 +258,6 @@ class ModuleLink:
             cur = m.clamp(_lround(targets[m.wire_pin] * (1.0 - s) + current[m.wire_pin] * s))
             current[m.wire_pin] = cur
             positions.append((m.wire_pin, cur))
-        self.frames_sent += 1
         return encode(Pos(tuple(positions)))
 
     def positions(self) -> dict[str, int]:
@@ -213,8 +265,15 @@ class ModuleLink:
         return dict(self._current)
 
     def estop(self, now: float, reason: str) -> bytes:
-        """ESTOP: the board latches until the port is reopened; no POS after it."""
+        """ESTOP: the board halts until it is power-cycled; no POS, PING or CONFIG after it."""
+        was = self.state
         self._move(LinkEvent.ESTOP, now, f"ESTOP: {reason}")
+        self._pings.clear()
+        self._lost = False
+        self._probe_sent = True  # not on this connection: the next one asks once
+        self._reset_targets(now)
+        if was is not LinkState.ESTOPPED:
+            self._notice(now, Level.ERROR, f"module {self.plan.module}: {HALTED}", "halted")
         return ESTOP_LINE
 
 

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import queue
 import signal
 import threading
 from multiprocessing.connection import Connection
 from typing import Any, Literal
 
-from creature_tui.session.engine import Engine
+from creature_tui.session.commands import Command
+from creature_tui.session.engine import Engine, EventSink
 from creature_tui.session.events import Level
 from creature_tui.session.plan import EngineOptions, ModulePlan
-from creature_tui.session.realtime import REALTIME_KIND, raise_priority, set_slice
+from creature_tui.session.realtime import REALTIME_KIND, raise_priority
 
 Mode = Literal["thread", "process"]
 
@@ -20,60 +22,67 @@ Mode = Literal["thread", "process"]
 def _serve(
     plans: list[ModulePlan],
     options: EngineOptions,
-    ctrl: Connection,
+    commands: Connection,
     estop: Connection,
-    out: Connection,
+    events: EventSink,
     child: bool,
 ) -> None:
     if child:
         # The parent owns Ctrl+C and tells us to stop; a dying parent closes our pipes.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # Here, on the engine's own thread: the policy applies to the calling thread only. The
-    # default slice first, whatever its parent asked for: the engine is latency work, and
-    # it keeps that slice where real-time scheduling is refused.
-    set_slice(0)
-    got = raise_priority(options.realtime, thread_only=not child)
-    engine = Engine(plans, options, ctrl, estop, out, own_process=child)
-    engine.notice(Level.INFO, got.text, REALTIME_KIND)  # once per engine, before any frame
+    got = raise_priority(options.realtime)  # here: on Linux the policy is per thread
+    engine = Engine(plans, options, commands, estop, events)
+    engine.notice(Level.INFO, got, REALTIME_KIND)  # once per engine, before any frame
     engine.run()
 
 
 class EngineHandle:
-    """The session's side of a running engine: commands in, ESTOP first, events out."""
+    """The session's side of a running engine: commands in, ESTOP first, events out.
+
+    In a child process (the console) the engine's frames never wait for the UI's pauses;
+    in a thread (headless, tests) there is one process less. Either way the session reads
+    `events.get(timeout)`: batches of events, then None when the engine has ended.
+    """
 
     def __init__(self, plans: list[ModulePlan], options: EngineOptions, mode: Mode) -> None:
-        ctrl_r, self._ctrl = multiprocessing.Pipe(duplex=False)
-        estop_r, self._estop = multiprocessing.Pipe(duplex=False)
-        self.events, out_w = multiprocessing.Pipe(duplex=False)
-        self._ctrl_lock = threading.Lock()
-        self._estop_lock = threading.Lock()
         self.mode = mode
-        args = (plans, options, ctrl_r, estop_r, out_w, mode == "process")
+        ctx = multiprocessing.get_context("spawn")
+        commands, self._commands = ctx.Pipe(duplex=False)
+        estop, self._estop = ctx.Pipe(duplex=False)
+        self._lock = threading.Lock()
+        self._estop_lock = threading.Lock()  # its own: ESTOP never waits for a command's send
+        self.events: Any
         self._worker: Any
         if mode == "process":
-            ctx = multiprocessing.get_context("spawn")
+            self.events = ctx.Queue()
+            args = (plans, options, commands, estop, self.events, True)
             self._worker = ctx.Process(
                 target=_serve, args=args, name="creature-engine", daemon=True
             )
             self._worker.start()
-            for end in (ctrl_r, estop_r, out_w):
-                end.close()  # the child has its own copies; closing ours lets EOF propagate
+            commands.close()  # the child has its own copies: closing ours lets EOF reach it
+            estop.close()
         else:
+            self.events = queue.SimpleQueue()
+            args = (plans, options, commands, estop, self.events, False)
             self._worker = threading.Thread(
                 target=_serve, args=args, name="creature-engine", daemon=True
             )
             self._worker.start()
+            self._engine_ends = (commands, estop)
 
-    def send(self, *cmd: Any) -> None:
-        """A command to the engine (target, arm, rearm, connect, disconnect, flush, stop)."""
-        # If the engine is gone, its end-of-stream tells the session.
-        with self._ctrl_lock, contextlib.suppress(BrokenPipeError, OSError):
-            self._ctrl.send(cmd)
+    def send(self, cmd: Command) -> None:
+        """A command to the engine; if the engine is gone, its end of stream tells the session."""
+        with self._lock, contextlib.suppress(BrokenPipeError, OSError):
+            self._commands.send(cmd)
 
     def estop(self, reason: str) -> None:
         """ESTOP on the priority channel: the engine handles it before any queued command."""
         with self._estop_lock, contextlib.suppress(BrokenPipeError, OSError):
             self._estop.send(reason)
+
+    def alive(self) -> bool:
+        return bool(self._worker.is_alive())
 
     def join(self, timeout: float) -> bool:
         """Wait for the engine to end; True if it did."""
@@ -85,8 +94,14 @@ class EngineHandle:
         return not alive
 
     def close(self) -> None:
-        """Close our pipe ends and, for a child that has ended, its sentinel descriptor."""
-        for conn in (self._ctrl, self._estop, self.events):
-            conn.close()
-        if self.mode == "process" and not self._worker.is_alive():
-            self._worker.close()
+        """Close our ends and, for a child that has ended, its queue and sentinel."""
+        self._commands.close()
+        self._estop.close()
+        if self.mode == "process":
+            self.events.close()
+            self.events.join_thread()
+            if not self._worker.is_alive():
+                self._worker.close()
+        else:
+            for end in self._engine_ends:
+                end.close()

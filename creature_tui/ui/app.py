@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import gc
-import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -20,7 +18,6 @@ from textual.screen import Screen
 from textual.widgets import Footer, Input
 
 from creature_tui.config.model import Safety
-from creature_tui.session.realtime import BULK_SLICE_NS, set_slice
 from creature_tui.ui.actions import ConsoleActions
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
@@ -60,44 +57,10 @@ SlidersPanel { width: 50; }
 """
 
 
-def freeze_heap() -> None:
-    """Collect once, then freeze every object alive: the console's widgets, styles and modules.
-
-    A full collection of the mounted console walks some 80k objects with the GIL held
-    (about 36 ms here), and under a flood the young objects trigger one every few seconds:
-    a key press or the input thread's ESTOP then waits behind it. Frozen objects are
-    never walked again, so later collections see only what the flood made.
-    """
-    gc.collect()
-    gc.freeze()
-
-
-# How often CPython hands the GIL from one thread to a waiting one in the console's process
-# (its default is 5 ms). Under a flood the session thread and Textual's loop pass it between
-# them; Textual's input thread, which sends the space bar's ESTOP, waited for up to several
-# of those turns: key -> ESTOP at the board p99 7-69 ms over six full bench runs at 5 ms.
-# 1 ms made Textual's loop fall behind the keys (key -> handler missed 100 ms in 2 runs of
-# 10); 2 ms missed it in none of 18, with ESTOP as at 1 ms (a miss in 1 of 10 at 1 ms, 2 of
-# 18 at 2 ms). Those ESTOP misses were garbage collections, not the interval: 65-72 ms from
-# the key to the input thread's read, under 1 ms after it (BENCHMARKS.md).
-SWITCH_INTERVAL_S = 0.002
-
-
 @contextlib.contextmanager
 def console_process(app: CreatureApp) -> Iterator[None]:
-    """What the console's own process gets while `app` runs (run_console, and the bench's
-    console harness through this same function): the heap frozen once the screen is up,
-    the GIL handed over every SWITCH_INTERVAL_S, and a long scheduler slice for the UI
-    loop's thread once Textual's input thread is running (see `bulk_slice`). The interval
-    and the slice are put back afterwards."""
-    app.freeze_heap = app.bulk_slice = True
-    before = sys.getswitchinterval()
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
-    try:
-        yield
-    finally:
-        set_slice(0)
-        sys.setswitchinterval(before)
+    """What the console's own process sets up while `app` runs (nothing, today)."""
+    yield
 
 
 class CreatureApp(ConsoleActions):
@@ -122,15 +85,6 @@ class CreatureApp(ConsoleActions):
         Binding("ctrl+s", "screenshot", "Screenshot", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
-
-    freeze_heap = False
-    """console_process() sets it: once the screen is up, the heap is frozen (freeze_heap())."""
-    bulk_slice = False
-    """console_process() sets it: once the screen is up, the UI loop's thread asks for a long
-    scheduler slice (realtime.BULK_SLICE_NS): under a flood its rendering is bulk work, and
-    the kernel's tty workers that wake beside it go first. Only then, so that Textual's
-    input thread (the space bar's ESTOP) keeps the default slice; the thread workers the
-    loop starts later inherit the long one."""
 
     def __init__(
         self,
@@ -221,10 +175,6 @@ class CreatureApp(ConsoleActions):
             self.bridge.on_link = self._wake_on_link
             self.set_interval(1 / LOG_HZ, self.drain)
             self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
-            if self.freeze_heap:
-                self.call_after_refresh(freeze_heap)
-            if self.bulk_slice:
-                self.call_after_refresh(set_slice, BULK_SLICE_NS)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
