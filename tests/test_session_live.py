@@ -164,33 +164,42 @@ def test_set_target_and_fraction_reach_the_board(
 
 
 @pytest.mark.parametrize("mode", ["thread", "process"])
-def test_estop_is_immediate_and_rearm_handshakes_again(
+def test_estop_halts_until_the_board_is_power_cycled(
     mode: str, board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
 ) -> None:
     peer = board_factory("pty", FAST)
     session, events = start(DEMO, {"A": peer.url}, mode=mode)
+    session.set_target("A", "0", 1900)
     wait_until(lambda: len(peer.lines(b"POS")) >= 5)
     pressed = time.monotonic()
     session.estop("test")
     wait_until(lambda: peer.lines(b"ESTOP"), timeout=2.0)
     latency = peer.timed(b"ESTOP")[0] - pressed
     assert latency < 0.2, f"ESTOP took {latency * 1000:.0f} ms"  # generous: figures in bench/
-    assert parse_host_line(peer.lines(b"ESTOP")[0]) == Estop()
+    assert parse_host_line(peer.lines(b"ESTOP")[0].lstrip(b"\x07")) == Estop()
     wait_until(lambda: events.of(EstopSent) and not session.armed)
     assert events.of(EstopSent)[0].modules == ("A",)
-    assert peer.board.state.value == "estop"
+    halted = [n for n in events.of(Notice) if n.kind == "halted"]
+    assert halted and "power-cycle" in halted[0].text
+    assert session.halted() == ["A"] and session.target("A", "0") == 1100, "back to default"
     pos_before = len(peer.lines(b"POS"))
-    session.arm("try")  # refused: the board is stopped, no module is READY
-    time.sleep(0.3)  # proving absence needs a window: no POS, no PING after ESTOP
+    session.arm("try")  # refused: the board is halted, no module is READY
+    assert session.rearm() is not None, "re-arm says why not: the board needs a power cycle"
+    session.disconnect()
+    session.connect()  # a reopen does not clear a halted board: one CONFIG asks, no more
+    wait_until(lambda: len(peer.lines(b"CONFIG")) == 2)
+    time.sleep(0.6)  # proving absence needs a window: no POS, no PING, no CONFIG loop
     stopped_at = peer.timed(b"ESTOP")[0]
     assert not [t for t in peer.timed(b"POS") + peer.timed(b"PING") if t > stopped_at]
-    assert len(peer.lines(b"POS")) == pos_before
-    session.rearm()
+    assert len(peer.lines(b"POS")) == pos_before and len(peer.lines(b"CONFIG")) == 2
+    assert events.states()[-1] is LinkState.ESTOPPED
+    peer.board.power_cycle()  # the operator unplugs the board's power
     wait_ready(session, events, count=2)
-    assert len(peer.lines(b"CONFIG")) == 2 and peer.board.state.value == "ready"
+    assert session.halted() == [] and not session.armed, "back, and not armed by itself"
+    assert [n for n in events.of(Notice) if n.kind == "power-cycled"]
     session.arm("again")
     wait_until(lambda: len(peer.lines(b"POS")) > pos_before + 5)
-    assert_never_early(peer, events)
+    assert pos_of(peer.lines(b"POS")[-1])["0"] == 1100, "arming again starts from the defaults"
 
 
 @pytest.mark.parametrize("mode", ["thread", "process"])

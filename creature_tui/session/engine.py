@@ -344,8 +344,10 @@ class Engine:
         for m in self.modules.values():
             if m.port is None:
                 continue
-            if self.armed and m.backed_up:
-                if not m.held:  # a stale frame helps no one: the next one is fresh
+            if self.armed and (m.backed_up or m.port.unsent() > 0):
+                # The board has not taken the last frame: never queue frames behind frames
+                # (an ESTOP would wait behind them), the next one will be fresh.
+                if not m.held:
                     m.held = True
                     text = f"module {m.module} is not taking data: frames held back until it does"
                     self.notice(Level.WARNING, text, "port-full", m.module)

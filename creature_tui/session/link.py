@@ -92,7 +92,6 @@ class ModuleLink:
             self._notice(now, Level.ERROR, f"module {self.plan.module}: {HALTED}", "halted")
         return limits.BELL if self.options.send_bell_on_open else b""
 
-
     def closed(self, now: float, detail: str) -> None:
         """The port closed or vanished; the board forgets its configuration."""
         self._move(LinkEvent.CLOSED, now, detail)

@@ -56,6 +56,15 @@ class Port:
         """The port has not taken everything written to it yet."""
         return bool(self._waiting)
 
+    def unsent(self) -> int:
+        """Bytes written but not yet on their way to the board: ours, and for a tty the
+        kernel's (TIOCOUTQ; a USB port's pending transfers). 0 where it cannot be known."""
+        kernel = 0
+        if self.tty and self.fd is not None:
+            with contextlib.suppress(OSError):
+                kernel = _unsent(self.fd)
+        return len(self._waiting) + kernel
+
     def read(self) -> bytes:
         """What the port has now (b"" if nothing). Raises LinkLostError, also at end of file."""
         try:
@@ -83,13 +92,13 @@ class Port:
     def write_first(self, data: bytes) -> bytes:
         """`data` (ESTOP) as the next thing the board reads: output it has not taken yet is
         discarded, in our queue and, for a tty, in the kernel's (a wedged board would
-        otherwise read seconds of stale frames first). A bell goes before it, so a line cut
-        in half does not swallow it. Returns what it wrote. Raises LinkLostError."""
-        discarded = bool(self._waiting)
+        otherwise read seconds of stale frames first). A bell goes before it where a line
+        may have been cut in half, so that line does not swallow it. Returns what it wrote. Raises LinkLostError."""
+        # A tty's flush may cut a line anywhere, and says nothing of it: the bell always.
+        discarded = bool(self._waiting) or self.tty
         self._waiting.clear()
         if self.tty and self.fd is not None:
             with contextlib.suppress(termios.error, OSError):
-                discarded = discarded or _unsent(self.fd) > 0
                 termios.tcflush(self.fd, termios.TCOFLUSH)
         data = limits.BELL + data if discarded else data
         self.write(data)
