@@ -9,7 +9,8 @@ from typing import Any
 
 import pytest
 from conftest import BoardPeer, wait_until
-from test_session_live import DEMO, FAST, Events, start, wait_ready  # noqa: F401
+import test_session_live
+from test_session_live import DEMO, FAST, Events, wait_ready
 
 from creature_tui.errors import TransportError
 from creature_tui.protocol import LinkState
@@ -17,6 +18,8 @@ from creature_tui.session import EstopSent, Notice, Session, SessionOptions
 from creature_tui.sim import SimOptions
 from creature_tui.transport import port as port_module
 from creature_tui.transport.opener import PortOpener
+
+start = test_session_live.start  # the fixture: sessions with an Events listener
 
 
 def test_estop_is_the_next_thing_a_wedged_board_reads(
@@ -90,7 +93,7 @@ def test_two_boards_start_without_a_spurious_busy_port(
         session.subscribe(events)
         session.start()
         try:
-            wait_until(lambda: all(LinkState.WAITING_INIT in events.states(m) for m in "AB"))
+            wait_until(lambda ev=events: all(LinkState.WAITING_INIT in ev.states(m) for m in "AB"))
             failed = [n.text for n in events.of(Notice) if n.kind == "open-failed"]
             assert not failed
         finally:

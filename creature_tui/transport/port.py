@@ -93,7 +93,8 @@ class Port:
         """`data` (ESTOP) as the next thing the board reads: output it has not taken yet is
         discarded, in our queue and, for a tty, in the kernel's (a wedged board would
         otherwise read seconds of stale frames first). A bell goes before it where a line
-        may have been cut in half, so that line does not swallow it. Returns what it wrote. Raises LinkLostError."""
+        may have been cut in half, so that line does not swallow it. Returns what it wrote.
+        Raises LinkLostError."""
         # A tty's flush may cut a line anywhere, and says nothing of it: the bell always.
         discarded = bool(self._waiting) or self.tty
         self._waiting.clear()
