@@ -8,8 +8,8 @@ from collections.abc import Callable
 from typing import Any
 
 import pytest
-from conftest import BoardPeer, wait_until
 import test_session_live
+from conftest import BoardPeer, wait_until
 from test_session_live import DEMO, FAST, Events, wait_ready
 
 from creature_tui.errors import TransportError
