@@ -21,6 +21,7 @@ from creature_tui.session import (
     LineIO,
     LinkStateChanged,
     MessageReceived,
+    Notice,
     Session,
 )
 from creature_tui.session.events import all_but
@@ -142,10 +143,13 @@ class HeadlessPrinter:
         # Without --raw-lines no LineIO reaches it: the session then need not build them.
         self.accepts: frozenset[type] | None = None if raw_lines else all_but(LineIO)
         self._lock = threading.Lock()
+        self.refused: set[str] = set()  # modules whose board this creature cannot use
 
     def on_event(self, event: Event) -> None:
         if isinstance(event, EstopSent):
             self.arm = False  # after an ESTOP nothing moves again by itself in this run
+        if isinstance(event, Notice) and event.kind == "refused" and event.module:
+            self.refused.add(event.module)
         if isinstance(event, LineIO) and not self.raw_lines:
             return
         if (
@@ -186,6 +190,12 @@ def run_headless(
                 break
             if not session.running:
                 break
+            if isinstance(session, Session) and set(session.modules) <= printer.refused:
+                print(
+                    "creature-tui: every board was refused (see the notices); nothing to drive",
+                    file=sys.stderr,
+                )
+                return 1
             stop.wait(0.05)
     finally:
         session.stop()

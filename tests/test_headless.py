@@ -297,3 +297,17 @@ def test_headless_fails_with_one_line(args: list[str], words: str) -> None:
     assert all(e["event"] == "notice" for e in _json_lines(out)), "stdout stays JSON"
     assert err.count("\n") == 1 and err.startswith("creature-tui: "), err
     assert words in err and "Traceback" not in err
+
+
+def test_every_board_refused_ends_the_run_non_zero(tmp_path: Path) -> None:
+    # A version-3 board with a Dynamixel creature: it can never be driven, so the run ends
+    # at once with an exit status a kiosk script can see, not 0 after its whole duration.
+    proc = subprocess.run(
+        [sys.executable, "-m", "creature_tui.cli", "--headless", "--demo",
+         "sim://?board-version=3&init-period=0.1", "--duration", "20"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert proc.returncode == 1, proc.stderr
+    assert "every board was refused" in proc.stderr
+    refused = [json.loads(line) for line in proc.stdout.splitlines() if '"refused"' in line]
+    assert refused and "version 4 hardware" in refused[0]["text"]
