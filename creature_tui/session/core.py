@@ -328,3 +328,10 @@ class Session(Dispatcher):
             self.emit(Notice(module, t, Level.ERROR, str(item.error), "open-failed"))
         if len(self._opened) == len(self.plans):
             self._open_done.set()
+
+
+if TYPE_CHECKING:
+    from creature_tui.session.api import SessionLike
+
+    def _conforms(session: Session) -> SessionLike:
+        return session  # mypy checks that a Session is what its drivers are typed against
