@@ -55,7 +55,7 @@ def _parser() -> argparse.ArgumentParser:
         default=[],
         help="accept this board version (default 3 and 4); repeatable",
     )
-    p.add_argument("--version", action="version", version=_version())
+    p.add_argument("--version", action="version", version=f"creature-tui {__version__}")
     return p  # fmt: skip
 
 
@@ -154,14 +154,6 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         if recorder is not None:
             recorder.close()
-
-
-def _version() -> str:
-    """The version, and which decoder hot loop this install runs (bug reports want both)."""
-    from creature_tui.protocol.speedups import IMPLEMENTATION
-
-    loop = "C speed-up" if IMPLEMENTATION == "c" else "pure Python, no C speed-up built"
-    return f"creature-tui {__version__} (decoder: {loop})"
 
 
 def _plan_ports(session: Any) -> dict[str, str]:

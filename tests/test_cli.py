@@ -118,12 +118,9 @@ def test_the_demo_drives_a_simulated_board() -> None:
     assert str(demo_creature_path()).endswith(".yaml")
 
 
-def test_version_says_which_decoder_loop_runs(capsys: pytest.CaptureFixture[str]) -> None:
-    from creature_tui.protocol import speedups
-
+def test_version_is_the_version_alone(capsys: pytest.CaptureFixture[str]) -> None:
+    # one pure Python decoder: there is no speed-up to report
     with pytest.raises(SystemExit) as done:
         cli.main(["--version"])
     assert done.value.code == 0
-    out = capsys.readouterr().out
-    assert out.startswith("creature-tui 0.1.0 (decoder: ")
-    assert ("C speed-up" in out) == (speedups.IMPLEMENTATION == "c")
+    assert capsys.readouterr().out == "creature-tui 0.1.0\n"

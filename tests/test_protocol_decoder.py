@@ -5,14 +5,11 @@ from __future__ import annotations
 import itertools
 import json
 import random
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from impls import IMPLS, using
 
 from creature_tui.protocol import (
     BadLine,
@@ -28,14 +25,6 @@ from creature_tui.protocol import (
     Unknown,
     decode_line,
 )
-
-
-@pytest.fixture(autouse=True, scope="module", params=IMPLS)
-def impl(request: pytest.FixtureRequest) -> Iterator[str]:
-    """Every test here runs with the C hot loop and with the pure Python one."""
-    with using(request.param):
-        yield request.param
-
 
 VECTORS: dict[str, Any] = json.loads((Path(__file__).parent / "vectors.json").read_text())
 LINES: list[bytes] = [v["line"].encode("latin-1") for v in VECTORS["decode"]]

@@ -3,24 +3,13 @@
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
 
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from impls import IMPLS, using
 
 from creature_tui.protocol import BadLine, BadLineReason, Decoded, Decoder, Init, Pong, Ready
 from creature_tui.session.events import BadLineReceived, LineIO, MessageReceived
 from creature_tui.session.ingest import Ingest
-
-
-@pytest.fixture(autouse=True, scope="module", params=IMPLS)
-def impl(request: pytest.FixtureRequest) -> Iterator[str]:
-    """Every test here runs with the C hot loop and with the pure Python one."""
-    with using(request.param):
-        yield request.param
-
 
 PIECES = [
     b"LOG\t1\t[I]\thello\n",

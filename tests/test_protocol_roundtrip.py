@@ -61,18 +61,24 @@ BOARD: st.SearchStrategy[BoardMessage] = st.one_of(
     st.just(Ready()),
     st.builds(Pong, st.none() | COUNT),
     st.builds(Log, COUNT, st.sampled_from(LogLevel), LOG_TEXT),
+    # a sensor or STATS line needs one field at least: an empty one is a bad line
     st.builds(BoardSensors, FLOATS, RAILS),
+    st.builds(BoardSensors, st.none(), RAILS.filter(bool)),
     st.builds(
         MotorSensors,
         st.dictionaries(
             st.integers(0, 7).map(lambda n: f"M{n}"),
             st.tuples(FLOATS | COUNT, FLOATS, FLOATS, FLOATS),
+            min_size=1,
         ),
     ),
     st.builds(
-        DynamixelSensors, st.dictionaries(st.integers(1, 253).map(lambda n: f"D{n}"), READING)
+        DynamixelSensors,
+        st.dictionaries(st.integers(1, 253).map(lambda n: f"D{n}"), READING, min_size=1),
     ),
-    st.builds(Stats, st.dictionaries(NAMES, COUNT | FLOATS)),
+    # counters are whole; TEMP is the float among them
+    st.builds(Stats, st.dictionaries(NAMES.filter(lambda n: n != "TEMP"), COUNT, min_size=1)),
+    st.builds(lambda v, t: Stats({**v, "TEMP": t}), st.dictionaries(NAMES, COUNT), FLOATS),
     st.builds(
         Unknown,
         NAMES.filter(lambda n: n not in KNOWN),

@@ -128,6 +128,10 @@ def check_decoded(out: list[Any], expect: dict[str, Any]) -> None:
         return
     assert len(out) == 1, out
     msg = out[0]
+    if expect.get("error") == "malformed" and getattr(msg, "bad_fields", ()):
+        # issue 16: a sensor line keeps the fields that parse; the bad one is named, with why
+        assert all(bad.reason for bad in msg.bad_fields)
+        return
     if "error" in expect:
         assert isinstance(msg, BadLine), msg
         assert msg.reason is BadLineReason(expect["error"])

@@ -5,6 +5,7 @@ from creature_tui.protocol.decoder import Decoder, decode_line
 from creature_tui.protocol.encoder import body_of, checksum, encode, encode_board, frame
 from creature_tui.protocol.host_decoder import parse_host_line
 from creature_tui.protocol.messages import (
+    BadField,
     BadLine,
     BadLineReason,
     Bell,
@@ -34,6 +35,7 @@ from creature_tui.protocol.state import TRANSITIONS, LinkEvent, LinkState, next_
 
 __all__ = [
     "TRANSITIONS",
+    "BadField",
     "BadLine",
     "BadLineReason",
     "Bell",

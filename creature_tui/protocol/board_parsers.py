@@ -1,14 +1,13 @@
-"""The reference board -> host line parser: plain, lenient, and the fallback of the fast paths."""
+"""Board -> host parsing of one line's text, field by field for the sensor and STATS lines."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-from creature_tui.protocol import limits
 from creature_tui.protocol.messages import (
+    BadField,
     BadLine,
     BadLineReason,
-    BoardMessage,
     BoardSensors,
     Decoded,
     DynamixelReading,
@@ -25,155 +24,205 @@ from creature_tui.protocol.messages import (
     Unknown,
 )
 
-_MALFORMED = BadLineReason.MALFORMED
 LEVELS = {f"[{lvl.letter}]": lvl for lvl in LogLevel} | {lvl.letter: lvl for lvl in LogLevel}
 _TYPE_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")
+_FLAG = {"1": True, "0": False}
+FLOAT_STATS = frozenset({"TEMP", "UP_HRS", "MTR_HRS"})  # every other STATS value is a counter
+_RAIL = (("volts", float), ("amps", float), ("watts", float))
+_Spec = tuple[tuple[str, Callable[[str], object]], ...]
+_VALUES: dict[str, _Spec] = {
+    "BSENSE": _RAIL,
+    "MSENSE": (("position", float), *_RAIL),
+    "DSENSE": (("temperature", float), ("load", int), ("millivolts", int), ("position", int),
+               ("online flag", _FLAG.__getitem__)),
+}  # fmt: skip
+"""Each value of a field, in order, as the reason for a bad one names it: (words, parser)."""
 
 
-class _MalformedError(Exception):
-    """Internal: a field did not parse; the text says which."""
+# The two objects built most (a DSENSE line holds up to 16 readings, and LOG is ~40% of the
+# traffic) are built through their slots' own descriptors, not the frozen __init__ and its
+# object.__setattr__ per field: the same object at half the cost, which figure 1 (>= 1.3x a
+# naive decoder, bench/bench_decoder.py) needs. Every other message is built plainly.
+_new = object.__new__
+_LOG_MS, _LOG_LEVEL, _LOG_TEXT = (getattr(Log, n).__set__ for n in ("board_ms", "level", "message"))
+_DX_T, _DX_LOAD, _DX_MV, _DX_POS, _DX_ON = (
+    getattr(DynamixelReading, n).__set__
+    for n in ("temperature_f", "load", "voltage_mv", "position", "online")
+)
 
 
-def number(text: str) -> int | float:
-    """A counter is an int unless it does not parse as one (TEMP, for one)."""
+def _log(fields: list[str]) -> Log:
+    if len(fields) < 4:
+        raise ValueError("LOG needs a time, a level and a message")
+    msg = _new(Log)
+    _LOG_MS(msg, int(fields[1]))
+    _LOG_LEVEL(msg, LEVELS[fields[2]])
+    _LOG_TEXT(msg, fields[3] if len(fields) == 4 else "\t".join(fields[3:]))
+    return msg
+
+
+def _log_problem(fields: list[str]) -> str:
+    if len(fields) < 4:
+        return "LOG needs a time, a level and a message"
+    if fields[2] not in LEVELS:
+        return f"LOG: unknown log level {fields[2][:20]!r}"
+    return f"LOG: time {fields[1][:20]!r} is not a whole number"
+
+
+def parse_free_log(line: bytes) -> Decoded | None:
+    """A LOG line whose message holds bytes that are not ASCII: the firmware quotes line noise
+    raw (`unable to parse incoming message: ...`), and a message is free text, so it is shown
+    with replacement characters. None when the bytes that are not ASCII are outside a message.
+    """
+    parts = line.split(b"\t", 3)
+    if len(parts) < 4 or parts[0] != b"LOG" or not (parts[1] + parts[2]).isascii():
+        return None
+    fields = [p.decode("utf-8", "replace") for p in parts]
     try:
-        return int(text)
-    except ValueError:
-        return float(text)
+        return _log(fields)
+    except (ValueError, KeyError):
+        return BadLine(line, BadLineReason.MALFORMED, _log_problem(fields))
 
 
-def _parse_init(fields: list[str], text: str) -> BoardMessage:
-    if len(fields) != 2:
-        raise _MalformedError("INIT needs exactly one version field")
-    return Init(int(fields[1]))
+def _bad_field(kind: str, text: str) -> BadField:
+    """The field and why it did not parse (asked only once it failed: the slow road)."""
+    name, _, rest = text.partition(" ")
+    values = rest.split(" ") if rest else []
+    if not name or (kind[0] in "MD" and name[0] != kind[0]):
+        return BadField(text, f"{name[:20]!r} is not a name {kind} uses")
+    spec: _Spec = (
+        ("temperature" if name == "TEMP" else "value", float if name in FLOAT_STATS else int),
+    )
+    if kind != "STATS" and name != "TEMP":
+        spec = _VALUES[kind]
+    fewest = 3 if kind == "DSENSE" else len(spec)  # older firmware: no position, no flag
+    if not fewest <= len(values) <= len(spec):
+        wanted = f"{fewest} to {len(spec)}" if fewest < len(spec) else str(fewest)
+        return BadField(text, f"{name}: {len(values)} values, {kind} has {wanted}")
+    for (what, parse), value in zip(spec, values, strict=False):
+        try:
+            parse(value)
+        except (ValueError, KeyError):
+            wanted = (
+                "a whole number" if parse is int else "a number" if parse is float else "0 or 1"
+            )
+            return BadField(text, f"{name}: {what} {value[:20]!r} is not {wanted}")
+    return BadField(text, f"{name}: not a reading")
 
 
-def _parse_ready(fields: list[str], text: str) -> BoardMessage:
-    return Ready()
+def _no_field(kind: str, fields: list[str], bad: list[BadField]) -> BadLine:
+    """A sensor or STATS line without one usable field."""
+    why = f"{kind}: no usable field ({bad[0].reason})" if bad else f"{kind} without any field"
+    return BadLine("\t".join(fields).encode("ascii"), BadLineReason.MALFORMED, why)
 
 
-def _parse_pong(fields: list[str], text: str) -> BoardMessage:
-    return Pong(int(fields[1]) if len(fields) > 1 else None)
-
-
-def _parse_log(fields: list[str], text: str) -> BoardMessage:
-    parts = text.split("\t", 3)
-    if len(parts) < 4:
-        raise _MalformedError("LOG needs a time, a level and a message")
-    level = LEVELS.get(parts[2])
-    if level is None:
-        raise _MalformedError(f"unknown log level {parts[2]!r}")
-    return Log(int(parts[1]), level, parts[3])
-
-
-def _parse_bsense(fields: list[str], text: str) -> BoardMessage:
+def _bsense(fields: list[str]) -> BoardSensors | BadLine:
     temperature: float | None = None
     rails: dict[str, Rail] = {}
+    bad: list[BadField] = []
     for f in fields[1:]:
-        name, _, rest = f.partition(" ")
-        if name == "TEMP":
-            temperature = float(rest)
-            continue
-        v, a, w = rest.split(" ")
-        rails[name] = (float(v), float(a), float(w))
-    if temperature is None:
-        raise _MalformedError("BSENSE without TEMP")
-    return BoardSensors(temperature, rails)
+        try:
+            if f[:5] == "TEMP ":
+                temperature = float(f[5:])
+                continue
+            name, v, a, w = f.split(" ")
+            rails[name] = (float(v), float(a), float(w))
+        except ValueError:
+            bad.append(_bad_field("BSENSE", f))
+    if not rails and temperature is None:
+        return _no_field("BSENSE", fields, bad)
+    return BoardSensors(temperature, rails, tuple(bad))
 
 
-def _parse_msense(fields: list[str], text: str) -> BoardMessage:
+def _msense(fields: list[str]) -> MotorSensors | BadLine:
     motors: dict[str, MotorReading] = {}
+    bad: list[BadField] = []
     for f in fields[1:]:
-        name, pos, v, a, w = f.split(" ")
-        if name[:1] != "M":
-            raise _MalformedError(f"MSENSE field {name!r} is not M<n>")
-        motors[name] = (number(pos), float(v), float(a), float(w))
-    return MotorSensors(motors)
+        try:
+            name, pos, v, a, w = f.split(" ")
+            if name[:1] != "M":
+                raise ValueError(name)
+            # ticks are whole on the wire: keep them ints, as the reading's repr shows them
+            ticks = int(pos) if pos.isdigit() else float(pos)
+            motors[name] = (ticks, float(v), float(a), float(w))
+        except ValueError:
+            bad.append(_bad_field("MSENSE", f))
+    if not motors:
+        return _no_field("MSENSE", fields, bad)
+    return MotorSensors(motors, tuple(bad))
 
 
-def _parse_dsense(fields: list[str], text: str) -> BoardMessage:
+def _dsense(fields: list[str]) -> DynamixelSensors | BadLine:
     servos: dict[str, DynamixelReading] = {}
+    bad: list[BadField] = []
     for f in fields[1:]:
         vals = f.split(" ")
-        name = vals[0]
         n = len(vals)
-        if name[:1] != "D" or not 4 <= n <= 6:
-            raise _MalformedError(f"DSENSE field {f!r} is not D<id> with 3 to 5 values")
-        position = int(vals[4]) if n > 4 else None
-        online: bool | None = None
-        if n > 5:
-            if vals[5] not in ("0", "1"):
-                raise _MalformedError(f"DSENSE online flag {vals[5]!r} is not 0 or 1")
-            online = vals[5] == "1"
-        servos[name] = DynamixelReading(
-            float(vals[1]), int(vals[2]), int(vals[3]), position, online
-        )
-    return DynamixelSensors(servos)
+        try:
+            name = vals[0]
+            if name[:1] != "D" or not 3 < n < 7:  # older firmware sends no position or flag
+                raise ValueError(name)
+            r = _new(DynamixelReading)
+            _DX_T(r, float(vals[1]))
+            _DX_LOAD(r, int(vals[2]))
+            _DX_MV(r, int(vals[3]))
+            _DX_POS(r, int(vals[4]) if n > 4 else None)
+            _DX_ON(r, _FLAG[vals[5]] if n > 5 else None)
+            servos[name] = r
+        except (ValueError, KeyError):
+            bad.append(_bad_field("DSENSE", f))
+    if not servos:
+        return _no_field("DSENSE", fields, bad)
+    return DynamixelSensors(servos, tuple(bad))
 
 
-def _parse_stats(fields: list[str], text: str) -> BoardMessage:
+def _stats(fields: list[str]) -> Stats | BadLine:
     values: dict[str, int | float] = {}
+    bad: list[BadField] = []
     for f in fields[1:]:
-        name, value = f.split(" ")
-        values[name] = number(value)
-    return Stats(values)
+        name, _, value = f.partition(" ")
+        try:
+            if not name:
+                raise ValueError(f)
+            # int() refuses nan, inf and 1.5: a counter is whole, only TEMP and hours are not
+            values[name] = float(value) if name in FLOAT_STATS else int(value)
+        except ValueError:
+            bad.append(_bad_field("STATS", f))
+    if not values:
+        return _no_field("STATS", fields, bad)
+    return Stats(values, tuple(bad))
 
 
-_Parser = Callable[[list[str], str], BoardMessage]
-_PARSERS: dict[str, _Parser] = {
-    "INIT": _parse_init,
-    "READY": _parse_ready,
-    "PONG": _parse_pong,
-    "LOG": _parse_log,
-    "BSENSE": _parse_bsense,
-    "MSENSE": _parse_msense,
-    "DSENSE": _parse_dsense,
-    "STATS": _parse_stats,
+_PARSERS: dict[str, Callable[[list[str]], Decoded]] = {
+    "LOG": _log,
+    "DSENSE": _dsense,
+    "BSENSE": _bsense,
+    "MSENSE": _msense,
+    "STATS": _stats,
+    "PONG": lambda fields: Pong(int(fields[1]) if len(fields) > 1 else None),
+    "INIT": lambda fields: Init(int(fields[1] if len(fields) == 2 else "")),
+    "READY": lambda fields: Ready(),
 }
+_PROBLEMS = {"INIT": "INIT needs one version field, a whole number",
+             "PONG": "PONG's board time is not a whole number"}  # fmt: skip
 
 
-def decode_reference(raw: bytes) -> Decoded | None:
-    """Decode one line (without its `\\n`); None for a blank line. Never raises.
+def parse_text(text: str) -> Decoded | None:
+    """One board line whose checksum, `\\r` and doubled tabs are dealt with; None when blank.
 
-    The fast paths in fast_parsers must give exactly what this gives; tests compare them.
+    Never raises: what does not parse is a BadLine that says why.
     """
-    return decode_stripped(raw[:-1] if raw[-1:] == b"\r" else raw)
-
-
-def decode_stripped(raw: bytes) -> Decoded | None:
-    """decode_reference of a line whose one `\r` is already off (another would stay)."""
-    if not raw:
-        return None
-    try:
-        text = raw.decode("ascii")
-    except UnicodeDecodeError:
-        return BadLine(raw, _MALFORMED, "bytes that are not ASCII")
     fields = text.split("\t")
-    if "" in fields:  # strtok semantics: runs of tabs are one separator
-        fields = [f for f in fields if f]
-        if not fields:
-            return None
-    last = fields[-1]
-    if len(fields) > 1 and last[:3] == "CS " and last[3:].isdigit():
-        body = text[: text.rindex("\t")]
-        expected = int(last[3:])
-        actual = sum(body.encode("ascii")) % limits.CHECKSUM_MODULUS
-        if expected == actual:
-            fields.pop()
-            text = body
-        elif fields[0] != "LOG":
-            return BadLine(raw, BadLineReason.CHECKSUM, f"checksum {expected} != {actual}")
-        # else a LOG quoting a host line (`unable to parse incoming message: POS\t…\tCS n`):
-        # board lines carry no checksum, so a `CS n` that does not verify is message text
     kind = fields[0]
     parser = _PARSERS.get(kind)
     if parser is None:
+        if not text:
+            return None
         if not _TYPE_CHARS.issuperset(kind):
-            return BadLine(raw, _MALFORMED, f"no message type in {kind[:20]!r}")
+            return BadLine(text.encode("ascii"), BadLineReason.MALFORMED, "no message type")
         return Unknown(kind, tuple(fields[1:]))
     try:
-        return parser(fields, text)
-    except _MalformedError as err:
-        return BadLine(raw, _MALFORMED, str(err))
-    except (ValueError, IndexError):
-        return BadLine(raw, _MALFORMED, f"{kind}: a field is missing or not a number")
+        return parser(fields)
+    except (ValueError, KeyError):
+        why = _log_problem(fields) if kind == "LOG" else _PROBLEMS[kind]
+        return BadLine(text.encode("ascii"), BadLineReason.MALFORMED, why)

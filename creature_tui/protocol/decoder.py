@@ -3,62 +3,50 @@
 from __future__ import annotations
 
 from creature_tui.protocol import limits
-from creature_tui.protocol.board_parsers import decode_reference, decode_stripped
-from creature_tui.protocol.fast_parsers import BY_FIRST
+from creature_tui.protocol.board_parsers import parse_free_log, parse_text
 from creature_tui.protocol.messages import BadLine, BadLineReason, Decoded
-from creature_tui.protocol.speedups import c_decode_block
 
-_TOO_LONG = BadLineReason.TOO_LONG
-_by_first = BY_FIRST.get
 Lines = list[tuple[bytes, Decoded | None]]
+_MALFORMED = BadLineReason.MALFORMED
 
 
-def _decode_text(text: str) -> Decoded | None:
-    """One ASCII line without `\\n`, `\\r` or over-long trouble: a fast path, else the reference."""
-    # a `CS <n>` field needs checking and stripping: the reference path does that
-    if "\tCS " not in text:
-        fast = _by_first(text[:1])
-        if fast is not None:
-            try:
-                return fast(text)
-            except Exception:  # not on the fast path: the reference decides
-                pass
-    return decode_stripped(text.encode("ascii"))
+def decode_text(line: str) -> Decoded | None:
+    """One ASCII line (without its `\\n`); None for a blank line. Never raises."""
+    # The board sends none of these; the test keeps the common line off the slow road.
+    if "\t\t" in line or "\tCS " in line or line[-1:] in "\r\t" or line[:1] == "\t":
+        return _decode_odd(line)
+    return parse_text(line)
+
+
+def _decode_odd(line: str) -> Decoded | None:
+    """A line with a `\\r` before its newline, runs of tabs (the firmware's strtok reads them
+    as one), or a `CS <n>` checksum field."""
+    text = line = line[:-1] if line[-1:] == "\r" else line  # the \r is the line end's
+    if ("\t\t" in text or text[:1] == "\t" or text[-1:] == "\t") and text[:4] != "LOG\t":
+        text = "\t".join(f for f in text.split("\t") if f)  # a LOG's message keeps its tabs
+    body, _, last = text.rpartition("\t")
+    if last[:3] == "CS " and last[3:].isdigit() and body:
+        expected, actual = int(last[3:]), sum(body.encode("ascii")) % limits.CHECKSUM_MODULUS
+        if expected == actual:
+            text = body
+        elif text[:4] != "LOG\t":
+            why = f"checksum {expected} != {actual}"
+            return BadLine(line.encode("ascii"), BadLineReason.CHECKSUM, why)
+        # else a LOG quoting a host line (`unable to parse incoming message: POS\t…\tCS n`):
+        # board lines carry no checksum, so a `CS n` that does not verify is message text
+    decoded = parse_text(text)
+    if isinstance(decoded, BadLine) and text != line:  # a bad line is shown as it came
+        return BadLine(line.encode("ascii"), decoded.reason, decoded.detail)
+    return decoded
 
 
 def decode_line(raw: bytes) -> Decoded | None:
     """Decode one line (without its `\\n`); None for a blank line. Never raises."""
     try:
-        line = raw.decode("ascii")
+        return decode_text(raw.decode("ascii"))
     except UnicodeDecodeError:
-        return decode_reference(raw)
-    return _decode_text(line[:-1] if line[-1:] == "\r" else line)
-
-
-def _fast_block(lines: list[str], out: list[Decoded | None]) -> bool:
-    """Append one result per line; True when a line was blank (None appended).
-
-    The lines carry no `\\r`, no `\\tCS ` and none is over-long: the caller made sure once
-    per chunk, so the hot loop does not ask per line. (Inlining the LOG parser here, 40%
-    of the traffic, saves 5% of a LOG line's instructions, 0.4% of the mixed traffic's:
-    not worth a second copy to keep in step.)
-    """
-    append = out.append
-    by_first = _by_first
-    blank = False
-    for line in lines:
-        fast = by_first(line[:1])  # a one-character slice is a cached string: no allocation
-        if fast is not None:
-            try:
-                append(fast(line))
-                continue
-            except Exception:  # not on the fast path: the reference decides
-                pass
-        decoded = decode_stripped(line.encode("ascii"))
-        append(decoded)
-        if decoded is None:
-            blank = True
-    return blank
+        line = raw[:-1] if raw[-1:] == b"\r" else raw
+        return parse_free_log(line) or BadLine(line, _MALFORMED, "bytes that are not ASCII")
 
 
 class Decoder:
@@ -79,12 +67,10 @@ class Decoder:
     def feed(self, data: bytes | bytearray | memoryview) -> list[Decoded]:
         """Decode every line completed by `data`; keep the unfinished rest for next time."""
         head, long_tail = self._take(data)
-        out: list[Decoded | None] = []
-        if head is not None and self._decode_block(head, out):
-            out = [d for d in out if d is not None]
+        out = [] if head is None else [d for d in self._decode_block(head) if d is not None]
         if long_tail is not None:
             out.append(self._too_long(long_tail))
-        return out  # type: ignore[return-value]  # the Nones of blank lines are gone
+        return out
 
     def feed_lines(self, data: bytes | bytearray | memoryview) -> Lines:
         """Like `feed`, but every line completed by `data` as (raw bytes, its result).
@@ -96,9 +82,7 @@ class Decoder:
         head, long_tail = self._take(data)
         pairs: Lines = []
         if head is not None:
-            results: list[Decoded | None] = []
-            self._decode_block(head, results)
-            pairs = list(zip(head.split(b"\n"), results, strict=True))
+            pairs = list(zip(head.split(b"\n"), self._decode_block(head), strict=True))
         if long_tail is not None:
             pairs.append((long_tail, self._too_long(long_tail)))
         return pairs
@@ -107,10 +91,7 @@ class Decoder:
         """The splitting, for both feeds: (the complete lines joined by `\\n`, or None when
         `data` completes none; the start of an over-long line that `data` leaves unfinished
         and that is now being discarded, or None)."""
-        if type(data) is not bytes:  # a bytearray or memoryview from a reader: own a copy
-            data = bytes(data)
-        if self._partial:
-            data = self._partial + data
+        data = self._partial + bytes(data)
         end = data.rfind(b"\n")
         head: bytes | None = None
         if end < 0:
@@ -131,48 +112,18 @@ class Decoder:
         return head, None
 
     def _too_long(self, raw: bytes) -> BadLine:
-        return BadLine(raw[: self._max], _TOO_LONG, f"over {self._max} bytes")
+        return BadLine(raw[: self._max], BadLineReason.TOO_LONG, f"over {self._max} bytes")
 
-    def _decode_block(self, head: bytes, out: list[Decoded | None]) -> bool:
-        """Append one result per line of `head`; True when a line was blank."""
+    def _decode_block(self, head: bytes) -> list[Decoded | None]:
+        """One result per line of `head` (None for a blank one)."""
+        limit, too_long = self._max, self._too_long
         try:
-            text = head.decode("ascii")
+            lines = head.decode("ascii").split("\n")
         except UnicodeDecodeError:
-            return self._decode_bytes(head.split(b"\n"), out)
-        if c_decode_block is not None:  # it sends the odd lines to _careful_line itself
-            return c_decode_block(text, out, self._careful_line, self._max)
-        limit = self._max
-        if "\tCS " in text or (len(text) > limit and max(map(len, text.split("\n"))) > limit):
-            return self._decode_careful(text.split("\n"), out)
-        if "\r" in text:  # the board may end lines in \r\n: one \r off each line end
-            text = text.replace("\r\n", "\n")
-            if text[-1:] == "\r":
-                text = text[:-1]
-        return _fast_block(text.split("\n"), out)
-
-    def _careful_line(self, line: str) -> Decoded | None:
-        """One ASCII line that may be over-long, end in `\r` or carry a `CS` field."""
-        if len(line) > self._max:
-            return self._too_long(line.encode("ascii"))
-        return _decode_text(line[:-1] if line[-1:] == "\r" else line)
-
-    def _decode_careful(self, lines: list[str], out: list[Decoded | None]) -> bool:
-        """Line by line, for a chunk with an over-long line or a `CS` field in it."""
-        blank = False
-        for line in lines:
-            decoded = self._careful_line(line)
-            out.append(decoded)
-            blank = blank or decoded is None
-        return blank
-
-    def _decode_bytes(self, lines: list[bytes], out: list[Decoded | None]) -> bool:
-        """The slow road for a chunk with non-ASCII bytes in it: line by line."""
-        blank = False
-        for raw in lines:
-            decoded = self._too_long(raw) if len(raw) > self._max else decode_line(raw)
-            out.append(decoded)
-            blank = blank or decoded is None
-        return blank
+            return [too_long(r) if len(r) > limit else decode_line(r) for r in head.split(b"\n")]
+        if len(head) <= limit:
+            return list(map(decode_text, lines))
+        return [too_long(s.encode("ascii")) if len(s) > limit else decode_text(s) for s in lines]
 
     @property
     def pending(self) -> bytes:

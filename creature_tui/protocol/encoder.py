@@ -164,7 +164,7 @@ def encode_board(msg: BoardMessage) -> bytes:
     if isinstance(msg, Log):
         return f"LOG\t{msg.board_ms}\t[{msg.level.letter}]\t{msg.message}\n".encode("ascii")
     if isinstance(msg, BoardSensors):
-        parts = [f"TEMP {_num(msg.temperature)}"]
+        parts = [] if msg.temperature is None else [f"TEMP {_num(msg.temperature)}"]
         parts += [f"{name} {' '.join(map(_num, vals))}" for name, vals in msg.rails.items()]
         return ("BSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
     if isinstance(msg, MotorSensors):

@@ -118,15 +118,33 @@ class Log:
     message: str
 
 
+@dataclass(frozen=True, slots=True)
+class BadField:
+    """One field of a sensor or STATS line that did not parse, as received, and why.
+
+    Its neighbours in the line still count: one bad field must not hide another reading.
+    """
+
+    text: str
+    reason: str
+
+    @property
+    def name(self) -> str:
+        """The reading the field was meant to be (`TEMP`, `D1`, `CHKFAIL`): its first word."""
+        return self.text.partition(" ")[0]
+
+
 Rail = tuple[float, float, float]  # volts, amps, watts
 
 
 @dataclass(frozen=True, slots=True)
 class BoardSensors:
-    """`BSENSE`: board temperature (°F) and every power rail the board reported, in order."""
+    """`BSENSE`: board temperature (°F; None when its field was bad) and every power rail
+    the board reported, in order."""
 
-    temperature: float
+    temperature: float | None
     rails: Mapping[str, Rail]
+    bad_fields: tuple[BadField, ...] = ()
 
 
 MotorReading = tuple[float, float, float, float]  # position (ticks), volts, amps, watts
@@ -137,6 +155,7 @@ class MotorSensors:
     """`MSENSE`: per PWM motor (`M0`…`M7`) its sensed position and power."""
 
     motors: Mapping[str, MotorReading]
+    bad_fields: tuple[BadField, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,6 +179,7 @@ class DynamixelSensors:
     """`DSENSE`: per Dynamixel (`D<id>`) temperature, signed load, voltage and more."""
 
     servos: Mapping[str, DynamixelReading]
+    bad_fields: tuple[BadField, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,6 +187,7 @@ class Stats:
     """`STATS`: the board's counters by name, unknown names kept; TEMP is a float."""
 
     values: Mapping[str, int | float]
+    bad_fields: tuple[BadField, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
