@@ -14,7 +14,7 @@ from creature_tui.session import (
     Notice,
     PingMeasured,
 )
-from creature_tui.session.reconcile import _TRIM_EVERY, Reconciler
+from creature_tui.session.reconcile import _TRIM_EVERY, Reconciler, counter_changes
 
 POS = b"POS\t0 1500\tCS 123"
 PING = b"PING\t1700000000\tCS 456"
@@ -190,3 +190,55 @@ def test_the_log_of_sent_lines_stays_bounded_without_stats() -> None:
     r = link.rec.latest("A")
     assert r is not None
     assert (r.interval, r.lost_to_board) == (10.0, 0)
+
+
+def test_nan_and_inf_counters_raise_nothing_and_reconcile_nothing() -> None:
+    # issue 16: `cannot convert float NaN to integer` on every STATS
+    link = Link()
+    link.run(5.0)
+    link.stats(5.0)
+    link.run(10.0)
+    odd = {"USB_MRECV": float("nan"), "CHKFAIL": float("inf"), "S_PARSE": 3, "TEMP": 80.0}
+    link.rec.on_event(MessageReceived("A", 10.0, Stats(odd)))
+    assert link.rec.latest("A") is None and link.notices() == []
+    link.run(20.0)
+    link.stats(20.0)  # a clean STATS after it closes the interval since the last clean one
+    r = link.rec.latest("A")
+    assert r is not None and (r.interval, r.lost_to_board) == (15.0, 0)
+    assert link.notices() == []
+
+
+def test_a_counter_missing_for_its_bad_field_is_no_loss() -> None:
+    link = Link()
+    link.run(5.0)
+    link.stats(5.0)
+    link.run(15.0)
+    # USB_MRECV's field was bad, so it is not in the message: not "nothing received"
+    values = {"S_PARSE": 1, "F_PARSE": 0, "CHKFAIL": 0, "IN_DROP": 0, "OUT_DROP": 0,
+              "POS_PROC": 1}  # fmt: skip
+    link.rec.on_event(MessageReceived("A", 15.0, Stats(values)))
+    assert link.rec.latest("A") is None and link.notices() == []
+
+
+def test_counters_that_wrap_at_32_bits_still_reconcile() -> None:
+    link = Link()
+    link.run(5.0)
+    near = 2**32 - 300  # the board's counters are this close to wrapping at t = 5 s
+    link.stats(5.0, USB_MRECV=near, S_PARSE=near, POS_PROC=near)
+    base = link.rec._modules["A"].base
+    assert base is not None and 2**32 - 300 < base[1]["USB_MRECV"] < 2**32
+    link.run(15.0)
+    link.stats(15.0, USB_MRECV=-(2**32), S_PARSE=-(2**32), POS_PROC=-(2**32))  # wrapped since
+    r = link.rec.latest("A")
+    assert (
+        r is not None and r.lost_to_board == 0 and (r.board_received, r.pos_applied) == (510, 500)
+    )
+    assert link.notices() == []
+
+
+def test_counter_changes_tell_a_wrap_from_a_reset() -> None:
+    assert counter_changes({"A": 2**32 - 10}, {"A": 5}) == ({"A": 15}, False)
+    assert counter_changes({"A": 20125, "B": 7}, {"A": 100, "B": 9}) == ({}, True)
+    assert counter_changes({"HEAP_FREE": 900}, {"HEAP_FREE": 800}) == ({"HEAP_FREE": -100}, False)
+    changes, reset = counter_changes({"TEMP": 80.0, "X": 1}, {"TEMP": float("nan"), "X": 2})
+    assert not reset and changes["X"] == 1

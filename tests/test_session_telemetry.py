@@ -17,6 +17,7 @@ from creature_tui.protocol import (
     LinkState,
     Stats,
     Unknown,
+    decode_line,
 )
 from creature_tui.session import (
     BadLineReceived,
@@ -152,3 +153,56 @@ def test_live_bad_lines_are_counted_by_reason(
         session.stop()
     assert snap.checksum_failures == 1 and snap.unknown_types == {"WHAT": 1}
     assert snap.bad_lines.get("too_long") == 1 and snap.bad_lines.get("malformed", 0) >= 1
+
+
+def test_bad_fields_are_counted_and_the_good_readings_kept() -> None:
+    store = TelemetryStore()
+    store.on_event(MessageReceived("A", 1.0, bsense(90.0)))
+    line = decode_line(b"BSENSE\tTEMP hot\tVBUS 5.0 x 1.0\tMP_IN 7.4 0.5 3.7")
+    store.on_event(MessageReceived("A", 2.0, line))  # type: ignore[arg-type]
+    snap = store.snapshot("A")
+    assert snap.bad_fields == 2
+    assert snap.last_bad_field == "BSENSE VBUS: amps 'x' is not a number"
+    assert snap.board is not None and snap.board.temperature == 90.0  # the last good one
+    assert snap.board.rails == {"VBUS": (5.0, 0.2, 1.0), "MP_IN": (7.4, 0.5, 3.7)}
+    assert [v for _, v in snap.series["temp"]] == [90.0]  # no point for a bad field
+    assert [v for _, v in snap.series["MP_IN.W"]] == [2.0, 3.7]
+    dsense = decode_line(b"DSENSE\tD1 86.0 nan 7400 2048 1\tD2 160.0 20 7400 2048 1")
+    store.on_event(MessageReceived("A", 3.0, dsense))  # type: ignore[arg-type]
+    snap = store.snapshot("A")
+    assert snap.bad_fields == 3 and snap.last_bad_field is not None
+    assert snap.last_bad_field.startswith("DSENSE D1: load 'nan'")
+    assert snap.dynamixels is not None and list(snap.dynamixels.servos) == ["D2"]
+
+
+def test_a_stats_with_a_nan_counter_keeps_its_last_good_value() -> None:
+    store = TelemetryStore()
+    store.on_event(MessageReceived("A", 1.0, Stats({"CHKFAIL": 3, "S_PARSE": 100})))
+    bad = decode_line(b"STATS\tCHKFAIL nan\tS_PARSE 150")
+    store.on_event(MessageReceived("A", 21.0, bad))  # type: ignore[arg-type]
+    snap = store.snapshot("A")
+    assert snap.stats == {"CHKFAIL": 3, "S_PARSE": 150}
+    assert snap.stats_delta == {"S_PARSE": 50} and not snap.stats_reset
+    assert snap.bad_fields == 1
+
+
+def test_a_board_reset_shows_as_reset_not_as_a_negative_change() -> None:
+    # issue 18 bug 10: USB_CRECV -20025 after a board reset
+    store = TelemetryStore()
+    store.on_event(MessageReceived("A", 1.0, Stats({"USB_CRECV": 20125, "HEAP_FREE": 9000})))
+    store.on_event(MessageReceived("A", 21.0, Stats({"USB_CRECV": 100, "HEAP_FREE": 9100})))
+    snap = store.snapshot("A")
+    assert snap.stats_reset and snap.stats_delta == {}
+    assert snap.stats["USB_CRECV"] == 100
+    store.on_event(MessageReceived("A", 41.0, Stats({"USB_CRECV": 300, "HEAP_FREE": 8900})))
+    snap = store.snapshot("A")
+    assert not snap.stats_reset
+    assert snap.stats_delta == {"USB_CRECV": 200, "HEAP_FREE": -200}  # a gauge may fall
+
+
+def test_a_counter_that_wraps_at_32_bits_is_no_reset() -> None:
+    store = TelemetryStore()
+    store.on_event(MessageReceived("A", 1.0, Stats({"USB_CRECV": 2**32 - 100})))
+    store.on_event(MessageReceived("A", 21.0, Stats({"USB_CRECV": 400})))
+    snap = store.snapshot("A")
+    assert not snap.stats_reset and snap.stats_delta == {"USB_CRECV": 500}

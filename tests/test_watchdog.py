@@ -7,7 +7,13 @@ from collections.abc import Mapping
 import pytest
 
 from creature_tui.config import Safety, Threshold, parse_creature
-from creature_tui.protocol import BoardSensors, DynamixelReading, DynamixelSensors, LinkState
+from creature_tui.protocol import (
+    BadField,
+    BoardSensors,
+    DynamixelReading,
+    DynamixelSensors,
+    LinkState,
+)
 from creature_tui.session import Event, LinkStateChanged, MessageReceived, SafetyAlert
 from creature_tui.session.watchdog import Watchdog, dynamixel_readings
 
@@ -136,15 +142,17 @@ def test_an_offline_dynamixel_reporting_zeros_does_not_hide_a_hot_one() -> None:
 
 def test_an_offline_servo_never_counts_even_with_values() -> None:
     stale_hot = DynamixelReading(190.0, 990, 7400, 2048, False)
-    values = dynamixel_readings(DynamixelSensors({"D1": stale_hot, "D2": online(90.0, 100)}), 1000)
+    values, _ = dynamixel_readings(
+        DynamixelSensors({"D1": stale_hot, "D2": online(90.0, 100)}), 1000
+    )
     assert values == {"dynamixel_temp_f": (90.0, "D2"), "dynamixel_load_pct": (10.0, "D2")}
     none = dynamixel_readings(DynamixelSensors({"D1": OFFLINE}), 1000)
-    assert none == {"dynamixel_temp_f": (None, ""), "dynamixel_load_pct": (None, "")}
+    assert none == ({"dynamixel_temp_f": (None, ""), "dynamixel_load_pct": (None, "")}, set())
 
 
 def test_old_firmware_without_an_online_flag_counts_every_servo() -> None:
     old = DynamixelReading(151.0, -10, 7400)  # four values: no position, no online flag
-    values = dynamixel_readings(DynamixelSensors({"D4": old}), 1000)
+    values, _ = dynamixel_readings(DynamixelSensors({"D4": old}), 1000)
     assert values["dynamixel_temp_f"] == (151.0, "D4")
 
 
@@ -262,7 +270,7 @@ def test_a_nan_servo_does_not_hide_a_hot_one() -> None:
     # max() over readings with a nan in front would keep the nan and never see D2's 160 °F
     rig = Rig()
     servos = {"D1": online(float("nan")), "D2": online(160.0)}
-    assert dynamixel_readings(DynamixelSensors(servos), 1023.0)["dynamixel_temp_f"][1] == "D1"
+    assert dynamixel_readings(DynamixelSensors(servos), 1023.0)[0]["dynamixel_temp_f"][1] == "D1"
     for t in range(11):
         rig.dxl(float(t), servos)
     assert len(rig.estops) == 1 and "Dynamixel D1 temperature reads nan" in rig.estops[0]
@@ -273,3 +281,69 @@ def test_a_nan_mp_in_rail_counts_as_over() -> None:
     for t in range(6):
         rig.board(float(t), watts=float("nan"))
     assert len(rig.estops) == 1 and "motor power in (MP_IN) reads nan" in rig.estops[0]
+
+
+NAN_LOAD = BadField("D1 86.0 nan 7400 2048 1", "D1: load 'nan' is not a whole number")
+BAD_TEMP = BadField("TEMP x", "TEMP: temperature 'x' is not a number")
+
+
+def test_a_bad_servo_field_never_breaks_a_hold_in_progress() -> None:
+    rig = Rig()
+    for t in range(5):  # D1 over its 150 °F limit from t=0
+        rig.dxl(float(t), {"D1": online(160.0), "D2": online(90.0)})
+    for t in range(5, 11):  # then D1's field is bad: D2's 90 °F must not read as cooled down
+        rig.dog.on_event(
+            MessageReceived("A", float(t), DynamixelSensors({"D2": online(90.0)}, (NAN_LOAD,)))
+        )
+    assert rig.estops == [
+        "watchdog: module A Dynamixel D1 temperature 160.0 °F over its 150 °F limit for 10 s"
+    ]
+    assert rig.alerts("clear") == []
+
+
+def test_the_good_servos_of_a_line_with_a_bad_field_still_count() -> None:
+    rig = Rig()
+    for t in range(11):  # issue 16: D1's bad load hid D2's 160 °F
+        msg = DynamixelSensors({"D2": online(160.0)}, (NAN_LOAD,))
+        rig.dog.on_event(MessageReceived("A", float(t), msg))
+    assert [a.reading for a in rig.alerts("warning")] == ["dynamixel_temp_f"]
+    assert rig.estops == [
+        "watchdog: module A Dynamixel D2 temperature 160.0 °F over its 150 °F limit for 10 s"
+    ]
+
+
+def test_a_bad_field_alone_counts_toward_nothing() -> None:
+    rig = Rig()
+    for t in range(30):
+        rig.dog.on_event(
+            MessageReceived("A", float(t), DynamixelSensors({"D2": online(90.0)}, (NAN_LOAD,)))
+        )
+        rig.dog.on_event(MessageReceived("A", float(t), BoardSensors(None, {}, (BAD_TEMP,))))
+    assert rig.events == [] and rig.estops == []
+
+
+def test_a_bad_temp_or_a_mangled_rail_never_breaks_a_board_hold() -> None:
+    rig = Rig()
+    rig.board(0.0, temp=205.0, watts=31.0)
+    mangled = BadField("MP_IN7.0 4.4 31.0", "'MP_IN7.0' ...")  # its name is lost with it
+    for t in range(1, 10):
+        rails = {"VBUS": (5.0, 0.2, 1.0)}
+        msg = BoardSensors(None, rails, (BAD_TEMP, mangled))
+        rig.dog.on_event(MessageReceived("A", float(t), msg))
+    rig.dog.check(5.0)
+    assert rig.estops == [
+        "watchdog: module A motor power in (MP_IN) 31.0 W over its 30 W limit for 5 s"
+    ]
+    assert [r.value for r in rig.dog.readings()] == [205.0, 31.0]
+
+
+def test_a_nan_reading_held_at_a_reset_holds_from_then() -> None:
+    rig = Rig()
+    for t in range(11):
+        rig.board(float(t), temp=float("nan"))
+    assert len(rig.estops) == 1
+    rig.dog.reset(20.0)  # the sensor still reads nan: that is not safe either
+    rig.dog.check(29.9)
+    assert len(rig.estops) == 1
+    rig.dog.check(30.0)
+    assert len(rig.estops) == 2

@@ -32,6 +32,31 @@ MAX_INTERVAL = 300.0
 _TRIM_EVERY = 512  # sent lines between trims of that log
 _BOARD_COUNTERS = ("USB_MRECV", "S_PARSE", "F_PARSE", "CHKFAIL", "IN_DROP", "OUT_DROP",
                    "POS_PROC")  # fmt: skip
+COUNTER_WRAP = 1 << 32  # the board's counters are 32-bit (PROTOCOL.md): they wrap to 0
+# A counter that went backwards wrapped when what it gained across the wrap is at most this,
+# far more than any counter gains between two STATS (20 s); else the board restarted them.
+MAX_GAIN = 1 << 30
+GAUGES = frozenset({"HEAP_FREE", "TEMP"})  # they go up and down: no sign of a reset
+
+
+def counter_changes(
+    old: Mapping[str, int | float], new: Mapping[str, int | float]
+) -> tuple[dict[str, int | float], bool]:
+    """Each value's change from one STATS to the next (names in both), and whether the board
+    reset in between: a counter that went backwards further than a wrap explains. After a
+    reset no change is known, so the changes are then empty. Never raises (nan, inf)."""
+    changes: dict[str, int | float] = {}
+    for name, value in new.items():
+        before = old.get(name)
+        if before is None:
+            continue
+        change = value - before
+        if change < 0 and name not in GAUGES and type(value) is int and type(before) is int:
+            change += COUNTER_WRAP
+            if change > MAX_GAIN:
+                return {}, True
+        changes[name] = change
+    return changes, False
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,7 +126,7 @@ class _Module:
     received: int = 0
     bad: int = 0
     rtts: deque[float] = field(default_factory=lambda: deque(maxlen=_RTTS))
-    base: tuple[float, Mapping[str, int | float], int, int] | None = None  # t, STATS, rx, bad
+    base: tuple[float, Mapping[str, int], int, int] | None = None  # t, STATS counts, rx, bad
     latest: Reconciliation | None = None
 
     def sent_by(self, t: float) -> tuple[int, int]:
@@ -170,15 +195,19 @@ class Reconciler:
         m = self._mod(module)
         if self._received is not None:
             m.received = self._received(module)
-        base, m.base = m.base, (t, dict(values), m.received, m.bad)
+        counts = _counters(values)
+        base = m.base
+        if base is not None and any(k in base[1] and k not in counts for k in _BOARD_COUNTERS):
+            return  # a counter's field was bad: the next STATS closes a longer interval
+        m.base = (t, counts, m.received, m.bad)
         if base is None:
             return
         t0, old, rx0, bad0 = base
-        names = (*_BOARD_COUNTERS, "USB_SENT")
-        delta = {k: int(values.get(k, 0)) - int(old.get(k, 0)) for k in names}
-        if any(v < 0 for v in delta.values()):
-            return  # the board restarted its counters (a reset): this interval is unknowable
-        sent_known = "USB_SENT" in values and "USB_SENT" in old
+        changes, reset = counter_changes(old, counts)
+        if reset or any(k in counts and k not in old for k in _BOARD_COUNTERS):
+            return  # the board restarted its counters, or a new one appeared: unknowable
+        delta = {k: int(changes.get(k, 0)) for k in (*_BOARD_COUNTERS, "USB_SENT")}
+        sent_known = "USB_SENT" in counts and "USB_SENT" in old
         rx = (m.received - rx0, m.bad - bad0, delta["USB_SENT"] if sent_known else None)
         rec = m.latest = _compare(module, m, t0, t, delta, rx)
         _trim(m, t)
@@ -186,6 +215,11 @@ class Reconciler:
             self._emit(Notice(module, t, Level.WARNING, rec.host_to_board_text(), "reconcile"))
         if rec.board_to_host_loss:
             self._emit(Notice(module, t, Level.WARNING, rec.board_to_host_text(), "reconcile"))
+
+
+def _counters(values: Mapping[str, int | float]) -> dict[str, int]:
+    """The whole-number values: a counter that came as nan or inf is no count at all."""
+    return {k: v for k, v in values.items() if type(v) is int}
 
 
 def _trim(m: _Module, now: float) -> None:

@@ -5,10 +5,11 @@ from __future__ import annotations
 import threading
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, TypeVar
 
 from creature_tui.protocol import (
+    BadField,
     BadLineReason,
     BoardSensors,
     DynamixelSensors,
@@ -29,6 +30,7 @@ from creature_tui.session.events import (
     PingMeasured,
 )
 from creature_tui.session.ingest import LineCounts
+from creature_tui.session.reconcile import counter_changes
 
 HISTORY = 600  # points per series: ten minutes of BSENSE, two of DSENSE
 Point = tuple[float, float]
@@ -75,7 +77,10 @@ class ModuleTelemetry:
     dynamixels: DynamixelSensors | None = None
     stats: dict[str, int | float] = field(default_factory=dict)
     stats_delta: dict[str, int | float] = field(default_factory=dict)
+    stats_reset: bool = False  # the latest STATS went backwards: the board reset, no change known
     series: dict[str, deque[Point]] = field(default_factory=dict)
+    bad_fields: int = 0  # fields of sensor and STATS lines that did not parse
+    last_bad_field: str | None = None  # the latest of them and why ("DSENSE D1: load ...")
 
     @property
     def bad_total(self) -> int:
@@ -98,7 +103,8 @@ class ModuleTelemetry:
             self.lines_in, self.lines_out, self.bytes_in, self.bytes_out,
             dict(self.bad_lines), dict(self.unknown_types), dict(self.last_seen),
             self.board, self.motors, self.dynamixels, dict(self.stats), dict(self.stats_delta),
-            {k: deque(v, maxlen=HISTORY) for k, v in self.series.items()},
+            self.stats_reset, {k: deque(v, maxlen=HISTORY) for k, v in self.series.items()},
+            self.bad_fields, self.last_bad_field,
         )  # fmt: skip
 
 
@@ -212,24 +218,29 @@ class TelemetryStore:
         if isinstance(msg, Log):
             return
         add = m.add_point
+        bad: tuple[BadField, ...] = getattr(msg, "bad_fields", ())
+        if bad:
+            m.bad_fields += len(bad)
+            m.last_bad_field = f"{_WIRE[type(msg)]} {bad[-1].reason}"
         if isinstance(msg, Init):
             m.version = msg.version  # known even while no creature file lets the handshake go on
         elif isinstance(msg, BoardSensors):
-            m.board = msg
-            add("temp", t, msg.temperature)
+            m.board = _keep_good(m.board, msg)  # points: only what came this time
+            if msg.temperature is not None:
+                add("temp", t, msg.temperature)
             for rail, (v, a, w) in msg.rails.items():
                 nv, na, nw = _names(rail, _RAIL)
                 add(nv, t, v)
                 add(na, t, a)
                 add(nw, t, w)
         elif isinstance(msg, MotorSensors):
-            m.motors = msg
+            m.motors = _keep_good(m.motors, msg)
             for name, (pos, _v, _a, w) in msg.motors.items():
                 npos, nw = _names(name, _MOTOR)
                 add(npos, t, pos)
                 add(nw, t, w)
         elif isinstance(msg, DynamixelSensors):
-            m.dynamixels = msg
+            m.dynamixels = _keep_good(m.dynamixels, msg)
             for name, r in msg.servos.items():
                 n_online, n_temp, n_load, n_mv, n_pos = _names(name, _SERVO)
                 add(n_online, t, 0.0 if r.online is False else 1.0)
@@ -241,11 +252,32 @@ class TelemetryStore:
                 if r.position is not None:
                     add(n_pos, t, r.position)
         elif isinstance(msg, Stats):
-            old = m.stats
-            m.stats_delta = {k: v - old[k] for k, v in msg.values.items() if k in old}
-            m.stats = dict(msg.values)
+            m.stats_delta, m.stats_reset = counter_changes(m.stats, msg.values)
+            kept = {b.name: m.stats[b.name] for b in bad if b.name in m.stats}
+            m.stats = kept | dict(msg.values)  # a bad counter shows its last good value
         elif isinstance(msg, Unknown):
             m.unknown_types[msg.name] = m.unknown_types.get(msg.name, 0) + 1
+
+
+_WIRE: dict[type, str] = {
+    BoardSensors: "BSENSE", MotorSensors: "MSENSE", DynamixelSensors: "DSENSE", Stats: "STATS"
+}  # fmt: skip
+_READINGS = {BoardSensors: "rails", MotorSensors: "motors", DynamixelSensors: "servos"}
+_Sensors = TypeVar("_Sensors", BoardSensors, MotorSensors, DynamixelSensors)
+
+
+def _keep_good(old: _Sensors | None, new: _Sensors) -> _Sensors:
+    """`new`, where a field was bad, with that reading's last good value (its series keeps no
+    point for it); `bad_fields` still says which readings did not come this time."""
+    if old is None or not new.bad_fields:
+        return new
+    kind = _READINGS[type(new)]
+    before: Mapping[str, Any] = getattr(old, kind)
+    kept = {b.name: before[b.name] for b in new.bad_fields if b.name in before}
+    changes: dict[str, Any] = {kind: kept | dict(getattr(new, kind))}
+    if isinstance(new, BoardSensors) and new.temperature is None:
+        changes["temperature"] = getattr(old, "temperature", None)
+    return replace(new, **changes)
 
 
 _LOG = Log.__name__

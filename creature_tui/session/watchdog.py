@@ -35,6 +35,14 @@ def _rank(value: float) -> float:
     return value if math.isfinite(value) else math.inf
 
 
+def _raises(value: float | None, warning: float, last: float | None) -> bool:
+    """Whether the good part of a partly unknown reading may stand for it: over the warning
+    level and no lower than the last value (the unknown part may be the worst)."""
+    if value is None or not _over(value, warning):
+        return False
+    return last is None or _rank(value) >= _rank(last)
+
+
 @dataclass(slots=True)
 class Reading:
     """One reading of one module as the watchdog last saw it."""
@@ -60,28 +68,40 @@ class Reading:
         return f"{self.value:.1f} {READINGS[self.name][1]}"
 
 
-def board_readings(msg: BoardSensors) -> dict[str, tuple[float | None, str]]:
-    """Board temperature and MP_IN watts (None when the board reports no MP_IN rail)."""
+Values = dict[str, tuple[float | None, str]]  # reading -> (value or None, the servo it is from)
+
+
+def board_readings(msg: BoardSensors) -> tuple[Values, frozenset[str]]:
+    """Board temperature and MP_IN watts (None when the board reports no MP_IN rail), and the
+    readings a bad field left unknown (TEMP's field, or MP_IN's when a rail field was bad)."""
     rail = msg.rails.get("MP_IN")
-    return {
-        "board_temp_f": (float(msg.temperature), ""),
+    unknown = {"board_temp_f"} if msg.temperature is None else set()
+    if rail is None and msg.bad_fields:
+        unknown.add("motor_power_w")  # the bad field may have been MP_IN, its name and all
+    values: Values = {
+        "board_temp_f": (msg.temperature, ""),
         "motor_power_w": (None if rail is None else float(rail[2]), ""),
     }
+    return values, frozenset(unknown)
 
 
-def dynamixel_readings(
-    msg: DynamixelSensors, full_scale: float
-) -> dict[str, tuple[float | None, str]]:
-    """The hottest and the most loaded ONLINE servo; offline servos' zeros never count."""
+def dynamixel_readings(msg: DynamixelSensors, full_scale: float) -> tuple[Values, frozenset[str]]:
+    """The hottest and the most loaded ONLINE servo; offline servos' zeros never count. A bad
+    servo field leaves both partly unknown: the bad servo may have been the worst one."""
+    unknown = frozenset(READINGS_OF_DSENSE if msg.bad_fields else ())
     online = [(name, r) for name, r in msg.servos.items() if r.is_online]
     if not online:
-        return {"dynamixel_temp_f": (None, ""), "dynamixel_load_pct": (None, "")}
+        return {"dynamixel_temp_f": (None, ""), "dynamixel_load_pct": (None, "")}, unknown
     hot_name, hot = max(online, key=lambda nr: _rank(nr[1].temperature_f))
     load_name, loaded = max(online, key=lambda nr: abs(nr[1].load))
-    return {
+    values: Values = {
         "dynamixel_temp_f": (float(hot.temperature_f), hot_name),
         "dynamixel_load_pct": (abs(loaded.load) * 100.0 / full_scale, load_name),
     }
+    return values, unknown
+
+
+READINGS_OF_DSENSE = ("dynamixel_temp_f", "dynamixel_load_pct")
 
 
 class Watchdog:
@@ -123,10 +143,10 @@ class Watchdog:
         if isinstance(event, MessageReceived):
             msg = event.message
             if isinstance(msg, BoardSensors):
-                self._update(event.module, event.t, board_readings(msg))
+                self._update(event.module, event.t, *board_readings(msg))
             elif isinstance(msg, DynamixelSensors):
                 scale = self.safety.dynamixel_full_scale_load
-                self._update(event.module, event.t, dynamixel_readings(msg, scale))
+                self._update(event.module, event.t, *dynamixel_readings(msg, scale))
         elif isinstance(event, LinkStateChanged) and event.state is LinkState.DISCONNECTED:
             # The port closed: the board itself stopped motion and cut torque, so its old
             # readings no longer describe a running creature. The hold starts afresh.
@@ -134,9 +154,17 @@ class Watchdog:
                 if r.module == event.module:
                     r.value, r.over_since = None, None
 
-    def _update(self, module: str, t: float, values: dict[str, tuple[float | None, str]]) -> None:
+    def _update(self, module: str, t: float, values: Values, unknown: frozenset[str]) -> None:
+        """`unknown`: readings a bad field may have hidden. Their good part may raise a warning
+        or start a hold; it never lowers the reading, clears a warning or breaks a hold."""
         for name, (value, source) in values.items():
+            th = self.threshold(name)
             r = self._readings.get((module, name))
+            partial = name in unknown
+            if partial and not _raises(value, th.warning, None if r is None else r.value):
+                if r is not None:  # counts toward nothing: the last reading stands, and holds
+                    self._judge(r, t)
+                continue
             if r is None:
                 r = self._readings[(module, name)] = Reading(module, name)
             r.value, r.source, r.t = value, source, t
@@ -144,11 +172,10 @@ class Watchdog:
                 r.over_since = None  # nothing reported: nothing held (the warning stays)
                 continue
             self._warn(r, t)
-            limit = self.threshold(name).limit
-            if _over(value, limit):
+            if _over(value, th.limit):
                 if r.over_since is None:
                     r.over_since = t
-            else:
+            elif not partial:
                 r.over_since = None  # the limit must be held without a break
             self._judge(r, t)
 
@@ -197,5 +224,5 @@ class Watchdog:
         """Release the latch (the console's re-arm). A limit still exceeded holds from `now`."""
         self.tripped, self.tripped_at = None, None
         for r in self._readings.values():
-            over = r.value is not None and r.value > self.threshold(r.name).limit
+            over = r.value is not None and _over(r.value, self.threshold(r.name).limit)
             r.over_since = now if over else None

@@ -53,8 +53,9 @@ def module_rows(snap: ModuleTelemetry, safety: Safety) -> list[RowView]:
     rows: list[RowView] = []
     if snap.board is not None:
         t = snap.board.temperature
-        level = level_of(t, safety.board_temp_f)
-        rows.append(RowView("temp", f"board temp {t:6.1f} °F", level, ("temp",)))
+        if t is not None:  # None: no TEMP field has parsed yet
+            level = level_of(t, safety.board_temp_f)
+            rows.append(RowView("temp", f"board temp {t:6.1f} °F", level, ("temp",)))
         for rail, (v, a, w) in snap.board.rails.items():
             lvl = level_of(w, safety.motor_power_w) if rail == "MP_IN" else "ok"
             text = f"{rail:<6}{v:5.2f} V {a:5.2f} A {w:5.2f} W"
