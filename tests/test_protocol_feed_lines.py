@@ -7,7 +7,18 @@ import itertools
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from creature_tui.protocol import BadLine, BadLineReason, Decoded, Decoder, Init, Pong, Ready
+from creature_tui.protocol import (
+    BadLine,
+    BadLineReason,
+    Decoded,
+    Decoder,
+    Init,
+    Log,
+    LogLevel,
+    Pong,
+    Ready,
+)
+from creature_tui.record.format import LineRow, line_row, parse_row
 from creature_tui.session.events import BadLineReceived, LineIO, MessageReceived
 from creature_tui.session.ingest import Ingest
 
@@ -96,3 +107,17 @@ def test_ingest_gives_the_line_then_its_message() -> None:
     ]
     assert events[1].message == Init(3)  # type: ignore[union-attr]
     assert ingest.received(2.5, b"qq\nPONG\t4\n")[1].message == Pong(4)  # type: ignore[union-attr]
+
+
+def test_a_log_quoting_line_noise_is_a_log_and_the_recording_keeps_its_bytes() -> None:
+    # issue 15: the firmware echoes a bad host line raw; it is a LOG, not a bad line
+    noise = b"LOG\t1120\t[E]\tunable to parse incoming message: \xe9\xff"
+    events = Ingest("A").received(3.0, noise + b"\nLOG\t1121\t[I]\tok\n")
+    assert [type(e) for e in events] == [LineIO, MessageReceived, LineIO, MessageReceived]
+    log = events[1].message  # type: ignore[union-attr]
+    assert isinstance(log, Log) and log.board_ms == 1120 and log.level is LogLevel.ERROR
+    assert log.message == "unable to parse incoming message: \ufffd\ufffd"
+    line = events[0]
+    assert isinstance(line, LineIO) and line.raw == noise
+    row = parse_row(line_row(line, 1.0).encode(), 1.0)  # as the recorder writes and reads it
+    assert isinstance(row, LineRow) and row.raw == noise
