@@ -173,14 +173,11 @@ def encode_board(msg: BoardMessage) -> bytes:
     if isinstance(msg, DynamixelSensors):
         parts = []
         for name, r in msg.servos.items():
-            vals = [_num(r.temperature_f), str(r.load), str(r.voltage_mv)]
-            if r.position is not None:
-                vals.append(str(r.position))
-            if r.online is not None:
-                if r.position is None:
-                    raise LocalProtocolError(f"DSENSE {name}: an online flag needs a position")
-                vals.append("1" if r.online else "0")
-            parts.append(f"{name} {' '.join(vals)}")
+            if r.online is not None and r.position is None:
+                raise LocalProtocolError(f"DSENSE {name}: an online flag needs a position")
+            extra = [v for v in (r.position, r.online) if v is not None]
+            vals = [_num(r.temperature_f), r.load, r.voltage_mv, *map(int, extra)]
+            parts.append(" ".join([name, *map(str, vals)]))
         return ("DSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
     if isinstance(msg, Stats):
         parts = [f"{name} {_num(v)}" for name, v in msg.values.items()]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 # --------------------------------------------------------------------------- host -> board
 
@@ -54,7 +54,7 @@ class Ping:
 
 @dataclass(frozen=True, slots=True)
 class Estop:
-    """`ESTOP\\t1`: halt every motor; the board then ignores everything until reopened."""
+    """`ESTOP\\t1`: halt every motor; the board then ignores every message until power-cycled."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -217,7 +217,7 @@ class BadLine:
 
     raw: bytes
     reason: BadLineReason
-    detail: str = field(default="")
+    detail: str = ""
 
 
 Decoded = BoardMessage | BadLine
