@@ -43,7 +43,5 @@ def test_any_chunking_gives_the_same_lines(cuts: list[int]) -> None:
     data = b"LOG\t1\t[I]\thi\nINIT\t3\nDSENSE\tD1 1 2 3\nPONG\t9\nSTATS\tA 1\nREADY\t1\n" * 3
     points = sorted({0, len(data), *(c % len(data) for c in cuts)})
     m = port()
-    got = [
-        line for a, b in itertools.pairwise(points) for line in m.lines(data[a:b], KINDS)
-    ]
+    got = [line for a, b in itertools.pairwise(points) for line in m.lines(data[a:b], KINDS)]
     assert got == [b"INIT\t3", b"PONG\t9", b"READY\t1"] * 3
