@@ -10,6 +10,7 @@ from types import MappingProxyType
 from creature_tui.config._checks import check_duplicates, check_modules, check_unused_modules
 from creature_tui.config._fields import Reader, did_you_mean, show
 from creature_tui.config._motor import JSON_KEYS, YAML_KEYS, MotorKeys, parse_motor
+from creature_tui.config._safety import BOUNDS, bounded, bounded_hold
 from creature_tui.config.model import MODULES, SAFETY_THRESHOLDS, Creature, Motor, Safety, Threshold
 from creature_tui.errors import ConfigError
 from creature_tui.protocol import limits
@@ -82,20 +83,21 @@ def _board_versions(top: Reader) -> dict[str, int]:
     return versions
 
 
-def _threshold(r: Reader, default: Threshold, keys: tuple[str, str, str]) -> Threshold:
-    """warning/limit/hold_s, each optional (falls back to `default`), cross-checked."""
+def _threshold(r: Reader, reading: str, keys: tuple[str, str, str]) -> Threshold:
+    """warning/limit/hold_s, each optional (falls back to the default), bounded, cross-checked."""
+    default: Threshold = getattr(Safety(), reading)
     warn_key, limit_key, hold_key = keys
-    warning = r.number(warn_key, -math.inf, math.inf)
-    limit = r.number(limit_key, -math.inf, math.inf)
-    hold = r.number(hold_key, -math.inf, math.inf)
-    if hold is not None and hold < 0:
-        r.problem(f"{hold_key} {show(r.data[hold_key])} must not be negative")
+    bound = BOUNDS[reading]
+    reported = len(r.problems)
+    warning = bounded(r, warn_key, r.number(warn_key, -math.inf, math.inf), bound)
+    limit = bounded(r, limit_key, r.number(limit_key, -math.inf, math.inf), bound)
+    hold = bounded_hold(r, hold_key, r.number(hold_key, -math.inf, math.inf))
     t = Threshold(
         default.warning if warning is None else warning,
         default.limit if limit is None else limit,
-        default.hold_s if hold is None or hold < 0 else hold,
+        default.hold_s if hold is None else hold,
     )
-    if t.warning >= t.limit:
+    if len(r.problems) == reported and t.warning >= t.limit:
         which = " (the default)" if limit is None else ""
         r.problem(f"{warn_key} {t.warning:g} is not below {limit_key} {t.limit:g}{which}")
     return t
@@ -111,13 +113,12 @@ def _safety(top: Reader) -> Safety:
     values: dict[str, Threshold] = {}
     for name in SAFETY_THRESHOLDS:
         sub = r.mapping(name)
-        default: Threshold = getattr(base, name)
         if sub is None:
-            values[name] = default
+            values[name] = getattr(base, name)
             continue
         sr = Reader(sub, f"{r.where}.{name}", top.problems)
         sr.reject_unknown(("warning", "limit", "hold_s"))
-        values[name] = _threshold(sr, default, ("warning", "limit", "hold_s"))
+        values[name] = _threshold(sr, name, ("warning", "limit", "hold_s"))
     scale = r.whole("dynamixel_full_scale_load", 1, 1_000_000)
     return Safety(**values, dynamixel_full_scale_load=scale or base.dynamixel_full_scale_load)
 
@@ -164,9 +165,8 @@ def parse_json_creature(data: Mapping[str, object], source: str) -> Creature:
         hz = top.number("servo_frequency", 1, 10_000)
         if hz is not None and hz != _SERVO_HZ:
             top.problem(f"servo_frequency {hz:g} is not supported: the board runs servos at 50 Hz")
-    default = Safety().motor_power_w
-    power = _threshold(top, default, ("power_draw_warning_watts", "power_draw_limit_watts",
-                                      "power_draw_response_seconds"))  # fmt: skip
+    power = _threshold(top, "motor_power_w", ("power_draw_warning_watts",
+                       "power_draw_limit_watts", "power_draw_response_seconds"))  # fmt: skip
     motors, all_motors = _motors(top, source, JSON_KEYS)
     creature = Creature(
         name=name or Path(source).stem,
