@@ -300,3 +300,59 @@ def test_sections_with_every_entry_commented_out_are_absent(tmp_path: Path) -> N
     )
     c = load_creature(path)
     assert (c.ports, c.board_versions, c.safety) == ({}, {}, Safety())
+
+
+# ----------------------------------------------------------------- hostile files
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_deep_nesting_is_one_message_not_a_recursion_error(tmp_path: Path, suffix: str) -> None:
+    path = tmp_path / f"deep{suffix}"
+    path.write_text("[" * 1000 + "]" * 1000)  # 2 kB that once raised RecursionError
+    found = problems_of(path)
+    assert len(found) == 1
+    assert found[0].startswith(f"{path}: ")
+    assert "nested more than 32 levels deep" in found[0]
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_nesting_past_the_bound_inside_a_motor_is_refused(tmp_path: Path, suffix: str) -> None:
+    path = tmp_path / f"deep{suffix}"
+    deep = "[" * 33 + "]" * 33
+    path.write_text(f'{{"name": "x", "motors": {deep}}}')
+    assert "nested more than 32 levels deep" in problems_of(path)[0]
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_deep_nesting_through_the_cli(
+    tmp_path: Path, suffix: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from creature_tui import cli
+
+    path = tmp_path / f"deep{suffix}"
+    path.write_text("[" * 1000 + "]" * 1000)
+    assert cli.main(["--config", str(path), "--check"]) == 1
+    assert cli.main(["--config", str(path), "--headless", "--duration", "0", "sim://"]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3, err  # --check: the problem and its count; headless: one line
+    assert err[2].startswith(f"creature-tui: {path}: ")
+    assert "nested more than 32 levels deep" in err[2]
+
+
+def test_a_file_over_one_mib_is_refused_before_parsing(tmp_path: Path) -> None:
+    path = tmp_path / "huge.yaml"
+    motor = "  - {id: m, pin: 0, min: 1000, max: 2000}\n"
+    with path.open("w") as f:
+        f.write("name: huge\nmotors:\n")
+        f.write(motor * (2_000_000 // len(motor)))  # 2 MB; 50 MB once took 5 GB and 300 s
+    assert problems_of(path) == [
+        f"{path}: larger than 1 MiB (1,048,576 bytes), more than any creature needs "
+        "(a real file is a few kB); not read"
+    ]
+
+
+def test_a_file_just_under_the_bound_is_parsed(tmp_path: Path) -> None:
+    path = tmp_path / "padded.yaml"
+    body = "name: padded\nmotors:\n  - {id: m, pin: 0, min: 1000, max: 2000}\n"
+    path.write_text(body + "#" * (1024 * 1024 - len(body) - 1) + "\n")
+    assert load_creature(path).name == "padded"

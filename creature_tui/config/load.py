@@ -16,6 +16,10 @@ from creature_tui.errors import ConfigError
 
 Format = Literal["yaml", "json"]
 _SUFFIXES: dict[str, Format] = {".yaml": "yaml", ".yml": "yaml", ".json": "json"}
+# Guards taken before parsing, so a hostile file costs neither memory nor a RecursionError:
+# a real creature file is a few kB and nests a handful of levels.
+MAX_FILE_BYTES = 1 << 20  # 1 MiB
+MAX_DEPTH = 32
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -47,7 +51,12 @@ _StrictLoader.add_constructor(
 
 def _read_text(path: Path, source: str) -> str:
     try:
-        return path.read_text(encoding="utf-8")
+        with path.open("rb") as f:
+            # Read one byte past the bound: a pipe or /proc file has no size to stat.
+            data = f.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise ConfigError([_too_big(source)])
+        return data.decode("utf-8")
     except FileNotFoundError:
         raise ConfigError([f"{source}: no such file"]) from None
     except IsADirectoryError:
@@ -60,16 +69,61 @@ def _read_text(path: Path, source: str) -> str:
         raise ConfigError([f"{source}: cannot read: {err.strerror or err}"]) from None
 
 
+def _too_big(source: str) -> str:
+    return (f"{source}: larger than 1 MiB ({MAX_FILE_BYTES:,} bytes), more than any "
+            "creature needs (a real file is a few kB); not read")  # fmt: skip
+
+
+def _too_deep(source: str, line: int) -> ConfigError:
+    where = f"line {line}: " if line else ""
+    return ConfigError([f"{source}: {where}nested more than {MAX_DEPTH} levels deep "
+                        "(a creature file needs a handful); not parsed"])  # fmt: skip
+
+
+def _check_yaml_depth(text: str, source: str) -> None:
+    # PyYAML's parser keeps its own stack; only building the objects recurses.
+    depth = 0
+    try:
+        for event in yaml.parse(text, Loader=_StrictLoader):
+            if isinstance(event, yaml.CollectionStartEvent):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    raise _too_deep(source, event.start_mark.line + 1)
+            elif isinstance(event, yaml.CollectionEndEvent):
+                depth -= 1
+    except yaml.YAMLError:
+        return  # the full parse reports it, with its line and column
+
+
 def _parse_json(text: str, source: str) -> object:
     # Duplicate keys are allowed here: real reference-host files have them (last wins).
     try:
-        return json.loads(text)
+        data = json.loads(text)
+    except RecursionError:  # the C decoder counts its depth and stops cleanly
+        raise _too_deep(source, 0) from None
     except json.JSONDecodeError as err:
         where = f"line {err.lineno}, column {err.colno}"
         raise ConfigError([f"{source}: {where}: not valid JSON: {err.msg}"]) from None
+    if _depth(data) > MAX_DEPTH:
+        raise _too_deep(source, 0)
+    return data
+
+
+def _depth(data: object) -> int:
+    """How deep lists and mappings nest in parsed JSON (iterative: no recursion to exhaust)."""
+    deepest, stack = 0, [(data, 1)]
+    while stack and deepest <= MAX_DEPTH:
+        node, level = stack.pop()
+        if isinstance(node, dict):
+            node = list(node.values())
+        if isinstance(node, list):
+            deepest = max(deepest, level)
+            stack.extend((child, level + 1) for child in node)
+    return deepest
 
 
 def _parse_yaml(text: str, source: str) -> object:
+    _check_yaml_depth(text, source)
     try:
         return yaml.load(
             text, Loader=_StrictLoader
