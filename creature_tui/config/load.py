@@ -88,7 +88,8 @@ def _check_yaml_depth(text: str, source: str) -> None:
             if isinstance(event, yaml.CollectionStartEvent):
                 depth += 1
                 if depth > MAX_DEPTH:
-                    raise _too_deep(source, event.start_mark.line + 1)
+                    mark = event.start_mark
+                    raise _too_deep(source, mark.line + 1 if mark is not None else 0)
             elif isinstance(event, yaml.CollectionEndEvent):
                 depth -= 1
     except yaml.YAMLError:
