@@ -228,3 +228,35 @@ def test_refused_sockets_and_non_serial_files_are_one_line() -> None:
             open_port(url)
         text = one_line(info.value)
         assert text.startswith(url + ": ") and words in text and text.count(url) == 1
+
+
+@pytest.mark.parametrize(
+    ("url", "words"),
+    [
+        ("socket://127.0.0.1:notaport", "TCP port 'notaport' is not a number 1-65535"),
+        ("socket://127.0.0.1:99999", "TCP port '99999' is not a number 1-65535"),
+        ("socket://127.0.0.1", "no TCP port given"),
+        ("rfc2217://pi.local:x", "TCP port 'x' is not a number 1-65535"),
+        ("socket://127.0.0.1:7000?logging=loud", "an option after '?' (or its value)"),
+        ("loop://?bogus=1", "an option after '?' (or its value) is not one loop:// takes"),
+    ],
+)
+def test_a_bad_network_url_says_what_is_wrong_with_which_port(url: str, words: str) -> None:
+    # pyserial's own words for the first were "'debug|info|warning|error'"
+    with pytest.raises(TransportError) as info:
+        open_port(url)
+    text = one_line(info.value)
+    assert text.startswith(f"{url}: ") and words in text, text
+    assert "debug|info" not in text
+
+
+def test_the_cli_names_the_bad_tcp_port(capsys: pytest.CaptureFixture[str]) -> None:
+    from creature_tui import cli
+
+    url = "socket://127.0.0.1:notaport"
+    assert cli.main(["--headless", "--duration", "5", "--no-realtime", url]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        f"creature-tui: {url}: TCP port 'notaport' is not a number 1-65535 "
+        "(expected socket://HOST:PORT, PORT a TCP port 1-65535)"
+    ]

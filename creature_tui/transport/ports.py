@@ -8,6 +8,7 @@ import grp
 import os
 import socket
 import stat
+import urllib.parse
 from dataclasses import dataclass
 
 import serial
@@ -102,6 +103,8 @@ def open_port(url: str, *, exclusive: bool = True) -> serial.SerialBase:
     the group to join), PortBusyError, or TransportError for anything else.
     """
     is_url = "://" in url
+    if is_url:
+        _check_network_url(url)
     try:
         if is_url:
             port = serial.serial_for_url(url, timeout=0, write_timeout=0.5, do_not_open=True)
@@ -109,10 +112,29 @@ def open_port(url: str, *, exclusive: bool = True) -> serial.SerialBase:
             port = serial.Serial(timeout=0, write_timeout=0.5, exclusive=exclusive)
             port.port = url
         port.open()
-    except (serial.SerialException, OSError, ValueError) as err:
+    except (serial.SerialException, OSError, ValueError, KeyError) as err:
         raise _explain(url, err) from err
     _no_delay(port)
     return port
+
+
+def _check_network_url(url: str) -> None:
+    """Host and TCP port of a socket:// or rfc2217:// URL, checked in our words.
+
+    pyserial's own message for a bad port is a format-string accident
+    (`'debug|info|warning|error'`), so the URL is checked before it is handed over.
+    Raises TransportError naming the URL and what is wrong with it.
+    """
+    scheme = url.partition("://")[0]
+    if scheme.lower() not in ("socket", "rfc2217"):
+        return
+    form = f"{scheme}://HOST:PORT, PORT a TCP port 1-65535"
+    netloc = urllib.parse.urlsplit(url).netloc
+    _host, sep, port = netloc.rpartition(":")
+    if not sep or "]" in port:  # no colon, or only an IPv6 address's own colons
+        raise TransportError(f"{url}: no TCP port given (expected {form})")
+    if not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise TransportError(f"{url}: TCP port {port!r} is not a number 1-65535 (expected {form})")
 
 
 def _no_delay(port: serial.SerialBase) -> None:
@@ -127,6 +149,11 @@ def _no_delay(port: serial.SerialBase) -> None:
 def _explain(url: str, err: Exception) -> TransportError:
     code = getattr(err, "errno", None)
     text = str(err)
+    if isinstance(err, KeyError) or isinstance(err.__context__, KeyError):
+        # pyserial looks options up in a table and lets the KeyError out as it is
+        scheme = url.partition("://")[0]
+        return TransportError(f"{url}: an option after '?' (or its value) is not one "
+                              f"{scheme}:// takes (pyserial's URL handlers list them)")  # fmt: skip
     if code in (errno.ENOENT, errno.ENODEV, errno.ENXIO) or "No such file" in text:
         listed = ", ".join(p.device for p in list_serial_ports()) or "none"
         return PortNotFoundError(f"{url}: no such port (ports here: {listed})")
