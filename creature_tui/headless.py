@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
-import enum
 import json
-import math
-import operator
 import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Mapping
-from dataclasses import fields, is_dataclass
 from typing import IO, Any
 
 from creature_tui.protocol import LinkState
+from creature_tui.record.codec import HEADLESS, NAMES
 from creature_tui.session import (
     EstopSent,
     Event,
@@ -25,104 +21,15 @@ from creature_tui.session import (
 )
 from creature_tui.session.events import all_but
 
-_NAMES = {
-    "LinkStateChanged": "link",
-    "LineIO": "line",
-    "MessageReceived": "message",
-    "BadLineReceived": "bad_line",
-    "PingMeasured": "ping",
-    "ModuleLost": "lost",
-    "ArmedChanged": "armed",
-    "EstopSent": "estop",
-    "Notice": "notice",
-    "SafetyAlert": "safety",
-    "StaleChanged": "stale",
-    "SessionError": "error",
-}
-
-
-Converter = Callable[[Any], Any]
-_CONVERTERS: dict[type, Converter] = {}  # built once per value type, on first sight
-_ENCODERS: dict[type, Callable[[Any], dict[str, Any]]] = {}  # built once per event type
+# The event names and field shapes are the recorder's too: one codec (docs/headless.md).
+_NAMES = {cls.__name__: name for cls, name in NAMES.items()}
 # json.dumps would build one per call; our values are trees, so no cycle check either.
 _JSON = json.JSONEncoder(separators=(",", ":"), check_circular=False)
 
 
-def _same(value: Any) -> Any:
-    return value
-
-
-def _plain(value: Any) -> Any:
-    """A value as JSON-ready data: enums by name (IntEnum) or value, bytes as latin-1."""
-    kind = type(value)
-    if kind is str or kind is int or kind is bool or value is None:
-        return value
-    if kind is float:  # the commonest value in a sensor flood: no call for it
-        return value if value - value == 0.0 else None  # inf and nan give nan here
-    convert = _CONVERTERS.get(kind)
-    if convert is None:
-        convert = _CONVERTERS[kind] = _converter_for(kind)
-    return convert(value)
-
-
-def _finite(value: float) -> float | None:
-    return value if math.isfinite(value) else None
-
-
-def _converter_for(kind: type) -> Converter:
-    """The conversion for every value of type `kind`, checked in the documented order."""
-    if issubclass(kind, enum.IntEnum):
-        return operator.attrgetter("name")
-    if issubclass(kind, enum.Enum):
-        return operator.attrgetter("value")
-    if issubclass(kind, bytes):
-        return lambda v: v.decode("latin-1")
-    if issubclass(kind, float):
-        return _finite
-    if is_dataclass(kind):
-        names = tuple(f.name for f in fields(kind))
-        return lambda v: {n: _plain(getattr(v, n)) for n in names}
-    if issubclass(kind, Mapping):
-        return lambda v: {str(k): _plain(x) for k, x in v.items()}
-    if issubclass(kind, list | tuple):
-        return lambda v: [_plain(x) for x in v]
-    return _same
-
-
-def _encoder_for(kind: type) -> Callable[[Any], dict[str, Any]]:
-    """The JSON shape of one event type: `event`, `t`, then its own fields."""
-    name = _NAMES.get(kind.__name__, kind.__name__)
-    names = tuple(f.name for f in fields(kind))
-    if names == ("module", "t", "message"):  # MessageReceived: the hot path in a flood
-
-        def encode_message(e: Any) -> dict[str, Any]:
-            msg = e.message
-            return {"event": name, "module": e.module, "t": _plain(e.t),
-                    "type": type(msg).__name__, "data": _plain(msg)}  # fmt: skip
-
-        return encode_message
-
-    def encode(e: Any) -> dict[str, Any]:
-        out: dict[str, Any] = {"event": name}
-        for n in names:
-            value = getattr(e, n)
-            if n == "message":
-                out["type"] = type(value).__name__
-                out["data"] = _plain(value)
-            else:
-                out[n] = _plain(value)
-        return out
-
-    return encode
-
-
 def event_to_json(event: Event) -> dict[str, Any]:
     """The documented JSON shape of an event: `event`, `t`, then its own fields."""
-    kind = type(event)
-    encode = _ENCODERS.get(kind)
-    if encode is None:
-        encode = _ENCODERS[kind] = _encoder_for(kind)
-    return encode(event)
+    return HEADLESS.to_json(event)
 
 
 class HeadlessPrinter:

@@ -5,21 +5,21 @@ from __future__ import annotations
 import base64
 import binascii
 import datetime as dt
-import enum
 import json
+import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 from creature_tui import __version__
+from creature_tui.config.model import Creature, Motor, MotorKind
 from creature_tui.errors import RecordingError
-from creature_tui.protocol import LinkState
+from creature_tui.record import codec
 from creature_tui.session.events import (
     ArmedChanged,
     Direction,
     EstopSent,
     Event,
-    Level,
     LineIO,
     LinkStateChanged,
     ModuleLost,
@@ -33,40 +33,33 @@ from creature_tui.session.events import (
 FORMAT = "creature-tui-recording"
 VERSION = 1
 
-# The events a recording keeps besides lines. MessageReceived and BadLineReceived are not
-# kept: replay derives them from the lines, exactly as the live session did.
+# The events a recording keeps besides lines, by the shared codec's names. MessageReceived
+# and BadLineReceived are not kept: replay derives them from the lines, as the live session did.
 EVENT_NAMES: dict[type, str] = {
-    LinkStateChanged: "link",
-    PingMeasured: "ping",
-    ModuleLost: "lost",
-    ArmedChanged: "armed",
-    EstopSent: "estop",
-    Notice: "notice",
-    SafetyAlert: "safety",
-    StaleChanged: "stale",
-    SessionError: "error",
-}
-EVENT_TYPES: dict[str, type] = {name: cls for cls, name in EVENT_NAMES.items()}
+    cls: codec.NAMES[cls]
+    for cls in (LinkStateChanged, PingMeasured, ModuleLost, ArmedChanged, EstopSent, Notice,
+                SafetyAlert, StaleChanged, SessionError)
+}  # fmt: skip
 RECORDED: frozenset[type] = frozenset((LineIO, *EVENT_NAMES))
-_FIELDS: dict[type, frozenset[str]] = {
-    cls: frozenset(f.name for f in fields(cls) if f.name != "t") for cls in EVENT_NAMES
-}
-
-# Fields that JSON cannot carry as they are: stored by enum name / as a list.
-_DECODE: dict[tuple[str, str], Callable[[Any], Any]] = {
-    ("link", "state"): lambda v: LinkState[v],
-    ("notice", "level"): lambda v: Level[v],
-    ("estop", "modules"): lambda v: tuple(str(m) for m in v),
-}
+# Row times: finite, and within what a recording can span. A row a little before t0 is
+# real (a line read just before the recording started); 1e300 or inf would stall a replay.
+T_EARLIEST = -60.0
+T_LATEST = 1e7  # 116 days
 _DIRECTIONS = {"in": Direction.IN, "out": Direction.OUT}
 dumps = json.JSONEncoder(ensure_ascii=False, separators=(",", ":")).encode
 _string: Callable[[str], str] = json.encoder.encode_basestring  # JSON string literal (C)
 _MODULES: dict[str, str] = {}  # module letter -> its JSON literal
 
 
-def header(creature_name: str | None, ports: Mapping[str, str], t0: float) -> dict[str, Any]:
-    """The first row: what was recorded, where, when (wall clock) and by which host."""
-    return {
+def header(
+    creature_name: str | None, ports: Mapping[str, str], t0: float, creature: Creature | None = None
+) -> dict[str, Any]:
+    """The first row: what was recorded, where, when (wall clock) and by which host.
+
+    With `creature`, its motors too, as a creature file writes them, so that a replay
+    or an export names every motor without the file.
+    """
+    row = {
         "format": FORMAT,
         "version": VERSION,
         "creature": creature_name,
@@ -75,6 +68,17 @@ def header(creature_name: str | None, ports: Mapping[str, str], t0: float) -> di
         "t0": t0,
         "host": f"creature-tui {__version__}",
     }
+    if creature is not None and creature.motors:
+        row["motors"] = [_motor_entry(m) for m in creature.motors]
+    return row
+
+
+def _motor_entry(m: Motor) -> dict[str, Any]:
+    """One motor in our YAML creature file's words (config.parse_creature reads it back)."""
+    pin_key = "dxl_id" if m.kind is MotorKind.DYNAMIXEL else "pin"
+    return {"id": m.id, "name": m.name, "type": m.kind.value, "module": m.module, pin_key: m.pin,
+            "min": m.min, "max": m.max, "smoothing": m.smoothing, "inverted": m.inverted,
+            "default": m.default_position.value}  # fmt: skip
 
 
 def line_row(event: LineIO, t0: float) -> str:
@@ -91,21 +95,11 @@ def line_row(event: LineIO, t0: float) -> str:
     return f'{{"t":{event.t - t0:.6f},"m":{module},"d":"{d}","{key}":{_string(text)}}}'
 
 
-def _plain(value: Any) -> Any:
-    if isinstance(value, enum.Enum):
-        return value.name
-    if isinstance(value, tuple):
-        return list(value)
-    return value
-
-
 def event_row(event: Event, t0: float) -> str:
-    """A row for one of the non-line events in EVENT_NAMES."""
-    row: dict[str, Any] = {"t": round(event.t - t0, 6), "e": EVENT_NAMES[type(event)]}
-    for f in fields(event):
-        if f.name != "t":
-            row[f.name] = _plain(getattr(event, f.name))
-    return dumps(row)
+    """A row for one of the non-line events in EVENT_NAMES: `t`, `e`, then its fields."""
+    fields = codec.RECORDING.to_json(event)
+    del fields["t"]
+    return dumps({"t": round(event.t - t0, 6), **fields})
 
 
 def end_row(t: float, t0: float, rows: int) -> str:
@@ -123,6 +117,7 @@ class Header:
     t0: float
     host: str
     version: int
+    motors: object = None  # the creature's motors as recorded (a list), if the header has them
 
 
 def parse_header(data: bytes) -> Header:
@@ -134,16 +129,23 @@ def parse_header(data: bytes) -> Header:
         version = int(row["version"])
         if version > VERSION:
             raise ValueError(f"format version {version} is newer than this host reads ({VERSION})")
+        t0 = row.get("t0", 0.0)
+        if not isinstance(t0, int | float) or isinstance(t0, bool) or not math.isfinite(t0):
+            raise ValueError(f"t0 {t0!r} is not a finite number")
+        creature = row.get("creature")
+        if creature is not None and not isinstance(creature, str):
+            raise ValueError(f"creature {creature!r} is not a name")
         return Header(
-            row.get("creature"),
+            creature,
             {str(k): str(v) for k, v in row.get("ports", {}).items()},
             str(row.get("started", "")),
-            float(row.get("t0", 0.0)),
+            float(t0),
             str(row.get("host", "")),
             version,
+            row.get("motors"),
         )
-    except (ValueError, KeyError, TypeError, AttributeError) as err:
-        raise RecordingError(f"bad recording header: {err}") from err
+    except (ValueError, KeyError, TypeError, AttributeError, OverflowError) as err:
+        raise RecordingError(f"bad recording header (row 1): {err}") from err
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,24 +186,28 @@ def parse_row(data: bytes, t0: float) -> Row:
     if not isinstance(row, dict):
         raise ValueError("not a JSON object")
     try:
-        t = float(row.pop("t"))
+        t = _row_time(row.pop("t"))
         if "e" not in row:
             return _line(t, row)
         kind = row.pop("e")
         if kind == "end":
-            return EndRow(t, int(row.get("rows", 0)))
-        cls = EVENT_TYPES.get(kind)
-        if cls is None:
-            raise ValueError(f"unknown row kind {kind!r}")
-        names = _FIELDS[cls]  # fields a newer host added are ignored, as the docs promise
-        args = {k: _DECODE.get((kind, k), _same)(v) for k, v in row.items() if k in names}
-        return EventRow(t, cls(t=round(t0 + t, 6), **args))
+            rows = row.get("rows", 0)
+            if not isinstance(rows, int) or isinstance(rows, bool):
+                raise ValueError(f"end: rows {rows!r} is not a whole number")
+            return EndRow(t, rows)
+        # Fields a newer host added are ignored, as the docs promise; each known one is checked.
+        return EventRow(t, codec.RECORDING.from_json(kind, row, round(t0 + t, 6)))
     except (KeyError, TypeError, binascii.Error) as err:
         raise ValueError(f"bad row ({type(err).__name__}: {err})") from err
 
 
-def _same(value: Any) -> Any:
-    return value
+def _row_time(value: Any) -> float:
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        raise ValueError(f"t {value!r} is not a number")
+    if not T_EARLIEST <= value <= T_LATEST:  # also refuses NaN and the infinities
+        raise ValueError(f"t {value:g} is not a time within the recording "
+                         f"({T_EARLIEST:g} to {T_LATEST:g} s)")  # fmt: skip
+    return float(value)
 
 
 def _line(t: float, row: dict[str, Any]) -> LineRow:

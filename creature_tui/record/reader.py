@@ -7,7 +7,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from creature_tui.errors import RecordingError
+from creature_tui.config import Creature, parse_creature
+from creature_tui.errors import ConfigError, RecordingError
 from creature_tui.record.format import Header, Row, parse_header, parse_row
 
 _TAIL = 1 << 16  # bytes read from the end to find the duration
@@ -37,7 +38,10 @@ def read_header(path: Path) -> Header:
         raise RecordingError(f"cannot read {path}: {err.strerror or err}") from err
     if not first.strip():
         raise RecordingError(f"{path} is empty, not a recording")
-    return parse_header(first)
+    try:
+        return parse_header(first)
+    except RecordingError as err:
+        raise RecordingError(f"{path}: {err}") from err
 
 
 def iter_rows(path: Path, t0: float) -> Iterator[tuple[int, Row | RowError]]:
@@ -79,3 +83,17 @@ def duration(path: Path, t0: float) -> float:
             continue
         return row.t
     return 0.0
+
+
+def creature_of(header: Header, path: Path) -> Creature | None:
+    """The creature a recording's header describes (its motors), or None when it has none.
+
+    Raises RecordingError when the header's motor table is not a valid creature.
+    """
+    if header.motors is None:
+        return None
+    data = {"name": header.creature or path.stem, "motors": header.motors}
+    try:
+        return parse_creature(data, f"{path} (its header)", "yaml")
+    except ConfigError as err:
+        raise RecordingError(str(err).splitlines()[0]) from err
