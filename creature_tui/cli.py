@@ -27,7 +27,12 @@ def _parser() -> argparse.ArgumentParser:
         metavar="M=PATH",
         help="the port of module M (A-D); repeat for several boards",
     )
-    p.add_argument("--config", "-c", metavar="FILE", help="creature file (.yaml or .json)")
+    p.add_argument(
+        "--config",
+        "-c",
+        metavar="FILE",
+        help="creature file (.yaml or .json); demo: the bundled one",
+    )
     p.add_argument("--check", action="store_true", help="validate --config, print its CONFIG lines")
     p.add_argument("--demo", action="store_true", help="run against the built-in simulator")
     p.add_argument("--headless", action="store_true", help="no UI: one JSON object per event")
@@ -84,6 +89,8 @@ def _ports(args: argparse.Namespace, creature: Any) -> dict[str, str]:
 def _load_creature(args: argparse.Namespace) -> Any:
     from creature_tui.config import demo_creature_path, load_creature
 
+    if args.config == "demo":  # the bundled creature, wherever the package is installed
+        return load_creature(demo_creature_path())
     if args.config:
         return load_creature(args.config)
     if args.demo:
@@ -101,6 +108,21 @@ def _session(args: argparse.Namespace, creature: Any, mode: str) -> Any:
     return Session(creature, _ports(args, creature), options)
 
 
+def _export(args: argparse.Namespace) -> int:
+    from creature_tui.record import export_csv
+    from creature_tui.record.export import motors_path
+
+    def warn(text: str) -> None:
+        print(f"creature-tui: {text}", file=sys.stderr)
+
+    creature = _load_creature(args) if args.config else None
+    rows = export_csv(args.export, args.csv, creature=creature, warn=warn)
+    motors = motors_path(args.csv)
+    table = f"; motors in {motors}" if motors.exists() else ""
+    print(f"{args.csv}: {rows} rows{table}", file=sys.stderr)
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     if args.check:
         if not args.config:
@@ -111,11 +133,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.export:
         if not args.csv:
             raise CreatureError("--export needs --csv OUT")
-        from creature_tui.record import export_csv
-
-        rows = export_csv(args.export, args.csv)
-        print(f"{args.csv}: {rows} rows", file=sys.stderr)
-        return 0
+        return _export(args)
     creature = _load_creature(args)
     if args.replay:
         from creature_tui.record import ReplaySession

@@ -72,7 +72,11 @@ def test_modules_are_grouped(tmp_path: Path) -> None:
     out = tmp_path / "r.csv"
     export_csv(path, out)
     names = out.read_text().splitlines()[0].split(",")[2:]
-    assert [n.split(".")[0] for n in names] == sorted(n.split(".")[0] for n in names)
+    board = [n for n in names if n.split(".")[1] in ("temp", "VBUS", "MP_IN")]
+    pins = names[len(board) :]  # the board's series first, then pins no creature names
+    assert board and all(n.split(".")[1][0] == "M" for n in pins)
+    for group in (board, pins):
+        assert [n.split(".")[0] for n in group] == sorted(n.split(".")[0] for n in group)
     assert "B.temp" in names and "A.M0.pos" in names and "B.M3.W" in names
 
 

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import datetime as dt
+import re
 import threading
 import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from creature_tui.config.model import Creature
 from creature_tui.protocol import LinkState
 from creature_tui.record.format import RECORDED
 from creature_tui.record.recorder import Recorder
@@ -19,10 +21,19 @@ _IDLE: frozenset[type] = frozenset({LinkStateChanged, ArmedChanged})
 _RECORDING: frozenset[type] = _IDLE | RECORDED
 
 
+def file_stem(creature_name: str | None) -> str:
+    """The creature's name as a file name: no spaces, nothing a shell would need quoted."""
+    words = re.findall(r"[A-Za-z0-9_]+", creature_name or "")
+    return "-".join(words)[:40].strip("-") or "session"
+
+
 def default_path(directory: Path, creature_name: str | None) -> Path:
-    """`<creature>-YYYYmmdd-HHMMSS.jsonl` in `directory`, never an existing file."""
+    """`<creature>-YYYYmmdd-HHMMSS.jsonl` in `directory`, never an existing file.
+
+    `Demo creature` gives `Demo-creature-20261217-081500.jsonl`: a name to type or paste.
+    """
     stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    base = f"{creature_name or 'session'}-{stamp}"
+    base = f"{file_stem(creature_name)}-{stamp}"
     path = directory / f"{base}.jsonl"
     n = 1
     while path.exists():
@@ -61,6 +72,7 @@ class RecordingControl:
         self._links: dict[str, LinkStateChanged] = {}
         self._armed = False
         self._recorder: Recorder | None = None
+        self._last_path: Path | None = None
         session.subscribe(self)
         if path is not None:
             self.start(path)
@@ -76,6 +88,17 @@ class RecordingControl:
         """The file being written, or None."""
         rec = self._recorder
         return rec.path if rec is not None else None
+
+    @property
+    def last_path(self) -> Path | None:
+        """The file being written, else the one written last (for a "stopped" toast)."""
+        return self.path or self._last_path
+
+    @property
+    def started_at(self) -> float | None:
+        """The monotonic time the running recording started, or None (an indicator's clock)."""
+        rec = self._recorder
+        return rec.t0 if rec is not None and rec.active else None
 
     @property
     def recorder(self) -> Recorder | None:
@@ -119,7 +142,11 @@ class RecordingControl:
             target = (
                 Path(path) if path is not None else default_path(self.directory, self.creature_name)
             )
-            rec = Recorder(target, creature_name=self.creature_name, ports=self.ports)
+            creature = getattr(self.session, "creature", None)
+            creature = creature if isinstance(creature, Creature) else None
+            rec = Recorder(
+                target, creature_name=self.creature_name, ports=self.ports, creature=creature
+            )
             for event in self._current_state():
                 rec.on_event(event)
             self._recorder = rec
@@ -147,6 +174,7 @@ class RecordingControl:
             return None
         self._reroute()
         rec.close()
+        self._last_path = rec.path
         return rec.path
 
     def _current_state(self) -> list[Event]:

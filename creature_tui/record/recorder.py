@@ -7,11 +7,14 @@ import time
 from collections import deque
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
 from creature_tui.errors import RecordingError
 from creature_tui.record import format as fmt
 from creature_tui.session.events import Event, LineIO
+
+if TYPE_CHECKING:
+    from creature_tui.config.model import Creature
 
 # The issue allows 100 ms between flushes; 40 ms leaves room for a drain slowed by a busy
 # machine (bench_record measures the worst gap, wait and drain together).
@@ -37,6 +40,7 @@ class Recorder:
         ports: Mapping[str, str] | None = None,
         clock: Callable[[], float] = time.monotonic,
         flush_interval: float = FLUSH_INTERVAL,
+        creature: Creature | None = None,
     ) -> None:
         self.path = Path(path)
         self._clock = clock
@@ -44,7 +48,8 @@ class Recorder:
         self._interval = flush_interval
         try:
             self._file: IO[bytes] = self.path.open("wb")
-            head = fmt.dumps(fmt.header(creature_name, ports or {}, self.t0)) + "\n"
+            row = fmt.header(creature_name, ports or {}, self.t0, creature)
+            head = fmt.dumps(row) + "\n"
             self._file.write(head.encode("utf-8"))
             self._file.flush()
         except OSError as err:
@@ -158,10 +163,14 @@ class Recorder:
 
 
 def open_recorder(
-    path: Path | str, *, creature_name: str | None, ports: Mapping[str, str]
+    path: Path | str,
+    *,
+    creature_name: str | None,
+    ports: Mapping[str, str],
+    creature: Creature | None = None,
 ) -> Recorder:
     """A Recorder writing to `path` (subscribe it, `close()` it after the session stops).
 
     Raises RecordingError when the file cannot be created.
     """
-    return Recorder(path, creature_name=creature_name, ports=ports)
+    return Recorder(path, creature_name=creature_name, ports=ports, creature=creature)

@@ -8,9 +8,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
+from creature_tui.record.commanded import Commanded
 from creature_tui.record.format import EventRow, LineRow, Row
 from creature_tui.record.inert import InertIntents
-from creature_tui.record.reader import RowError, duration, iter_rows, read_header
+from creature_tui.record.reader import RowError, creature_of, duration, iter_rows, read_header
 from creature_tui.record.timeline import Clock, Timeline
 from creature_tui.session.dispatch import Dispatcher
 from creature_tui.session.events import (
@@ -26,7 +27,7 @@ from creature_tui.session.plan import ModulePlan
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
-    from creature_tui.config.model import Creature
+    from creature_tui.config.model import Creature, Motor
 
 Numbered = tuple[int, Row | RowError]
 _EARLY = 0.002  # rows due this close are played now: a cond wait per row would not keep up
@@ -62,8 +63,10 @@ class ReplaySession(Dispatcher, InertIntents):
     ) -> None:
         self.path = Path(path)
         self.header = read_header(self.path)
-        self.creature = creature
+        # Without --config, the creature the recording's header describes (its motors).
+        self.creature = creature if creature is not None else creature_of(self.header, self.path)
         self.creature_name = self.header.creature or (creature.name if creature else None)
+        self.commanded = Commanded()  # what the host sent, as far as playback has reached
         self.ports = dict(self.header.ports)
         self.motors: dict[tuple[str, str], object] = {}
         # Ports as they were live (what the console shows per module); no plan is ever opened.
@@ -116,6 +119,17 @@ class ReplaySession(Dispatcher, InertIntents):
     def t0(self) -> float:
         """The recorded monotonic clock when the recording started (event times count from it)."""
         return self._t0
+
+    def target(self, module: str, wire_pin: str) -> int:
+        """The position the recording last commanded this pin, as far as playback has reached
+        (a slider shows it); before its first POS, the motor's default, else 0."""
+        value = self.commanded.get(module, wire_pin)
+        if value is not None:
+            return value
+        return next((m.default_value for m in self._motors() if m.key == (module, wire_pin)), 0)
+
+    def _motors(self) -> tuple[Motor, ...]:
+        return self.creature.motors if self.creature is not None else ()
 
     def now(self) -> float:
         """The recorded clock at the current position (compare event times with this)."""
@@ -199,6 +213,7 @@ class ReplaySession(Dispatcher, InertIntents):
                 for event in ingest.received(t, row.raw + b"\n"):
                     self.emit(event)
             else:
+                self.commanded.sent(row.module, row.raw)
                 # Ingest.sent() would only re-split the line it once split; this is that event.
                 self.emit(LineIO(row.module, t, Direction.OUT, row.raw))
         elif isinstance(row, EventRow):
@@ -293,6 +308,7 @@ class ReplaySession(Dispatcher, InertIntents):
         if close is not None:
             close()
         self.telemetry.reset()
+        self.commanded.clear()
         self._ingest.clear()
         self.armed = False
         with self._cond:
