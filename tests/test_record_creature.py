@@ -161,3 +161,19 @@ def test_the_control_tells_what_it_records_and_what_it_wrote(tmp_path: Path) -> 
     assert (control.active, control.path, control.started_at) == (False, None, None)
     assert control.last_path == started  # what a "stopped" toast names
     assert json.loads(started.read_text().splitlines()[0])["motors"][0]["id"] == "jaw"
+
+
+def test_a_damaged_motor_table_is_one_line_and_config_overrides_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = recording(tmp_path / "r.jsonl", LINES)
+    rows = path.read_text().splitlines()
+    head = json.loads(rows[0])
+    head["motors"][0]["min"] = 5000  # above its max
+    path.write_text("\n".join([json.dumps(head), *rows[1:]]) + "\n")
+    out = str(tmp_path / "r.csv")
+    assert cli.main(["--export", str(path), "--csv", out]) == 1
+    [err] = capsys.readouterr().err.splitlines()
+    assert err.startswith(f"creature-tui: {path} (its header): motor 'jaw': ")
+    assert err.endswith("(--config FILE replays with a creature file)")
+    assert cli.main(["--export", str(path), "--csv", out, "--config", "demo"]) == 0

@@ -96,4 +96,5 @@ def creature_of(header: Header, path: Path) -> Creature | None:
     try:
         return parse_creature(data, f"{path} (its header)", "yaml")
     except ConfigError as err:
-        raise RecordingError(str(err).splitlines()[0]) from err
+        first = str(err).splitlines()[0]
+        raise RecordingError(f"{first} (--config FILE replays with a creature file)") from err
