@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from creature_tui.config.model import Creature
+    from creature_tui.record.commanded import Commanded
+
 
 class InertIntents:
-    """Same names and signatures as Session's intents; none opens a port or sends a byte."""
+    """Same names and signatures as Session's intents; none opens a port or sends a byte.
+
+    `target()` answers from what the recording commanded (`commanded`, kept by the replay).
+    """
+
+    commanded: Commanded
+    creature: Creature | None
 
     def estop(self, reason: str = "operator") -> None:
         """Nothing to stop: a replay drives no motor."""
@@ -19,7 +31,13 @@ class InertIntents:
         return 0
 
     def target(self, module: str, wire_pin: str) -> int:
-        return 0
+        """The position the recording last commanded this pin, as far as playback has reached
+        (a slider shows it); before its first POS, the motor's default, else 0."""
+        value = self.commanded.get(module, wire_pin)
+        if value is not None:
+            return value
+        motors = self.creature.motors if self.creature is not None else ()
+        return next((m.default_value for m in motors if m.key == (module, wire_pin)), 0)
 
     def arm(self, reason: str = "operator") -> None:
         """Arming state in a replay follows the recording, never the user."""

@@ -27,7 +27,7 @@ from creature_tui.session.plan import ModulePlan
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
-    from creature_tui.config.model import Creature, Motor
+    from creature_tui.config.model import Creature
 
 Numbered = tuple[int, Row | RowError]
 _EARLY = 0.002  # rows due this close are played now: a cond wait per row would not keep up
@@ -119,17 +119,6 @@ class ReplaySession(Dispatcher, InertIntents):
     def t0(self) -> float:
         """The recorded monotonic clock when the recording started (event times count from it)."""
         return self._t0
-
-    def target(self, module: str, wire_pin: str) -> int:
-        """The position the recording last commanded this pin, as far as playback has reached
-        (a slider shows it); before its first POS, the motor's default, else 0."""
-        value = self.commanded.get(module, wire_pin)
-        if value is not None:
-            return value
-        return next((m.default_value for m in self._motors() if m.key == (module, wire_pin)), 0)
-
-    def _motors(self) -> tuple[Motor, ...]:
-        return self.creature.motors if self.creature is not None else ()
 
     def now(self) -> float:
         """The recorded clock at the current position (compare event times with this)."""
