@@ -8,9 +8,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
+from creature_tui.record.commanded import Commanded
 from creature_tui.record.format import EventRow, LineRow, Row
 from creature_tui.record.inert import InertIntents
-from creature_tui.record.reader import RowError, duration, iter_rows, read_header
+from creature_tui.record.reader import RowError, creature_of, duration, iter_rows, read_header
 from creature_tui.record.timeline import Clock, Timeline
 from creature_tui.session.dispatch import Dispatcher
 from creature_tui.session.events import (
@@ -62,8 +63,10 @@ class ReplaySession(Dispatcher, InertIntents):
     ) -> None:
         self.path = Path(path)
         self.header = read_header(self.path)
-        self.creature = creature
+        # Without --config, the creature the recording's header describes (its motors).
+        self.creature = creature if creature is not None else creature_of(self.header, self.path)
         self.creature_name = self.header.creature or (creature.name if creature else None)
+        self.commanded = Commanded()  # what the host sent, as far as playback has reached
         self.ports = dict(self.header.ports)
         self.motors: dict[tuple[str, str], object] = {}
         # Ports as they were live (what the console shows per module); no plan is ever opened.
@@ -199,6 +202,7 @@ class ReplaySession(Dispatcher, InertIntents):
                 for event in ingest.received(t, row.raw + b"\n"):
                     self.emit(event)
             else:
+                self.commanded.sent(row.module, row.raw)
                 # Ingest.sent() would only re-split the line it once split; this is that event.
                 self.emit(LineIO(row.module, t, Direction.OUT, row.raw))
         elif isinstance(row, EventRow):
@@ -293,6 +297,7 @@ class ReplaySession(Dispatcher, InertIntents):
         if close is not None:
             close()
         self.telemetry.reset()
+        self.commanded.clear()
         self._ingest.clear()
         self.armed = False
         with self._cond:
