@@ -13,6 +13,7 @@ from creature_tui.protocol.messages import Decoded, Log, Ready
 from creature_tui.sim import PtyBoardServer, SimOptions
 
 TIMEOUT_S = 5.0  # generous: the machine is shared and noisy; loops end as soon as they can
+FAST_INIT_S = 0.05  # first INIT this soon after an open, unless a test asks for the firmware's 1 s
 CONFIG = frame("CONFIG\tSERVO 0 1000 2000\tSERVO 1 800 1800\tDYNAMIXEL 5 1000 3000 100")
 
 
@@ -82,6 +83,7 @@ def make_server() -> Iterator[Callable[..., PtyBoardServer]]:
     servers: list[PtyBoardServer] = []
 
     def make(use_inotify: bool = True, **options: object) -> PtyBoardServer:
+        options.setdefault("init_delay", FAST_INIT_S)  # init_delay=None: the firmware's delay
         opts = SimOptions(**options)  # type: ignore[arg-type]
         server = PtyBoardServer(opts, use_inotify=use_inotify).start()
         servers.append(server)

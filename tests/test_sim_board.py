@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import random
 from pathlib import Path
 
 import pytest
@@ -20,7 +21,10 @@ from creature_tui.protocol.messages import (
     Ready,
     Stats,
 )
-from creature_tui.sim import SimBoard, SimOptions, options_from_query
+from creature_tui.sim import BoardState, SimBoard, SimOptions, options_from_query
+from creature_tui.sim.commands import configure
+from creature_tui.sim.firmware_input import to_u16
+from creature_tui.sim.physics import Body
 
 CONFIG = frame("CONFIG\tSERVO 0 1000 2000\tSERVO 1 800 1800\tDYNAMIXEL 5 1000 3000 100")
 
@@ -50,21 +54,43 @@ def ready_board(**opts: object) -> SimBoard:
     return board
 
 
-def test_init_at_open_and_every_second_until_config() -> None:
+def test_first_init_one_period_after_open_then_every_second() -> None:
     board = SimBoard()
     board.open(10.0)
-    assert decode(board.poll(10.0)) == [Init(4)]
+    assert logs(decode(board.poll(10.0))) == ["started asking the computer for our configuration"]
     assert of(decode(board.poll(10.999)), Init) == []
-    assert of(decode(board.poll(11.0)), Init) == [Init(4)]
-    assert len(of(decode(board.poll(15.0)), Init)) == 4
+    msgs = [m for m in decode(board.poll(11.0)) if not isinstance(m, BoardSensors)]
+    assert msgs == [Init(4), Log(1000, LogLevel.DEBUG, "sent init request")]
+    assert of(decode(board.poll(12.0)), Init) == [Init(4)]
+    assert len(of(decode(board.poll(15.0)), Init)) == 3
     board.feed(CONFIG, 15.1)
     assert of(decode(board.poll(30.0)), Init) == []
+
+
+def test_init_delay_is_an_option_defaulting_to_one_period() -> None:
+    assert SimOptions().first_init_delay == 1.0
+    assert SimOptions(init_period=0.2).first_init_delay == 0.2
+    assert options_from_query("init-delay=0.05").init_delay == 0.05
+    board = SimBoard(SimOptions(init_delay=0.05))
+    board.open(0.0)
+    assert of(decode(board.poll(0.05)), Init) == [Init(4)]
+    assert of(decode(board.poll(1.04)), Init) == []
+    assert of(decode(board.poll(1.05)), Init) == [Init(4)]
+
+
+def test_rejected_config_restarts_the_init_timer() -> None:
+    board = SimBoard()
+    board.open(0.0)
+    assert of(decode(board.poll(1.0)), Init) == [Init(4)]
+    board.feed(frame("CONFIG\tSTEPPER 1"), 1.7)
+    assert of(decode(board.poll(2.69)), Init) == []  # not at 2.0: the timer started again
+    assert of(decode(board.poll(2.7)), Init) == [Init(4)]
 
 
 def test_init_period_and_version_are_options() -> None:
     board = SimBoard(SimOptions(board_version=3, init_period=0.25))
     board.open(0.0)
-    assert of(decode(board.poll(1.0)), Init) == [Init(3)] * 5
+    assert of(decode(board.poll(1.0)), Init) == [Init(3)] * 4
 
 
 def test_good_config_logs_then_ready() -> None:
@@ -74,32 +100,38 @@ def test_good_config_logs_then_ready() -> None:
     board.feed(CONFIG, 0.5)
     msgs = decode(board.poll(0.5))
     assert logs(msgs, LogLevel.INFO) == [
-        "We've received a valid configuration from the controller!"
+        "updated the motor map to allow motor 0 to move between 1000 and 2000 microseconds",
+        "updated the motor map to allow motor 1 to move between 800 and 1800 microseconds",
+        "configured Dynamixel servo 5: pos range [1000-3000], profile velocity 100 (confirmed)",
+        "We've received a valid configuration from the controller!",
     ]
     assert msgs[-1] == Ready()
     assert board.poll(0.5) == b""
 
 
-def test_bad_config_field_rejects_whole_config_and_init_resumes() -> None:
+def test_bad_config_field_stops_there_and_init_resumes() -> None:
     board = SimBoard()
     board.open(0.0)
     board.poll(0.0)
     board.feed(frame("CONFIG\tSERVO 0 1000 2000\tSTEPPER 1 2 3"), 0.2)
     msgs = decode(board.poll(0.2))
     assert logs(msgs, LogLevel.ERROR) == ["unknown motor type: STEPPER"]
+    assert logs(msgs, LogLevel.WARNING) == ["message handler failed! type: CONFIG"]
     assert not of(msgs, Ready)
-    assert of(decode(board.poll(1.0)), Init) == [Init(4)]
-    board.feed(frame("POS\t0 1500"), 1.1)
-    assert "dropping position message" in logs(decode(board.poll(1.1)))[0]
+    assert board.targets() == {"0": 1500}  # the field before the bad one was configured
+    assert of(decode(board.poll(1.2)), Init) == [Init(4)]
+    board.feed(frame("POS\t0 1500"), 1.3)
+    assert "dropping position message" in logs(decode(board.poll(1.3)))[0]
 
 
-def test_config_resets_motor_map_first() -> None:
+def test_config_resets_motor_map_first_and_a_bad_one_keeps_safe_to_run() -> None:
     board = ready_board()
     board.feed(frame("CONFIG\tSERVO 9 1000 2000"), 0.1)
-    assert logs(decode(board.poll(0.1)), LogLevel.ERROR)
+    assert logs(decode(board.poll(0.1)), LogLevel.ERROR) == ["unable to configure servo: 9"]
+    assert board.state is BoardState.READY and board.targets() == {}
     board.feed(frame("POS\t0 1500"), 0.2)
-    assert logs(decode(board.poll(0.2))) == [
-        "dropping position message because we haven't been told it's safe"
+    assert logs(decode(board.poll(0.2)), LogLevel.ERROR) == [
+        "Invalid position requested for 0: 1500 (valid is: 0 - 0)"
     ]
     assert of(decode(board.poll(1.5)), Init)
 
@@ -110,7 +142,7 @@ def test_version_3_refuses_dynamixel() -> None:
     board.feed(CONFIG, 0.1)
     msgs = decode(board.poll(0.1))
     assert not of(msgs, Ready)
-    assert "not supported on version 3" in logs(msgs, LogLevel.ERROR)[0]
+    assert logs(msgs, LogLevel.ERROR) == ["unknown motor type: DYNAMIXEL"]
 
 
 def test_pos_before_ready_is_dropped_with_warning() -> None:
@@ -122,24 +154,47 @@ def test_pos_before_ready_is_dropped_with_warning() -> None:
     ]
 
 
-def test_out_of_range_rejects_whole_frame() -> None:
+def test_out_of_range_stops_the_frame_after_the_fields_before_it_moved() -> None:
     board = ready_board()
-    before = board.targets()
-    board.feed(frame("POS\t1 1000\t0 2500"), 0.1)
+    board.feed(frame("POS\t1 1000\t0 2500\t1 1100"), 0.1)
     assert logs(decode(board.poll(0.1))) == [
-        "Invalid position requested for 0: 2500 (valid is: 1000 - 2000)"
+        "Invalid position requested for 0: 2500 (valid is: 1000 - 2000)",
+        "rejecting POS frame: requestServoPosition(0, 2500) failed",
+        "message handler failed! type: POS",
     ]
-    assert board.targets() == before
+    assert board.targets() == {"0": 1500, "1": 1000, "D5": 2000}
     assert board.stats()["POS_PROC"] == 0
 
 
-@pytest.mark.parametrize("pin", ["3", "D9", "X1"])
-def test_unconfigured_or_unknown_pin_rejects_frame(pin: str) -> None:
+@pytest.mark.parametrize(
+    ("pin", "words"),
+    [
+        ("3", ["Invalid position requested for 3: 1500 (valid is: 0 - 0)",
+               "rejecting POS frame: requestServoPosition(3, 1500) failed"]),
+        ("D9", ["Dynamixel ID 9 not found in motor map",
+                "rejecting POS frame: requestDynamixelPosition(9, 1500) failed"]),
+        ("D5", ["Dynamixel 5 position 4000 out of range [1000-3000]",
+                "rejecting POS frame: requestDynamixelPosition(5, 4000) failed"]),
+        ("D300", ["rejecting POS frame: Dynamixel ID 300 out of range [1-253]"]),
+        ("X1", ["Invalid motor ID: X1", "Invalid motor ID: X1",
+                "rejecting POS frame: requestServoPosition(X1, 1500) failed"]),
+    ],
+)  # fmt: skip
+def test_unconfigured_or_unknown_pin_stops_the_frame(pin: str, words: list[str]) -> None:
     board = ready_board()
-    board.feed(raw_line(f"POS\t0 1500\t{pin} 1500"), 0.1)
-    assert logs(decode(board.poll(0.1)), LogLevel.ERROR) == [
-        f"Invalid position requested for {pin}: 1500 (no such motor is configured)"
+    value = 4000 if pin == "D5" else 1500
+    board.feed(raw_line(f"POS\t0 1200\t{pin} {value}"), 0.1)
+    assert logs(decode(board.poll(0.1))) == [*words, "message handler failed! type: POS"]
+    assert board.targets()["0"] == 1200
+
+
+def test_an_unconfigured_pin_takes_0_and_a_pin_is_its_first_character() -> None:
+    board = ready_board()
+    board.feed(frame("POS\t3 0\t12 1200\t0 0x5dc"), 0.1)  # 3 is 0-0; 12 is motor 1; hex
+    assert logs(decode(board.poll(0.1)), LogLevel.INFO) == [
+        "We've received our first frame from the controller!"
     ]
+    assert board.targets() == {"0": 1500, "1": 1200, "D5": 2000}
 
 
 def test_first_frame_logged_once_and_targets_set() -> None:
@@ -158,7 +213,7 @@ def test_ping_answered_with_board_ms() -> None:
     assert of(decode(board.poll(101.234)), Pong) == [Pong(1234)]
 
 
-def test_estop_latches_until_reopen() -> None:
+def test_estop_halts_until_a_power_cycle_not_a_reopen() -> None:
     board = ready_board()
     board.feed(frame("ESTOP\t1"), 1.0)
     assert logs(decode(board.poll(1.0)), LogLevel.FATAL) == [
@@ -168,18 +223,54 @@ def test_estop_latches_until_reopen() -> None:
     board.feed(frame("PING\t1") + b"\x07" + CONFIG + frame("POS\t0 1500"), 2.0)
     msgs = decode(board.poll(11.0))
     assert not of(msgs, Pong) and not of(msgs, Ready)
-    assert logs(msgs) == ["system in emergency stop state - waiting for power cycle"] * 2
+    assert logs(msgs) == [
+        "We heard the bell! The incoming buffer has been reset!",
+        "system in emergency stop state - waiting for power cycle",
+        "system in emergency stop state - waiting for power cycle",
+    ]
     board.close(12.0)
     board.open(13.0)
-    board.feed(frame("PING\t1"), 13.5)
-    assert of(decode(board.poll(13.5)), Pong)
+    board.feed(frame("PING\t1") + CONFIG, 13.5)
+    msgs = decode(board.poll(16.5))
+    assert not of(msgs, Pong) and not of(msgs, Ready) and len(of(msgs, Init)) == 3
+    assert logs(msgs, LogLevel.WARNING) == [
+        "system in emergency stop state - waiting for power cycle"  # at 16, in step since 1
+    ]
+    assert board.state is BoardState.ESTOP and board.stats()["S_PARSE"] == 2  # CONFIG, ESTOP
+    board.power_cycle(20.0)
+    assert board.state is BoardState.WAITING_CONFIG and board.targets() == {}
+    assert board.stats()["S_PARSE"] == 0
+    board.feed(frame("PING\t1"), 20.25)
+    assert of(decode(board.poll(20.25)), Pong) == [Pong(250)]  # board time restarted
+    assert of(decode(board.poll(21.0)), Init) == [Init(4)]
+    board.feed(CONFIG, 21.1)
+    assert of(decode(board.poll(21.1)), Ready)
+
+
+def test_estop_while_waiting_for_config_keeps_sending_init() -> None:
+    board = SimBoard()
+    board.open(0.0)
+    board.feed(frame("ESTOP\t1"), 0.5)
+    msgs = decode(board.poll(3.0))
+    assert len(of(msgs, Init)) == 3 and board.halted
+
+
+def test_version_2_estop_cannot_cut_the_motor_power() -> None:
+    board = SimBoard(SimOptions(board_version=2))
+    board.open(0.0)
+    board.feed(frame("ESTOP\t1"), 0.5)
+    assert logs(decode(board.poll(0.5)), LogLevel.FATAL) == [
+        "EMERGENCY STOP ACTIVATED - powering down all motors",
+        "CC_VER2 hardware detected - cannot power off motors, manual power disconnect required",
+        "emergency stop complete - system waiting for power cycle",
+    ]
 
 
 def test_bell_drops_partial_line() -> None:
     board = ready_board()
     board.feed(b"POS\t0 15" + b"\x07" + frame("PING\t5"), 0.1)
     msgs = decode(board.poll(0.1))
-    assert logs(msgs) == ["We heard the bell! The incoming buffer has been reset!"]
+    assert logs(msgs, LogLevel.INFO) == ["We heard the bell! The incoming buffer has been reset!"]
     assert of(msgs, Pong)
     assert board.stats()["F_PARSE"] == 0
 
@@ -207,16 +298,24 @@ def test_line_of_255_accepted_256_discarded_whole() -> None:
     assert of(decode(board.poll(0.3)), Pong)
 
 
-def test_crlf_accepted_even_at_255() -> None:
+def test_crlf_accepted_but_the_cr_counts_toward_255() -> None:
     board = ready_board()
-    board.feed(frame("PING\t7")[:-1] + b"\r\n" + line_of_length(255) + b"\r\n", 0.1)
+    board.feed(frame("PING\t7")[:-1] + b"\r\n" + line_of_length(254) + b"\r\n", 0.1)
     assert len(of(decode(board.poll(0.1)), Pong)) == 2
+    board.feed(line_of_length(255) + b"\r\n", 0.2)
+    assert logs(decode(board.poll(0.2))) == ["discarding over-length input line from sender"]
 
 
-def test_blank_line_skipped_with_warning() -> None:
-    board = ready_board()
-    board.feed(b"\n\r\n", 0.1)
+def test_blank_line_skipped_with_warning_but_a_lone_cr_fails_to_parse() -> None:
+    board = ready_board(dsense_period=10.0)
+    board.feed(b"\n\n", 0.1)
     assert logs(decode(board.poll(0.1))) == ["skipping blank input line from sender"] * 2
+    board.feed(b"\r\n", 0.2)
+    assert board.poll(0.2) == (
+        b"LOG\t200\t[W]\tnot enough tokens in message: \r\n"
+        b"LOG\t200\t[E]\tunable to parse incoming message: \r\n"
+    )
+    assert board.stats()["F_PARSE"] == 1
 
 
 def test_runs_of_tabs_are_one_separator() -> None:
@@ -238,7 +337,7 @@ def test_field_over_39_chars_is_cut_short() -> None:
     board = ready_board()
     field = "0 " + "0" * 37 + "1500"  # 43 chars: the board reads "0 000…0" = 0
     board.feed(raw_line(f"POS\t{field}"), 0.1)
-    assert logs(decode(board.poll(0.1))) == [
+    assert logs(decode(board.poll(0.1)), LogLevel.ERROR) == [
         "Invalid position requested for 0: 0 (valid is: 1000 - 2000)"
     ]
 
@@ -258,43 +357,72 @@ def test_checksum_mismatch_wording_and_count() -> None:
     assert board.stats()["CHKFAIL"] == 1
 
 
-@pytest.mark.parametrize("line", [b"garbage", b"HELLO\tCS 1", raw_line("WIBBLE")[:-1]])
-def test_unparseable_lines(line: bytes) -> None:
-    board = ready_board()
-    board.feed(line + b"\n", 0.1)
-    out = board.poll(0.1)
-    if line.startswith(b"HELLO"):
-        assert board.stats()["CHKFAIL"] == 1
-        return
-    # Raw bytes: a quoted host line ends in `\tCS n`, which host decoders read as a checksum.
-    assert out == b"LOG\t100\t[E]\tunable to parse incoming message: " + line + b"\n"
-    assert board.stats()["F_PARSE"] == 1
+def test_unparseable_lines_quote_the_raw_bytes() -> None:
+    board = ready_board(dsense_period=10.0)
+    board.feed(b"garb\xe9ge\n", 0.1)
+    assert board.poll(0.1) == (
+        b"LOG\t100\t[W]\tnot enough tokens in message: garb\xe9ge\n"
+        b"LOG\t100\t[E]\tunable to parse incoming message: garb\xe9ge\n"
+    )
+    board.feed(b"PING\t1\tCS\n", 0.2)  # no number after a space: no warning first
+    assert board.poll(0.2) == b"LOG\t200\t[E]\tunable to parse incoming message: PING\t1\tCS\n"
+    assert board.stats()["F_PARSE"] == 2 and board.stats()["S_PARSE"] == 1
 
 
-def test_close_forgets_config() -> None:
+def test_checksum_failure_counts_in_s_parse_and_unknown_types_are_silent() -> None:
     board = ready_board()
+    board.feed(b"HELLO\tCS 1\n" + raw_line("WIBBLE\t1"), 0.1)
+    assert logs(decode(board.poll(0.1))) == [f"checksum mismatch: 1 != {checksum('HELLO')}"]
+    stats = board.stats()
+    assert (stats["S_PARSE"], stats["CHKFAIL"], stats["F_PARSE"]) == (3, 1, 0)
+
+
+def test_checksum_is_read_as_stringtou16_reads_it() -> None:
+    board = ready_board()
+    body = "PING\t1"
+    board.feed(f"{body}\tCS {hex(checksum(body))}junk\n".encode(), 0.1)  # hex, trailing junk
+    assert of(decode(board.poll(0.1)), Pong)
+    board.feed(b"PING\t1\tCS 70000\n", 0.2)
+    assert logs(decode(board.poll(0.2))) == [
+        'Failed to convert string to u16: "70000"',
+        f"checksum mismatch: 0 != {checksum(body)}",
+    ]
+
+
+def test_close_keeps_the_map_but_the_next_open_is_not_safe_to_run() -> None:
+    board = ready_board()
+    board.feed(frame("POS\t0 1200"), 0.5)
     board.close(1.0)
-    assert board.poll(5.0) == b""
+    assert board.poll(5.0) == b"" and board.state is BoardState.CLOSED
+    assert board.targets()["0"] == 1200 and board.body.powered and not board.body.torque
     board.open(6.0)
-    assert decode(board.poll(6.0)) == [Init(4)]
-    board.feed(frame("POS\t0 1500"), 6.1)
-    assert "dropping position message" in logs(decode(board.poll(6.1)))[0]
+    assert of(decode(board.poll(7.0)), Init) == [Init(4)]
+    board.feed(frame("POS\t0 1500"), 7.1)
+    assert "dropping position message" in logs(decode(board.poll(7.1)))[0]
+    board.feed(CONFIG + frame("POS\t0 1500"), 7.2)
+    assert (
+        logs(decode(board.poll(7.2)))[-1] == "We've received our first frame from the controller!"
+    )
 
 
 def test_stats_counters_are_true() -> None:
-    board = ready_board(stats_period=10.0)
+    board = SimBoard(SimOptions(stats_period=10.0))
+    board.open(0.0)
+    board.feed(CONFIG, 0.01)
+    out = board.poll(0.01)
     sent = [frame("POS\t0 1500"), frame("PING\t1"), b"PING\t1\tCS 2\n", b"junk\n", b"\n"]
     for data in sent:
         board.feed(data, 1.0)
-    out = board.poll(9.99)
+    out += board.poll(9.99)
     last = board.poll(10.0)
     out += last[: last.index(b"STATS")]
     stats = of(decode(last), Stats)[0].values
     assert stats["USB_CRECV"] == len(CONFIG) + sum(map(len, sent))
     assert stats["USB_MRECV"] == 6
-    assert (stats["S_PARSE"], stats["F_PARSE"], stats["CHKFAIL"], stats["POS_PROC"]) == (3, 1, 1, 1)
-    assert stats["USB_SENT"] == 1 + 2 + out.count(b"\n")  # INIT, LOG + READY, the rest
+    assert (stats["S_PARSE"], stats["F_PARSE"], stats["CHKFAIL"], stats["POS_PROC"]) == (4, 1, 1, 1)
+    assert stats["USB_SENT"] == out.count(b"\n")
     assert isinstance(stats["TEMP"], float)
+    assert "UP_HRS" not in stats and "DXL_TO" in stats
 
 
 def test_telemetry_periods_and_shape() -> None:
@@ -302,30 +430,38 @@ def test_telemetry_periods_and_shape() -> None:
     msgs = decode(board.poll(2.0))
     assert not [m for m in msgs if isinstance(m, BadLine)]
     assert len(of(msgs, BoardSensors)) == 2
-    msense = of(msgs, MotorSensors)
-    assert len(msense) == 10 and set(msense[0].motors) == {"M0", "M1"}
+    assert not of(msgs, MotorSensors)  # version 4: no sensed PWM positions
     dsense = of(msgs, DynamixelSensors)
     assert len(dsense) == 10 and dsense[0].servos["D5"].online is True
     assert set(of(msgs, BoardSensors)[0].rails) == {"VBUS", "MP_IN", "3V3"}
 
 
-def test_version_3_boards_add_a_5v_rail() -> None:
-    board = SimBoard(SimOptions(board_version=3))
+def test_version_2_boards_add_a_5v_rail_and_sense_all_eight_motors() -> None:
+    board = SimBoard(SimOptions(board_version=2))
     board.open(0.0)
-    assert set(of(decode(board.poll(1.0)), BoardSensors)[0].rails) == {"VBUS", "MP_IN", "3V3", "5V"}
+    msgs = decode(board.poll(1.0))
+    assert of(msgs, Init) == [Init(2)]
+    assert set(of(msgs, BoardSensors)[0].rails) == {"VBUS", "MP_IN", "3V3", "5V"}
+    assert list(of(msgs, MotorSensors)[0].motors) == [f"M{n}" for n in range(8)]
+    v3 = SimBoard(SimOptions(board_version=3))
+    v3.open(0.0)
+    msgs = decode(v3.poll(1.0))
+    assert set(of(msgs, BoardSensors)[0].rails) == {"VBUS", "MP_IN", "3V3"}
+    assert not of(msgs, MotorSensors) and not of(msgs, DynamixelSensors)
+    assert "DXL_TX" not in v3.stats()
 
 
 def test_positions_follow_with_lag_and_load_rises_while_moving() -> None:
-    board = ready_board(msense_period=0.05, dsense_period=0.05)
+    board = ready_board(dsense_period=0.05)
     board.poll(1.0)
     board.feed(frame("POS\t0 1900\tD5 2900"), 1.0)
     early = decode(board.poll(1.06))
-    m0 = of(early, MotorSensors)[-1].motors["M0"][0]
+    m0 = board.body.pwm[0].position
     d5 = of(early, DynamixelSensors)[-1].servos["D5"]
     assert 1500 < m0 < 1900 and 2000 < d5.position < 2900  # moving, not there yet
     assert d5.load > 200
     late = decode(board.poll(3.0))
-    assert abs(of(late, MotorSensors)[-1].motors["M0"][0] - 1900) <= 2
+    assert abs(board.body.pwm[0].position - 1900) <= 2
     settled = of(late, DynamixelSensors)[-1].servos["D5"]
     assert abs(settled.position - 2900) <= 2 and abs(settled.load) < 100
 
@@ -385,11 +521,11 @@ def test_dynamixel_offline_reports_zeros() -> None:
 def test_reset_sends_init_while_configured_and_forgets() -> None:
     board = ready_board(reset_after=2.0)
     board.feed(frame("POS\t0 1500"), 1.0)
-    msgs = decode(board.poll(2.5))
-    assert of(msgs, Init) == [Init(4)]
+    assert of(decode(board.poll(2.5)), Init) == []
+    assert of(decode(board.poll(3.0)), Init) == [Init(4)]  # one timer period after the reset
     assert board.stats()["POS_PROC"] == 0  # a reboot zeroes its counters
-    board.feed(frame("PING\t1"), 2.5)
-    assert decode(board.poll(2.5)) == [Pong(500)]  # and its clock
+    board.feed(frame("PING\t1"), 3.5)
+    assert of(decode(board.poll(3.5)), Pong) == [Pong(1500)]  # and its clock
 
 
 def test_silent_and_hangup() -> None:
@@ -421,7 +557,7 @@ def test_drop_loses_one_character_of_the_next_line() -> None:
     board.poll(0.5)
     board.inject("drop", 0.5)
     board.feed(frame("PING\t1"), 0.5)
-    assert len(board.poll(0.5)) == len(b"PONG\t500\n") - 1
+    assert len(board.poll(0.5).split(b"\n")[0]) == len(b"PONG\t500") - 1
 
 
 def test_garble_and_drop_rates() -> None:
@@ -468,7 +604,7 @@ def test_options_from_query() -> None:
     assert options_from_query("") == SimOptions()
     with pytest.raises(ValueError, match="unknown sim:// option 'bogus'"):
         options_from_query("bogus=1")
-    with pytest.raises(ValueError, match="board-version"):
+    with pytest.raises(ValueError, match="board-version must be 3 or 4"):
         options_from_query("board-version=5")
     with pytest.raises(ValueError, match="unknown fault"):
         SimBoard().inject("lightning")
@@ -491,3 +627,59 @@ def test_estop_cuts_motor_power_even_when_over_the_limit() -> None:
     assert of(decode(board.poll(2.0)), BoardSensors)[-1].rails["MP_IN"][2] > 30
     board.feed(frame("ESTOP\t1"), 2.0)
     assert of(decode(board.poll(4.0)), BoardSensors)[-1].rails["MP_IN"][2] < 0.1
+
+
+def test_pong_counts_from_power_on_not_from_open() -> None:
+    board = SimBoard()
+    board.power_on(0.0)
+    board.open(5.0)
+    board.feed(frame("PING\t1734200000"), 5.5)
+    msgs = decode(board.poll(5.5))
+    assert msgs[-2:] == [
+        Pong(5500),
+        Log(5500, LogLevel.DEBUG, "received ping with time: 1734200000"),
+    ]
+    board.feed(frame("PING"), 5.6)  # no time: the firmware prints the checksum field
+    assert logs(decode(board.poll(5.6)))[-1] == f"received ping with time: CS {checksum('PING')}"
+
+
+def test_string_to_u16_as_the_firmware_reads_it() -> None:
+    warned: list[str] = []
+
+    def say(level: str, message: str) -> None:
+        warned.append(f"{level} {message}")
+
+    assert [to_u16(t, say) for t in ("1500", " 42x", "0x5DC", "+7", "0")] == [1500, 42, 1500, 7, 0]
+    assert warned == []
+    assert [to_u16(t, say) for t in ("70000", "-5", "abc")] == [0, 0, 0]
+    assert warned == [f'W Failed to convert string to u16: "{t}"' for t in ("70000", "-5", "abc")]
+
+
+def test_more_than_16_dynamixels_are_refused() -> None:
+    # Not reachable on the wire: 17 DYNAMIXEL fields never fit in a 255-character line.
+    said: list[str] = []
+    body = Body(random.Random(0))
+    fields = tuple(f"DYNAMIXEL {i} 0 4095 100" for i in range(1, 18))
+    assert not configure(fields, 4, body, lambda level, m: said.append(m))
+    assert len(body.dxl) == 16
+    assert said[-2:] == [
+        "Dynamixel motor map full (16 max)",
+        "unable to configure Dynamixel servo: 17",
+    ]
+
+
+def test_estop_reminder_comes_every_5_seconds_by_default() -> None:
+    board = ready_board()
+    board.feed(frame("ESTOP\t1"), 1.0)
+    board.poll(1.0)
+    assert logs(decode(board.poll(5.99))) == []
+    assert logs(decode(board.poll(6.0))) == [
+        "system in emergency stop state - waiting for power cycle"
+    ]
+
+
+def test_power_cycle_uses_the_board_clock_when_given_no_time() -> None:
+    board = ready_board()
+    board.clock = lambda: 50.0
+    board.power_cycle()
+    assert board.board_ms(50.25) == 250 and board.power_cycles == 1

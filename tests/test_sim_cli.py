@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 import serial
-from simfixtures import PortReader
+from simfixtures import CONFIG, PortReader
 
-from creature_tui.protocol.messages import Init
+from creature_tui.protocol import frame
+from creature_tui.protocol.messages import Init, Pong, Ready
 from creature_tui.sim.cli import build_parser, main
 
 pytestmark = pytest.mark.usefixtures("no_leaks")
@@ -71,7 +72,7 @@ def test_timing_log_is_flushed_on_exit(tmp_path: Path) -> None:
 def test_every_option_is_a_flag() -> None:
     text = build_parser().format_help()
     flags = "board-version seed stats-period bsense-period msense-period dsense-period"
-    flags += " init-period flood timing-log overheat-after garble-rate hangup-after"
+    flags += " init-period init-delay flood timing-log overheat-after garble-rate hangup-after"
     for flag in flags.split():
         assert f"--{flag}" in text
 
@@ -79,3 +80,26 @@ def test_every_option_is_a_flag() -> None:
 def test_bad_value_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["--board-version", "5"]) == 2
     assert "board-version must be 3 or 4" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("listen", [False, True], ids=["pty", "tcp"])
+def test_sigusr1_power_cycles_the_board_and_the_port_stays_open(listen: bool) -> None:
+    proc = run_sim("--init-delay", "0.05", *(["--listen", "0"] if listen else []))
+    try:
+        assert proc.stdout is not None
+        where = proc.stdout.readline().strip()
+        with serial.serial_for_url(where, timeout=0.05) as port:
+            reader = PortReader(port)
+            reader.wait_for(lambda ms: Init(4) in ms)
+            port.write(b"\x07" + CONFIG + frame("ESTOP\t1"))
+            reader.wait_log("emergency stop complete - system waiting for power cycle")
+            proc.send_signal(signal.SIGUSR1)
+            after = PortReader(port)
+            after.wait_for(lambda ms: Init(4) in ms)  # the board is back, on the same port
+            port.write(b"\x07" + CONFIG + frame("PING\t1"))
+            after.wait_for(lambda ms: Ready() in ms and any(isinstance(m, Pong) for m in ms))
+            assert (after.of(Pong)[-1].board_ms or 0) < 2000  # board time restarted near 0
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0
+    finally:
+        reap(proc)

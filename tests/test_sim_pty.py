@@ -67,17 +67,21 @@ def test_pos_before_ready_dropped(connect: Connect) -> None:
     assert log.level is LogLevel.WARNING
 
 
-def test_pos_out_of_range_rejects_whole_frame(connect: Connect) -> None:
+def test_pos_out_of_range_stops_the_frame_there(connect: Connect) -> None:
     reader = connect()
     handshake(reader)
     reader.port.write(frame("POS\t1 1000\t0 2500"))
     log = reader.wait_log("Invalid position requested for 0: 2500 (valid is: 1000 - 2000)")
     assert log.level is LogLevel.ERROR
-    assert server_of(reader).board.stats()["POS_PROC"] == 0
+    board = server_of(reader).board
+    assert board.stats()["POS_PROC"] == 0
+    assert board.targets()["1"] == 1000  # the field before the bad one has moved
     reader.port.write(frame("POS\t0 1900\tD5 2500"))
     reader.wait_log("We've received our first frame from the controller!")
     reader.wait_for(
-        lambda ms: any(isinstance(m, MotorSensors) and m.motors["M0"][0] > 1800 for m in ms)
+        lambda ms: any(
+            isinstance(m, DynamixelSensors) and m.servos["D5"].position > 2400 for m in ms
+        )
     )
 
 
@@ -90,7 +94,7 @@ def test_ping_pong(connect: Connect) -> None:
 
 
 @pytest.mark.parametrize("use_inotify", [True, False], ids=["inotify", "pollhup"])
-def test_estop_latches_until_reopen(connect: Connect, use_inotify: bool) -> None:
+def test_estop_latches_until_power_cycle(connect: Connect, use_inotify: bool) -> None:
     reader = connect(estop_warn_period=0.2, use_inotify=use_inotify)
     handshake(reader)
     reader.port.write(frame("ESTOP\t1"))
@@ -106,9 +110,15 @@ def test_estop_latches_until_reopen(connect: Connect, use_inotify: bool) -> None
     wait_until(lambda: not server.client_connected)
     reader.port.open()
     again = PortReader(reader.port, server)
-    handshake(again)
+    again.wait_for(lambda ms: Init(4) in ms)
     again.port.write(frame("PING\t1"))
-    again.wait_for(lambda ms: any(isinstance(m, Pong) for m in ms))
+    again.wait_log("system in emergency stop state")
+    assert not again.of(Pong)  # still halted: a reopen is not a power cycle
+    server.board.power_cycle()
+    after = PortReader(reader.port, server)
+    handshake(after)
+    after.port.write(frame("PING\t1"))
+    after.wait_for(lambda ms: any(isinstance(m, Pong) for m in ms))
 
 
 def test_bell_drops_partial_line(connect: Connect) -> None:
@@ -141,7 +151,7 @@ def test_line_limit_255(connect: Connect) -> None:
     handshake(reader)
     reader.port.write(line_of_length(256) + b"\n")
     reader.wait_log("discarding over-length input line from sender")
-    reader.port.write(line_of_length(255) + b"\r\n")
+    reader.port.write(line_of_length(254) + b"\r\n")  # the \r counts: 255 in all
     reader.wait_for(lambda ms: any(isinstance(m, Pong) for m in ms))
     assert server_of(reader).board.stats()["IN_DROP"] == 1
 
@@ -149,7 +159,7 @@ def test_line_limit_255(connect: Connect) -> None:
 def test_crlf_and_blank_line(connect: Connect) -> None:
     reader = connect()
     handshake(reader)
-    reader.port.write(b"\r\n" + frame("PING\t3")[:-1] + b"\r\n")
+    reader.port.write(b"\n" + frame("PING\t3")[:-1] + b"\r\n")
     reader.wait_for(lambda ms: any(isinstance(m, Pong) for m in ms))
     assert reader.wait_log("skipping blank input line from sender").level is LogLevel.WARNING
 
@@ -216,7 +226,7 @@ def test_version_3_refuses_dynamixel(connect: Connect) -> None:
     reader = connect(board_version=3)
     reader.wait_for(lambda ms: Init(3) in ms)
     reader.port.write(CONFIG)
-    reader.wait_log("dynamixel motors are not supported on version 3 hardware")
+    reader.wait_log("unknown motor type: DYNAMIXEL")
     reader.port.write(frame("CONFIG\tSERVO 0 1000 2000"))
     reader.wait_for(lambda ms: Ready() in ms)
 
@@ -229,13 +239,15 @@ def test_telemetry_and_true_stats(connect: Connect) -> None:
     stats = next(m for m in reader.of(Stats) if m.values["POS_PROC"] == 1).values
     assert stats["USB_CRECV"] == 1 + len(CONFIG) + len(frame("POS\t0 1500"))
     assert stats["S_PARSE"] == 2 and stats["F_PARSE"] == 0
-    assert reader.of(BoardSensors) and reader.of(MotorSensors) and reader.of(DynamixelSensors)
+    assert reader.of(BoardSensors) and reader.of(DynamixelSensors)
+    assert not reader.of(MotorSensors)  # a version 4 board senses no PWM motors
     assert not reader.of(BadLine)
 
 
 def test_fault_garble_and_drop(connect: Connect) -> None:
-    reader = connect(garble_rate=0.3, drop_rate=0.005, msense_period=0.02)
-    handshake(reader)
+    reader = connect(garble_rate=0.3, drop_rate=0.005, dsense_period=0.02)
+    reader.wait_for(lambda ms: ms)
+    reader.port.write(b"\x07" + CONFIG)  # its READY may be garbled too: do not wait for it
     reader.wait_for(lambda ms: sum(isinstance(m, BadLine) for m in ms) >= 5)
 
 

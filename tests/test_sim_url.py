@@ -12,7 +12,7 @@ from simfixtures import CONFIG, PortReader, handshake, wait_until
 
 import creature_tui.transport  # noqa: F401  (registers the sim:// scheme)
 from creature_tui.protocol import frame
-from creature_tui.protocol.messages import Init, Pong
+from creature_tui.protocol.messages import Init, Pong, Ready
 from creature_tui.sim import BoardState
 from creature_tui.transport.protocol_sim import Serial as SimSerial
 
@@ -73,9 +73,10 @@ def test_do_not_open_then_open() -> None:
 
 
 def test_cancel_read_unblocks_a_reader() -> None:
-    port = serial.serial_for_url("sim://?init-period=100", timeout=None)
+    port = serial.serial_for_url("sim://?init-period=100&init-delay=0&bsense-period=100",
+                                 timeout=None)  # fmt: skip
     try:
-        PortReader(port).wait_for(lambda ms: Init(4) in ms)
+        PortReader(port).wait_log("sent init request")  # the last line for 100 s
         done = threading.Event()
 
         def read_forever() -> None:
@@ -100,3 +101,18 @@ def test_session_style_reconnect_gets_a_fresh_handshake() -> None:
         assert not server.running  # closing a sim:// port ends that board
     with serial.serial_for_url("sim://?init-period=0.2", timeout=0.05) as port:
         PortReader(port).wait_for(lambda ms: Init(4) in ms)
+
+
+def test_power_cycle_through_the_sim_port() -> None:
+    with serial.serial_for_url("sim://?init-delay=0.05", timeout=0.05) as port:
+        reader = PortReader(port)
+        handshake(reader)
+        port.write(frame("ESTOP\t1"))
+        reader.wait_log("emergency stop complete")
+        assert port.sim_board.state is BoardState.ESTOP
+        port.sim_board.power_cycle()  # as the console's "Power-cycle the simulated board"
+        after = PortReader(port)
+        after.wait_for(lambda ms: Init(4) in ms)
+        port.write(b"\x07" + CONFIG)
+        after.wait_for(lambda ms: Ready() in ms)
+        assert port.sim_board.state is BoardState.READY

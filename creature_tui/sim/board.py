@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import math
 import random
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 
 from creature_tui.protocol.messages import Init, Stats
 from creature_tui.sim import firmware_input as fi
 from creature_tui.sim.options import SimOptions
-from creature_tui.sim.outbox import Outbox, flood_message, overlong_line
+from creature_tui.sim.outbox import Outbox, flood_message, overlong_line, stats_message
 from creature_tui.sim.physics import Body
-from creature_tui.sim.receive import COUNTERS, BoardState, FirmwareReceiver
+from creature_tui.sim.receive import COUNTERS, ESTOP_WAITING, FirmwareReceiver
 
 FAULTS = (
     "garble", "drop", "overlong", "reset", "silent", "hangup",
@@ -32,16 +34,21 @@ class SimBoard(FirmwareReceiver):
         self.options = options or SimOptions()
         self.rng = random.Random(self.options.seed)
         self.lock = threading.RLock()
+        self.clock: Callable[[], float] = time.monotonic  # `now` for calls that give none
         self.body = Body(self.rng)
         self.out = Outbox(self.rng, self.options.garble_rate, self.options.drop_rate)
-        self.state = BoardState.CLOSED
+        self.connected = False
+        self.safe_to_run = False
+        self.halted = False
         self.hung_up = False  # the board side has hung up: the port must be torn down
         self.first_frame = False
+        self.power_cycles = 0
         self.counters = dict.fromkeys(COUNTERS, 0)
         self.received: deque[bytes] = deque(maxlen=10_000)  # complete host lines, as received
         self.on_host_line: Callable[[str], None] | None = None  # (type) per complete host line
         self._reader = fi.LineReader()
-        self._boot: float | None = None
+        self._boot: float | None = None  # power-on: board time counts from here
+        self._first_open: float | None = None  # the *-after faults count from here
         self._now = 0.0
         self._due: dict[str, float] = {}
         self._flood_start = 0.0
@@ -49,34 +56,57 @@ class SimBoard(FirmwareReceiver):
         self._timed: dict[str, float] = {}
 
     # ------------------------------------------------------------------ public API
-    def open(self, now: float) -> None:
-        """A controller opened the port: forget everything, send INIT now and every period."""
+    def power_on(self, now: float) -> None:
+        """The board gets power at `now` (else at the first open): its clock starts here."""
         with self.lock:
             if self._boot is None:
                 self._boot = now
+
+    def power_cycle(self, now: float | None = None) -> None:
+        """Cut and restore the board's power: board time restarts at 0, the configuration and
+        the ESTOP latch are gone. A host that keeps the port open gets INIT again.
+
+        Safe from any thread: it takes the board's lock.
+        """
+        with self.lock:
+            now = self.clock() if now is None else now
+            self._now = max(self._now, now)
+            self.power_cycles += 1
+            self._boot = now
+            self.counters = dict.fromkeys(COUNTERS, 0)
+            self.out.discard()
+            self.out.sent_lines = 0
+            self.safe_to_run = self.halted = self.first_frame = False
+            self.body.clear()
+            self._reader.reset()
+            self._due = {k: v for k, v in self._due.items() if k.startswith("fault:")}
+            if self.connected:
+                self._connect(now)
+
+    def open(self, now: float) -> None:
+        """A controller opened the port: not safe to run; INIT after one timer period."""
+        with self.lock:
+            self.power_on(now)
+            if self._first_open is None:
+                self._first_open = now
                 self._arm_timed_faults()
             self._now = max(self._now, now)
             self.hung_up = False
             self.out.silent = False
-            self._start(now)
+            self._connect(now)
 
     def close(self, now: float) -> None:
-        """The controller closed the port: stop, forget the configuration, send nothing."""
+        """The controller closed the port: not safe to run, torque off; the map is kept."""
         with self.lock:
-            if self.state is BoardState.CLOSED:
+            if not self.connected:
                 return
             self._advance(now)
-            self._log(now, "I", "controller disconnected, stopping")  # goes nowhere: no host
-            self.out.discard()
-            self.state = BoardState.CLOSED
-            self.body.clear()
-            self._reader.reset()
-            self._due.clear()
+            self._disconnect(now)
 
     def feed(self, data: bytes, now: float) -> None:
         """Bytes from the host arrived at `now`."""
         with self.lock:
-            if self.state is BoardState.CLOSED:
+            if not self.connected:
                 return
             self._advance(now)
             self.counters["USB_CRECV"] += len(data)
@@ -86,15 +116,14 @@ class SimBoard(FirmwareReceiver):
     def poll(self, now: float) -> bytes:
         """Everything the board has sent by `now`."""
         with self.lock:
-            if self.state is BoardState.CLOSED:
-                return self.out.take()
-            self._advance(now)
+            if self.connected:
+                self._advance(now)
             return self.out.take()
 
     def next_due(self) -> float | None:
         """When the board next wants to send on its own (None: never, as things stand)."""
         with self.lock:
-            if self.state is BoardState.CLOSED:
+            if not self.connected:
                 return None
             if self.options.flood:
                 return self._now + 1.0 / self.options.flood
@@ -105,7 +134,7 @@ class SimBoard(FirmwareReceiver):
         with self.lock:
             if fault not in FAULTS:
                 raise ValueError(f"unknown fault {fault!r}; known: {', '.join(FAULTS)}")
-            if now is not None and self.state is not BoardState.CLOSED:
+            if now is not None and self.connected:
                 self._advance(now)  # what was due before `now` happens before the fault
             self._fault(fault, self._now if now is None else now)
 
@@ -149,34 +178,47 @@ class SimBoard(FirmwareReceiver):
         return 0.0 if self._boot is None else max(0.0, now - self._boot)
 
     # ------------------------------------------------------------------ time
-    def _start(self, now: float) -> None:
-        self.state = BoardState.WAITING_CONFIG
-        self.first_frame = False
-        self.body.clear()
+    def _connect(self, now: float) -> None:
+        self.connected = True
+        self.safe_to_run = False
         self._reader.reset()
         o = self.options
-        self._due = {
-            "init": now,
-            "bsense": now + o.bsense_period,
-            "msense": now + o.msense_period,
-            "dsense": now + o.dsense_period,
-            "stats": now + o.stats_period,
-        }
+        warn = self._due.get("estop_warn")  # the halted task's reminders keep their beat
+        self._due = {k: v for k, v in self._due.items() if k.startswith("fault:")}
         self._due.update(self._timed)
+        self._due["init"] = now + o.first_init_delay
+        self._due["bsense"] = now + o.bsense_period
+        self._due["stats"] = now + o.stats_period
+        if o.board_version == 2:
+            self._due["msense"] = now + o.msense_period
+        if o.board_version >= 4:
+            self._due["dsense"] = now + o.dsense_period
+        if warn is not None:
+            skipped = max(0, math.ceil((now - warn) / o.estop_warn_period))
+            self._due["estop_warn"] = warn + skipped * o.estop_warn_period
         self._flood_start, self._flood_sent = now, 0
         self.body.time = self._uptime(now)
+        self._log(now, "D", "started asking the computer for our configuration")
+
+    def _disconnect(self, now: float) -> None:
+        self._log(now, "I", "controller disconnected, stopping")  # goes nowhere: no host
+        self.out.discard()
+        self.connected = self.safe_to_run = self.first_frame = False
+        self.body.torque = False  # the PWM relay stays on and the motor map is kept
+        self._reader.reset()
+        self._due = {k: v for k, v in self._due.items() if k == "estop_warn"}
 
     def _arm_timed_faults(self) -> None:
-        assert self._boot is not None
+        assert self._first_open is not None
         for fault in FAULTS:
             after = getattr(self.options, f"{fault}_after", None)
             if after is not None:
-                self._timed[f"fault:{fault}"] = self._boot + after
+                self._timed[f"fault:{fault}"] = self._first_open + after
 
     def _advance(self, now: float) -> None:
         self._now = max(self._now, now)
         for _ in range(MAX_CATCH_UP * max(1, len(self._due))):
-            if self.state is BoardState.CLOSED or not self._due:
+            if not self.connected or not self._due:
                 break
             name, when = min(self._due.items(), key=lambda kv: kv[1])
             if when > now:
@@ -204,16 +246,17 @@ class SimBoard(FirmwareReceiver):
         self._due[name] = when + period
         if name == "init":
             self.out.send(Init(o.board_version))
+            self._log(when, "D", "sent init request")
         elif name == "bsense":
-            self.out.send(self.body.bsense(with_5v=o.board_version == 3))
-        elif name == "msense" and self.body.pwm:
+            self.out.send(self.body.bsense(with_5v=o.board_version == 2))
+        elif name == "msense":
             self.out.send(self.body.msense())
-        elif name == "dsense" and self.body.dxl and o.board_version >= 4:
+        elif name == "dsense" and self.body.dxl and self.safe_to_run:
             self._send_dsense()
         elif name == "stats":
             self.out.send(self._stats_message())
         elif name == "estop_warn":
-            self._log(when, "W", "system in emergency stop state - waiting for power cycle")
+            self._log(when, "W", ESTOP_WAITING)
 
     def _send_dsense(self) -> None:
         online = sum(m.online for m in self.body.dxl.values())
@@ -240,33 +283,20 @@ class SimBoard(FirmwareReceiver):
         elif fault == "overlong":
             self.out.send_raw(overlong_line(self.board_ms(now)))
         elif fault == "reset":
-            self._boot = now  # a reboot: the clock and every counter start again
-            self.counters = dict.fromkeys(COUNTERS, 0)
-            self.out.sent_lines = 0
-            self._start(now)
+            self.power_cycle(now)  # a reboot: the clock and every counter start again
         elif fault == "silent":
             self.out.silent = True
         elif fault == "hangup":
+            if self.connected:
+                self._disconnect(now)
             self.hung_up = True
-            self.state = BoardState.CLOSED
-            self._due.clear()
         elif fault == "dxl_offline":
             self.body.set_dxl_offline(True)
         else:
             setattr(self.body, fault, True)  # overpower, overheat
 
     def _stats_message(self) -> Stats:
-        uptime = self._uptime(self._now)
-        c = self.counters
-        motors = len(self.body.pwm) + len(self.body.dxl)
-        values: dict[str, int | float] = {"HEAP_FREE": 182_344 - 48 * motors}
-        values |= {k: c[k] for k in ("USB_CRECV", "USB_MRECV")}
-        values["USB_SENT"] = self.out.sent_lines
-        values |= {k: c[k] for k in ("UART_CRECV", "UART_MRECV", "UART_SENT", "MP_RECV")}
-        values["MP_SENT"] = self.out.sent_lines
-        values |= {k: c[k] for k in ("S_PARSE", "F_PARSE", "CHKFAIL", "OUT_DROP", "IN_DROP")}
-        values |= {"POS_PROC": c["POS_PROC"], "PWM_WRAPS": int(uptime * 50)}
-        values["TEMP"] = round(self.body.board_temp, 2)
-        values |= {k: c[k] for k in ("DXL_TX", "DXL_RX", "DXL_ERR", "DXL_CRC", "DXL_TO")}
-        values |= {"UP_HRS": int(uptime // 3600), "MTR_HRS": 0}
-        return Stats(values)
+        return stats_message(
+            self.counters, self.out.sent_lines, len(self.body.pwm) + len(self.body.dxl),
+            self._uptime(self._now), self.body.board_temp, self.options.board_version,
+        )  # fmt: skip

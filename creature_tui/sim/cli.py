@@ -16,11 +16,12 @@ from creature_tui.sim.tcp_server import TcpBoardServer, parse_listen
 
 _METAVARS = {
     "period": "SECONDS",
+    "delay": "SECONDS",
     "after": "SECONDS",
     "rate": "FRACTION",
     "flood": "LINES_PER_SECOND",
     "log": "FILE",
-    "version": "3|4",
+    "version": "2|3|4",
     "seed": "N",
 }
 
@@ -32,7 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
         description=(
             "Simulate a creature controller board on a pseudo-terminal. The first line of "
             "output is the port path; connect any serial program (tio, minicom, creature-tui) "
-            "to it. Runs until SIGINT or SIGTERM. Times are seconds; *-after faults count "
+            "to it. Runs until SIGINT or SIGTERM; SIGUSR1 power-cycles the board (the port "
+            "stays open). Times are seconds; *-after faults count "
             "from the first time a client opens the port. The same options work as "
             "sim://?name=value URLs."
         ),
@@ -72,9 +74,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"creature-sim: {err}", file=sys.stderr)
         return 2
     done = threading.Event()
+    wake = threading.Event()
+    cycles: list[int] = []  # SIGUSR1s not served yet
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
-        done.set()
+        if signum == signal.SIGUSR1:
+            cycles.append(signum)
+        else:
+            done.set()
+        wake.set()
 
     server: PtyBoardServer | TcpBoardServer
     try:
@@ -84,13 +92,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = "a pseudo-terminal" if address is None else f"{address[0]}:{address[1]}"
         print(f"creature-sim: cannot serve on {where}: {err.strerror or err}", file=sys.stderr)
         return 1
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    signals = (signal.SIGINT, signal.SIGTERM, signal.SIGUSR1)
+    previous = {s: signal.signal(s, on_signal) for s in signals}
     try:
         print(server.path if isinstance(server, PtyBoardServer) else server.url, flush=True)
         # A short wait in a loop: signal handlers run between waits, and a dead board ends us.
-        while not done.wait(0.2):
-            if not server.running:
-                break
+        # The power cycle runs here, not in the handler: the board's lock may be held.
+        while not done.is_set() and server.running:
+            wake.wait(0.2)
+            wake.clear()
+            while cycles:
+                cycles.pop()
+                server.board.power_cycle()
+                print("creature-sim: power-cycled the board", file=sys.stderr, flush=True)
     finally:
         server.stop()
         for s, handler in previous.items():

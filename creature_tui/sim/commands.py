@@ -1,110 +1,172 @@
-"""The firmware's checks on CONFIG and POS fields, with its error wording."""
+"""The firmware's CONFIG and POS handlers: what they accept, refuse and log, field by field."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from creature_tui.protocol import limits
-from creature_tui.sim.firmware_input import atoi
-from creature_tui.sim.physics import DxlMotor, PwmMotor
+from creature_tui.sim.firmware_input import Say, to_u16
+from creature_tui.sim.physics import Body, DxlMotor, PwmMotor
+
+MAX_DYNAMIXELS = 16
+DXL_MAX_ID = 253
+DXL_POSITION_MAX = 4095
+PWM_MOTORS = 8
 
 
-class CommandError(Exception):
-    """The command was refused; the text is the firmware's log line, `level` its level."""
-
-    def __init__(self, message: str, level: str = "E") -> None:
-        super().__init__(message)
-        self.level = level
-
-
-def _ints(field: str, count: int) -> list[int]:
-    parts = field.split()
-    if len(parts) != count:
-        raise CommandError(f"invalid motor configuration: {field}")
-    return [atoi(p) for p in parts[1:]]
+def pwm_index(motor_id: str, say: Say) -> int | None:
+    """getMotorMapIndex: the motor is its first character, '0'-'7'; anything else warns."""
+    number = ord(motor_id[0]) - ord("0") if motor_id else -1
+    if not 0 <= number < PWM_MOTORS:
+        say("W", f"Invalid motor ID: {motor_id}")
+        return None
+    return number
 
 
-def _servo(field: str) -> PwmMotor:
-    pin, lo, hi = _ints(field, 4)
-    if pin not in limits.PWM_PINS:
-        raise CommandError(f"invalid servo pin in configuration: {pin}")
-    if lo <= 0 or hi <= 0 or lo > hi:
-        raise CommandError(f"invalid pulse range for servo {pin}: {lo} - {hi}")
-    center = (lo + hi) / 2
-    return PwmMotor(pin, lo, hi, position=center, target=center)
+def words_of(field: str) -> list[str]:
+    """strtok on single spaces: runs of spaces are one separator; nothing else splits."""
+    return [w for w in field.split(" ") if w]
 
 
-def _dynamixel(field: str) -> DxlMotor:
-    ident, lo, hi, velocity = _ints(field, 5)
-    if ident not in limits.DYNAMIXEL_IDS:
-        raise CommandError(f"invalid dynamixel id in configuration: {ident}")
-    pos = limits.DYNAMIXEL_POSITIONS
-    if lo not in pos or hi not in pos or lo > hi:
-        raise CommandError(f"invalid position range for dynamixel {ident}: {lo} - {hi}")
-    if not 0 <= velocity <= limits.DYNAMIXEL_MAX_PROFILE_VELOCITY:
-        raise CommandError(f"invalid profile velocity for dynamixel {ident}: {velocity}")
-    center = (lo + hi) / 2
-    return DxlMotor(ident, lo, hi, velocity, position=center, target=center)
+def _servo(words: list[str], body: Body, say: Say) -> bool:
+    if len(words) < 2:
+        say("E", "no output position specified for SERVO")
+        return False
+    pin = words[1]
+    pulse: list[int] = []
+    for n, name in enumerate(("min_us", "max_us")):
+        if len(words) < 3 + n:
+            say("E", f"no {name} specified for SERVO {pin}")
+            return False
+        pulse.append(to_u16(words[2 + n], say))
+        if pulse[-1] == 0:
+            say("E", f"{name} can't be parsed to u16: {words[2 + n]}")
+            return False
+    index = pwm_index(pin, say)
+    if index is None:
+        say("W", f"Invalid motor ID while configuring: {pin}")
+        say("E", f"unable to configure servo: {pin}")
+        return False
+    lo, hi = pulse
+    center = (lo + hi) / 2  # min > max is kept as given: the host must check it
+    body.pwm[index] = PwmMotor(index, lo, hi, position=center, target=center)
+    say("I", f"updated the motor map to allow motor {pin} to move between {lo} and {hi} "
+             "microseconds")  # fmt: skip
+    return True
 
 
-def parse_config(
-    data: tuple[str, ...], board_version: int
-) -> tuple[list[PwmMotor], list[DxlMotor]]:
-    """The motor map of a CONFIG, or CommandError for its first bad field."""
-    pwm: list[PwmMotor] = []
-    dxl: list[DxlMotor] = []
+def _dynamixel(words: list[str], body: Body, say: Say) -> bool:
+    if len(words) < 2:
+        say("E", "no dxl_id specified for DYNAMIXEL")
+        return False
+    ident = to_u16(words[1], say) & 0xFF  # the firmware keeps the id in a u8
+    values: list[int] = []
+    for n, name in enumerate(("min_position", "max_position", "profile_velocity")):
+        if len(words) < 3 + n:
+            say("E", f"no {name} specified for DYNAMIXEL {ident}")
+            return False
+        values.append(to_u16(words[2 + n], say))
+    lo, hi, velocity = values
+    if not 1 <= ident <= DXL_MAX_ID:
+        return _dxl_refused(ident, f"invalid Dynamixel ID: {ident}", say)
+    if velocity > limits.DYNAMIXEL_MAX_PROFILE_VELOCITY:
+        say("W", f"Profile Velocity {velocity} for Dynamixel {ident} exceeds the maximum of "
+                 f"{limits.DYNAMIXEL_MAX_PROFILE_VELOCITY}, clamping")  # fmt: skip
+        velocity = limits.DYNAMIXEL_MAX_PROFILE_VELOCITY
+    if len(body.dxl) >= MAX_DYNAMIXELS:
+        return _dxl_refused(ident, f"Dynamixel motor map full ({MAX_DYNAMIXELS} max)", say)
+    if ident in body.dxl:
+        return _dxl_refused(ident, f"Dynamixel ID {ident} already configured", say)
+    center = (lo + hi) // 2  # positions are not range-checked here, nor min <= max
+    body.add_dxl(DxlMotor(ident, lo, hi, velocity, position=center, target=center))
+    say("I", f"configured Dynamixel servo {ident}: pos range [{lo}-{hi}], profile velocity "
+             f"{velocity} (confirmed)")  # fmt: skip
+    return True
+
+
+def _dxl_refused(ident: int, reason: str, say: Say) -> bool:
+    say("E", reason)
+    say("E", f"unable to configure Dynamixel servo: {ident}")
+    return False
+
+
+def configure(data: tuple[str, ...], board_version: int, body: Body, say: Say) -> bool:
+    """Apply a CONFIG's fields in order to a motor map the caller has just reset.
+
+    Stops at the first bad field (False); the motors before it stay configured.
+    """
     for field in data:
-        kind = field.split(" ", 1)[0]
+        words = words_of(field)
+        kind = words[0] if words else "(null)"
         if kind == "SERVO":
-            pwm.append(_servo(field))
-        elif kind == "DYNAMIXEL":
-            if board_version < limits.DYNAMIXEL_MIN_BOARD_VERSION:
-                raise CommandError(
-                    f"dynamixel motors are not supported on version {board_version} hardware"
-                )
-            dxl.append(_dynamixel(field))
+            ok = _servo(words, body, say)
+        elif kind == "DYNAMIXEL" and board_version >= limits.DYNAMIXEL_MIN_BOARD_VERSION:
+            ok = _dynamixel(words, body, say)
         else:
-            raise CommandError(f"unknown motor type: {kind}")
-    return pwm, dxl
+            say("E", f"unknown motor type: {kind}")
+            ok = False
+        if not ok:
+            return False
+    return True
 
 
-@dataclass(frozen=True, slots=True)
-class Move:
-    """One accepted position of a frame."""
+def _pwm_move(pin: str, value_text: str, body: Body, say: Say) -> bool:
+    value = to_u16(value_text, say)
+    index = pwm_index(pin, say)
+    if index is None:
+        say("W", f"Invalid motor ID: {pin}")  # requestServoPosition says it again
+    else:
+        motor = body.pwm.get(index)
+        lo, hi = (motor.min_us, motor.max_us) if motor else (0, 0)
+        if lo <= value <= hi:
+            if motor is not None:
+                motor.target = value
+            return True
+        say("E", f"Invalid position requested for {pin}: {value} (valid is: {lo} - {hi})")
+    say("W", f"rejecting POS frame: requestServoPosition({pin}, {value_text}) failed")
+    return False
 
-    motor: PwmMotor | DxlMotor
-    value: int
+
+def _dxl_move(i: int, pin: str, value_text: str, body: Body, say: Say) -> bool:
+    if len(pin) == 1:
+        say("W", f"rejecting POS frame: Dynamixel token {i} has no ID after 'D'")
+        return False
+    ident = to_u16(pin[1:], say)
+    if not 1 <= ident <= DXL_MAX_ID:
+        say("W", f"rejecting POS frame: Dynamixel ID {ident} out of range [1-{DXL_MAX_ID}]")
+        return False
+    value = to_u16(value_text, say)
+    if value > DXL_POSITION_MAX:
+        say("W", f"rejecting POS frame: Dynamixel {ident} position {value} out of range "
+                 f"[0-{DXL_POSITION_MAX}]")  # fmt: skip
+        return False
+    motor = body.dxl.get(ident)
+    if motor is not None and motor.min_pos <= value <= motor.max_pos:
+        motor.target = value
+        return True
+    if motor is None:
+        say("W", f"Dynamixel ID {ident} not found in motor map")
+    else:
+        say("E", f"Dynamixel {ident} position {value} out of range "
+                 f"[{motor.min_pos}-{motor.max_pos}]")  # fmt: skip
+    say("W", f"rejecting POS frame: requestDynamixelPosition({ident}, {value}) failed")
+    return False
 
 
-def check_frame(
-    data: tuple[str, ...], pwm: dict[int, PwmMotor], dxl: dict[int, DxlMotor]
-) -> list[Move]:
-    """Every move of a POS frame, or CommandError for the first bad one (whole frame)."""
-    if not data:
-        raise CommandError("position message has no motors")
-    moves = []
-    for field in data:
-        parts = field.split()
-        if len(parts) != 2:
-            raise CommandError(f"invalid position field: {field}")
-        pin, value = parts[0], atoi(parts[1])
-        motor: PwmMotor | DxlMotor | None = None
-        if pin.isdigit():
-            motor = pwm.get(int(pin))
-        elif pin[:1] == "D" and pin[1:].isdigit():
-            motor = dxl.get(int(pin[1:]))
-        if motor is None:
-            raise CommandError(
-                f"Invalid position requested for {pin}: {value} (no such motor is configured)"
-            )
-        lo, hi = (
-            (motor.min_us, motor.max_us)
-            if isinstance(motor, PwmMotor)
-            else (motor.min_pos, motor.max_pos)
-        )
-        if not lo <= value <= hi:
-            raise CommandError(
-                f"Invalid position requested for {pin}: {value} (valid is: {lo} - {hi})"
-            )
-        moves.append(Move(motor, value))
-    return moves
+def apply_frame(data: tuple[str, ...], board_version: int, body: Body, say: Say) -> bool:
+    """Walk a POS frame's fields in order, moving each motor at once (not atomic).
+
+    Stops at the first bad field (False): the motors before it have already moved.
+    """
+    for i, field in enumerate(data):
+        words = words_of(field)
+        if not words:
+            say("W", f"rejecting POS frame: token {i} has no motor identifier")
+            return False
+        if len(words) < 2:
+            say("W", f"rejecting POS frame: token {i} ({words[0]}) has no value")
+            return False
+        pin, value = words[0], words[1]
+        dxl = board_version >= limits.DYNAMIXEL_MIN_BOARD_VERSION and pin[0] == "D"
+        ok = _dxl_move(i, pin, value, body, say) if dxl else _pwm_move(pin, value, body, say)
+        if not ok:
+            return False
+    return True

@@ -1,25 +1,35 @@
-"""The firmware's input side: bell, line limits, strtok fields, truncation and the checksum."""
+"""The firmware's input side: bell, line limits, strtok fields, stringToU16 and the checksum."""
 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from creature_tui.protocol import limits
 
+Say = Callable[[str, str], None]  # (level letter, message): one firmware log line
 _TOKEN = re.compile(rb"[^\t]+")
-_ATOI = re.compile(r"\s*([+-]?\d+)")
+_DIGITS = {10: re.compile(r"[+-]?[0-9]+"), 16: re.compile(r"[+-]?(0[xX])?[0-9a-fA-F]+")}
+U16_MAX = 65535
 
 
-def atoi(text: str) -> int:
-    """C's atoi: leading blanks, a sign and digits; anything else stops it; no digits -> 0."""
-    m = _ATOI.match(text)
-    return int(m.group(1)) if m else 0
+def to_u16(text: str, say: Say) -> int:
+    """The firmware's stringToU16: strtoul (base 16 after `0x`), trailing junk ignored.
 
-
-def printable(raw: bytes) -> str:
-    """A line as the firmware would print it back: ASCII kept, anything else as `?`."""
-    return "".join(chr(b) if 32 <= b < 127 or b == 9 else "?" for b in raw)
+    No digits, a negative number (strtoul wraps it) or a value over 65535 gives 0 and a
+    warning, as on the board.
+    """
+    s = text.lstrip(" \t\n\r\f\v")
+    if not s:
+        return 0
+    base = 16 if s[:2] in ("0x", "0X") else 10
+    m = _DIGITS[base].match(s)
+    value = -1 if m is None else int(m.group(), base)
+    if m is None or value < 0 or value > U16_MAX:
+        say("W", f'Failed to convert string to u16: "{s}"')
+        return 0
+    return value
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,19 +39,19 @@ class BellReceived:
 
 @dataclass(frozen=True, slots=True)
 class OverlongLine:
-    """A line over 255 characters ended: it was discarded whole."""
+    """A line over 255 characters (a trailing `\\r` counts) ended: it was discarded whole."""
 
     length: int
 
 
 @dataclass(frozen=True, slots=True)
 class BlankLine:
-    """An empty line (or a lone `\\r`)."""
+    """A `\\n` with nothing before it (a lone `\\r` is not blank: it fails to parse)."""
 
 
 @dataclass(frozen=True, slots=True)
 class CompleteLine:
-    """A line within the limits, without its `\\n` / `\\r\\n`."""
+    """A line within the limits, without its `\\n`; a `\\r` before it is kept, as on the board."""
 
     raw: bytes
 
@@ -76,8 +86,7 @@ class LineReader:
         return events
 
     def _take(self, chunk: bytes) -> None:
-        # Keep one byte past the limit so a 255-character line plus `\r` still fits.
-        room = limits.LINE_MAX_CHARS + 1 - len(self._buf)
+        room = limits.LINE_MAX_CHARS - len(self._buf)
         if room > 0:
             self._buf += chunk[:room]
         self._length += len(chunk)
@@ -85,8 +94,6 @@ class LineReader:
     def _finish(self) -> InputEvent:
         raw, length = bytes(self._buf), self._length
         self.reset()
-        if raw.endswith(b"\r") and length == len(raw):
-            raw, length = raw[:-1], length - 1
         if length > limits.LINE_MAX_CHARS:
             return OverlongLine(length)
         if not raw:
@@ -96,10 +103,18 @@ class LineReader:
 
 @dataclass(frozen=True, slots=True)
 class Fields:
-    """A line whose checksum matched: its type and data fields, as the firmware sees them."""
+    """A line whose checksum matched: its type and fields as the firmware sees them.
+
+    `tokens` holds every field after the type, the checksum field last: a handler that
+    reads past its data (PING without a time) reads the checksum field, as on the board.
+    """
 
     kind: str
-    data: tuple[str, ...]
+    tokens: tuple[str, ...]
+
+    @property
+    def data(self) -> tuple[str, ...]:
+        return self.tokens[:-1]
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,24 +127,39 @@ class ChecksumMismatch:
 
 @dataclass(frozen=True, slots=True)
 class Unparseable:
-    """No checksum field could be found."""
+    """Fewer than two fields, or no number after a space in the last one."""
 
 
 Parsed = Fields | ChecksumMismatch | Unparseable
 
 
-def split_fields(raw: bytes) -> Parsed:
-    """Tokenise like the firmware: strtok on tabs, at most 29 fields, each cut at 39 chars."""
-    raw = raw.split(b"\0", 1)[0]  # a C string ends at its first NUL: the rest is unseen
+def c_string(raw: bytes) -> bytes:
+    """What C sees of a buffer: everything before its first NUL."""
+    return raw.split(b"\0", 1)[0]
+
+
+def text(raw: bytes) -> str:
+    """Host bytes as a str that encodes back to the same bytes (latin-1)."""
+    return raw.decode("latin-1")
+
+
+def split_fields(raw: bytes, say: Say) -> Parsed:
+    """Tokenise like the firmware: strtok on tabs, at most 29 fields, each cut at 39 chars.
+
+    The expected checksum is read from the last field kept; the sum runs over everything
+    before the line's last tab (so a line of more than 29 fields fails its checksum).
+    """
+    raw = c_string(raw)
     matches = list(_TOKEN.finditer(raw))[: limits.MAX_FIELDS]
     if len(matches) < 2:
+        say("W", f"not enough tokens in message: {text(raw)}")
         return Unparseable()
-    tokens = [m.group().decode("latin-1")[: limits.FIELD_MAX_CHARS] for m in matches]
-    last = tokens[-1]
-    if " " not in last:
+    tokens = [text(m.group())[: limits.FIELD_MAX_CHARS] for m in matches]
+    _, space, number = tokens[-1].partition(" ")
+    if not space or not number:
         return Unparseable()
-    expected = atoi(last.split(" ", 1)[1])
-    calculated = sum(raw[: matches[-1].start() - 1]) % limits.CHECKSUM_MODULUS
+    expected = to_u16(number, say)
+    calculated = sum(raw[: raw.rindex(b"\t")]) % limits.CHECKSUM_MODULUS
     if expected != calculated:
         return ChecksumMismatch(expected, calculated)
-    return Fields(tokens[0][: limits.TYPE_MAX_CHARS], tuple(tokens[1:-1]))
+    return Fields(tokens[0][: limits.TYPE_MAX_CHARS], tuple(tokens[1:]))

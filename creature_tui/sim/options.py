@@ -27,9 +27,15 @@ def _maybe_str(text: str) -> str | None:
 class SimOptions:
     """Everything that makes one simulated board behave as it does. Raises ValueError."""
 
-    board_version: int = _opt(4, int, "hardware/protocol version the board reports (3 or 4)")
+    board_version: int = _opt(
+        4, int, "hardware version the board reports (2, 3 or 4; the console takes 3-4)"
+    )
     seed: int = _opt(0, int, "random seed: the same seed gives the same telemetry and faults")
     init_period: float = _opt(1.0, float, "seconds between INIT lines until a valid CONFIG")
+    init_delay: float | None = _opt(
+        None, _maybe_float, "seconds from the port opening to the first INIT (default: one "
+        "init-period, as the firmware's timer: 1.0 s)"
+    )  # fmt: skip
     bsense_period: float = _opt(1.0, float, "seconds between BSENSE (board sensor) lines")
     msense_period: float = _opt(0.2, float, "seconds between MSENSE (PWM motor) lines")
     dsense_period: float = _opt(0.2, float, "seconds between DSENSE (Dynamixel) lines")
@@ -64,8 +70,12 @@ class SimOptions:
     )
 
     def __post_init__(self) -> None:
-        if self.board_version not in (3, 4):
-            raise ValueError(f"board-version must be 3 or 4, not {self.board_version}")
+        if self.board_version not in (2, 3, 4):
+            raise ValueError(
+                f"board-version must be 3 or 4 (or 2, the older hardware), not {self.board_version}"
+            )
+        if self.init_delay is not None and not self.init_delay >= 0:
+            raise ValueError("init-delay must be 0 seconds or more")
         for name in ("init_period", "bsense_period", "msense_period", "dsense_period"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{option_name(name)} must be above 0 seconds")
@@ -76,6 +86,11 @@ class SimOptions:
                 raise ValueError(f"{option_name(name)} must be between 0 and 1")
         if self.flood < 0:
             raise ValueError("flood must be 0 or more lines per second")
+
+    @property
+    def first_init_delay(self) -> float:
+        """Seconds from an open (or a power cycle) to the first INIT."""
+        return self.init_period if self.init_delay is None else self.init_delay
 
 
 def option_name(field_name: str) -> str:

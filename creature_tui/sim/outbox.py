@@ -5,7 +5,6 @@ from __future__ import annotations
 import random
 from collections.abc import Callable
 
-from creature_tui.protocol import encode_board
 from creature_tui.protocol.messages import (
     BoardMessage,
     BoardSensors,
@@ -13,7 +12,9 @@ from creature_tui.protocol.messages import (
     DynamixelSensors,
     Log,
     LogLevel,
+    Stats,
 )
+from creature_tui.sim.wire import encode
 
 OVERLONG_CHARS = 5000  # longer than any host's line buffer (the decoder's is 4096)
 
@@ -32,7 +33,7 @@ class Outbox:
         self._chunks: list[bytes] = []
 
     def send(self, msg: BoardMessage) -> None:
-        self.send_raw(encode_board(msg))
+        self.send_raw(encode(msg))
 
     def send_raw(self, line: bytes) -> None:
         if self.silent:
@@ -69,7 +70,7 @@ class Outbox:
 def overlong_line(board_ms: int) -> bytes:
     """One LOG line far longer than a host should buffer."""
     filler = ("overlong " * (OVERLONG_CHARS // 9 + 1))[:OVERLONG_CHARS]
-    return encode_board(Log(board_ms, LogLevel.DEBUG, filler))
+    return b"LOG\t%d\t[D]\t%s\n" % (board_ms, filler.encode())  # past the LOG length cap
 
 
 def flood_message(
@@ -87,3 +88,22 @@ def flood_message(
         reading = DynamixelReading(temp, load, 7390, 2048, True)
         return DynamixelSensors({"D1": reading})
     return stats()
+
+
+def stats_message(
+    counters: dict[str, int], sent_lines: int, motors: int, uptime: float, temp: float,
+    board_version: int,
+) -> Stats:  # fmt: skip
+    """STATS in the firmware's order; DXL_* only on version 4 (no power-hour counters)."""
+    c = counters
+    values: dict[str, int | float] = {"HEAP_FREE": 182_344 - 48 * motors}
+    values |= {k: c[k] for k in ("USB_CRECV", "USB_MRECV")}
+    values["USB_SENT"] = sent_lines
+    values |= {k: c[k] for k in ("UART_CRECV", "UART_MRECV", "UART_SENT", "MP_RECV")}
+    values["MP_SENT"] = sent_lines
+    values |= {k: c[k] for k in ("S_PARSE", "F_PARSE", "CHKFAIL", "OUT_DROP", "IN_DROP")}
+    values |= {"POS_PROC": c["POS_PROC"], "PWM_WRAPS": int(uptime * 50)}
+    values["TEMP"] = round(temp, 2)
+    if board_version >= 4:
+        values |= {k: c[k] for k in ("DXL_TX", "DXL_RX", "DXL_ERR", "DXL_CRC", "DXL_TO")}
+    return Stats(values)

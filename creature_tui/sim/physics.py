@@ -61,7 +61,8 @@ class Body:
         self.pwm: dict[int, PwmMotor] = {}
         self.dxl: dict[int, DxlMotor] = {}
         self.time = 0.0  # seconds since boot, advanced in STEP_S steps
-        self.powered = False  # motor rails on: after the first accepted frame
+        self.powered = False  # PWM motor power relay on: after the first accepted frame
+        self.torque = False  # Dynamixel torque on: after the first frame, off on close
         self.rails_cut = False  # ESTOP cut motor power: nothing draws, even a stalled motor
         self.overpower = False
         self.overheat = False
@@ -70,11 +71,9 @@ class Body:
         self._drift = rng.uniform(0, 2 * math.pi)
         self.current = 0.0  # smoothed motor-rail current, amps
 
-    def configure(self, pwm: list[PwmMotor], dxl: list[DxlMotor]) -> None:
-        self.pwm = {m.pin: m for m in pwm}
-        self.dxl = {m.id: m for m in dxl}
-        for m in self.dxl.values():
-            m.hold = self.rng.uniform(-40, 40)  # gravity on this joint, signed
+    def add_dxl(self, motor: DxlMotor) -> None:
+        motor.hold = self.rng.uniform(-40, 40)  # gravity on this joint, signed
+        self.dxl[motor.id] = motor
         self.set_dxl_offline(self.dxl_offline)
 
     def set_dxl_offline(self, offline: bool) -> None:
@@ -82,8 +81,14 @@ class Body:
         for i, m in enumerate(self.dxl.values()):
             m.online = not (offline and i == 0)
 
+    def reset_map(self) -> None:
+        """A CONFIG starts from an empty motor map (power and torque are left as they are)."""
+        self.pwm, self.dxl = {}, {}
+
     def clear(self) -> None:
-        self.pwm, self.dxl, self.powered, self.rails_cut = {}, {}, False, False
+        """Power-on state: no motors, relay off, torque off."""
+        self.reset_map()
+        self.powered = self.torque = self.rails_cut = False
 
     def advance(self, t: float) -> None:
         """Run the body forward to `t` seconds since boot."""
@@ -109,13 +114,13 @@ class Body:
     def _step_dxl(self, d: DxlMotor, dt: float) -> None:
         vmax = (d.velocity or 400) * DXL_TICKS_PER_VEL_UNIT
         v = 0.0
-        if self.powered:
+        if self.torque:
             v = max(-vmax, min(vmax, (d.target - d.position) / DXL_TAU_S))
         d.position += v * dt
         d.speed = v
         moving = abs(v) > 1.0
         goal = math.copysign(80 + 600 * abs(v) / vmax, v) if moving else d.hold
-        if not self.powered:
+        if not self.torque:
             goal = 0.0
         d.load += (goal - d.load) * min(1.0, dt / 0.05)
         heat_goal = AMBIENT_F + 0.08 * abs(d.load)
@@ -126,10 +131,12 @@ class Body:
             return 0.0
         if self.overpower:  # a stalled or shorted motor: the rail is over its limit
             return OVERPOWER_A
-        if not self.powered:
-            return 0.0
-        amps = 0.05 + sum(0.02 + 0.9 * abs(p.speed) / PWM_SLEW_US_S for p in self.pwm.values())
-        return amps + sum(0.05 + 1.2 * abs(d.load) / 1000 for d in self.dxl.values() if d.online)
+        amps = 0.0
+        if self.powered:
+            amps = 0.05 + sum(0.02 + 0.9 * abs(p.speed) / PWM_SLEW_US_S for p in self.pwm.values())
+        if self.torque:
+            amps += sum(0.05 + 1.2 * abs(d.load) / 1000 for d in self.dxl.values() if d.online)
+        return amps
 
     def rail_volts(self) -> float:
         return MP_IN_V - 0.08 * self.current
@@ -141,7 +148,7 @@ class Body:
         return self.rng.gauss(0.0, scale)
 
     def bsense(self, with_5v: bool = False) -> BoardSensors:
-        """Board temperature and rails; version 3 boards also report their 5V regulator."""
+        """Board temperature and rails; version 2 boards also report their 5V regulator."""
         vbus, ibus = 5.02 + self._noise(0.005), 0.18 + abs(self._noise(0.01))
         volts = self.rail_volts() + self._noise(0.005)
         amps = max(0.0, self.current + self._noise(0.005))
@@ -152,9 +159,13 @@ class Body:
         return BoardSensors(round(self.board_temp + self._noise(0.05), 2), rails)
 
     def msense(self) -> MotorSensors:
+        """Sensed position and power of all eight PWM outputs (version 2 boards only)."""
         motors = {}
-        for pin in sorted(self.pwm):
-            p = self.pwm[pin]
+        for pin in range(8):
+            p = self.pwm.get(pin)
+            if p is None:
+                motors[f"M{pin}"] = (0, 0.0, 0.0, 0.0)
+                continue
             amps = 0.02 + 0.9 * abs(p.speed) / PWM_SLEW_US_S if self.powered else 0.0
             volts = self.rail_volts() + self._noise(0.005)
             motors[f"M{pin}"] = (round(p.position), *_rail(volts, amps + abs(self._noise(0.002))))
@@ -170,7 +181,7 @@ class Body:
             servos[f"D{ident}"] = DynamixelReading(
                 temperature_f=round(d.temp_f + self._noise(0.1), 1),
                 load=round(d.load + self._noise(3)),
-                voltage_mv=round(self.rail_volts() * 1000 + self._noise(10)),
+                voltage_mv=round(self.rail_volts() * 10 + self._noise(0.1)) * 100,  # 0.1 V units
                 position=round(d.position),
                 online=True,
             )

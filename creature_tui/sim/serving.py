@@ -51,6 +51,7 @@ class BoardServer:
 
     # ------------------------------------------------------------------ lifecycle
     def _start_thread(self, name: str) -> None:
+        self.board.power_on(time.monotonic())  # board time counts from here, not from an open
         self._wake_r, self._wake_w = os.pipe()
         if self.options.timing_log:
             self._timing = open(self.options.timing_log, "a", buffering=1 << 20)  # noqa: SIM115

@@ -63,5 +63,6 @@ class Serial(serial.serialposix.Serial):
 
     @property
     def sim_board(self) -> SimBoard:
-        """The simulated board behind this port, for tests (counters, inject())."""
+        """The simulated board behind this port: counters, inject(), and power_cycle(),
+        which any thread may call (the pty stays open; INIT comes again)."""
         return self.sim_server.board
