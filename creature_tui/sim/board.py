@@ -235,15 +235,7 @@ class SimBoard(FirmwareReceiver):
             self._timed.pop(name, None)
             self._fault(name[6:], when)
             return
-        period = {
-            "init": o.init_period,
-            "bsense": o.bsense_period,
-            "msense": o.msense_period,
-            "dsense": o.dsense_period,
-            "stats": o.stats_period,
-            "estop_warn": o.estop_warn_period,
-        }[name]
-        self._due[name] = when + period
+        self._due[name] = when + getattr(o, f"{name}_period")  # init_period, stats_period…
         if name == "init":
             self.out.send(Init(o.board_version))
             self._log(when, "D", "sent init request")

@@ -72,7 +72,7 @@ class FirmwareReceiver:
             self._log(now, "W", "skipping blank input line from sender")
         else:
             self.received.append(event.raw)
-            self._hook(event.raw.split(b"\t", 1)[0].decode("latin-1") or "?")
+            self._hook(event.raw.split(b"\t", 1)[0].rstrip(b"\r").decode("latin-1") or "?")
             if not self.halted:  # the halted message task never takes it off its queue
                 self.counters["MP_RECV"] += 1
                 self._process(event.raw, now)
