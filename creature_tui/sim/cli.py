@@ -52,13 +52,14 @@ def build_parser() -> argparse.ArgumentParser:
         parse = f.metadata["parse"]
         metavar = _METAVARS.get(f.name.rsplit("_", 1)[-1], f.name.upper())
         default = "off" if f.default is None else f.default
+        text = f.metadata["help"]
         parser.add_argument(
             flag,
             dest=f.name,
             type=parse,
             default=f.default,
             metavar=metavar,
-            help=f"{f.metadata['help']} (default: {default})",
+            help=text if "default" in text else f"{text} (default: {default})",
         )
     return parser
 
