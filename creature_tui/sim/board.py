@@ -184,11 +184,10 @@ class SimBoard(FirmwareReceiver):
         self._reader.reset()
         o = self.options
         warn = self._due.get("estop_warn")  # the halted task's reminders keep their beat
-        self._due = {k: v for k, v in self._due.items() if k.startswith("fault:")}
-        self._due.update(self._timed)
-        self._due["init"] = now + o.first_init_delay
-        self._due["bsense"] = now + o.bsense_period
-        self._due["stats"] = now + o.stats_period
+        faults = {k: v for k, v in self._due.items() if k.startswith("fault:")} | self._timed
+        # The board's own timers first: at equal times they run before a fault.
+        self._due = {"init": now + o.first_init_delay, "bsense": now + o.bsense_period,
+                     "stats": now + o.stats_period}  # fmt: skip
         if o.board_version == 2:
             self._due["msense"] = now + o.msense_period
         if o.board_version >= 4:
@@ -196,6 +195,7 @@ class SimBoard(FirmwareReceiver):
         if warn is not None:
             skipped = max(0, math.ceil((now - warn) / o.estop_warn_period))
             self._due["estop_warn"] = warn + skipped * o.estop_warn_period
+        self._due |= faults
         self._flood_start, self._flood_sent = now, 0
         self.body.time = self._uptime(now)
         self._log(now, "D", "started asking the computer for our configuration")
