@@ -96,7 +96,11 @@ class BoardPeer:
 
         assert kind in ("pty", "tcp")
         self.kind = kind
-        self.board = SimBoard(options if isinstance(options, SimOptions) else None)
+        # The firmware's first INIT comes a second after the open; tests that do not test
+        # that rule ask for it sooner (SimOptions(init_delay=...) otherwise).
+        if not isinstance(options, SimOptions):
+            options = SimOptions(init_delay=0.05)
+        self.board = SimBoard(options)
         self.arrivals: list[tuple[float, bytes]] = []  # (monotonic, complete host line)
         self.raw = bytearray()  # every byte the host sent, bells and partial lines included
         self._inject: list[bytes] = []

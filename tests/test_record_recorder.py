@@ -27,7 +27,7 @@ from creature_tui.session import (
 )
 
 pytestmark = pytest.mark.usefixtures("no_leaks")  # threads, files, ports
-SIM = "sim://?board-version=4&seed=1"
+SIM = "sim://?board-version=4&seed=1&init-delay=0.05"
 EXAMPLES = Path(creature_tui.examples.__file__).parent
 
 

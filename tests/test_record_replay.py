@@ -37,7 +37,7 @@ pytestmark = pytest.mark.usefixtures("no_leaks")  # threads, files, ports
 EXAMPLES = Path(creature_tui.examples.__file__).parent
 # Garbled and over-long lines too, so bad lines and the decoder's discard path are replayed.
 SIM = (
-    "sim://?board-version=4&seed=1&garble-rate=0.1&overlong-after=0.5"
+    "sim://?board-version=4&seed=1&init-delay=0.05&garble-rate=0.1&overlong-after=0.5"
     "&bsense-period=0.2&stats-period=0.5"
 )
 

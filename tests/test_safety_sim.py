@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import threading
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -58,6 +60,8 @@ class Rig:
     """A started session on a PtyBoardServer, every event recorded, safety installed."""
 
     def __init__(self, sim: SimOptions, creature: Creature, engine: EngineOptions) -> None:
+        if sim.init_delay is None:  # the firmware's second before the first INIT: not tested here
+            sim = dataclasses.replace(sim, init_delay=0.05)
         self.server = PtyBoardServer(sim).start()
         self.events: list[Event] = []
         self.lock = threading.Lock()
@@ -206,7 +210,7 @@ def test_a_clean_link_reconciles_and_garbled_lines_are_reported(make_rig: Any) -
     assert "1 bad lines received" in notice.text
 
 
-def test_the_latch_stops_a_rearmed_board_until_reset(make_rig: Any) -> None:
+def test_the_latch_stops_a_power_cycled_board_until_reset(make_rig: Any) -> None:
     sim = SimOptions(seed=1, bsense_period=0.1, overheat_after=0.0)
     c = creature(board_temp_f={"warning": 100, "limit": 110, "hold_s": HOLD_S})
     rig = make_rig(sim, c)
@@ -214,32 +218,32 @@ def test_the_latch_stops_a_rearmed_board_until_reset(make_rig: Any) -> None:
     wait_until(lambda: rig.of(EstopSent), 10.0)
     tripped = rig.safety.tripped
     assert tripped is not None
-    rig.session.rearm()  # a fresh handshake, but the watchdog has not been reset
+    assert rig.session.halted() == ["A"]
+    rig.server.board.power_cycle()  # back and READY, but the watchdog has not been reset
     wait_until(lambda: len(rig.of(EstopSent)) == 2, 10.0)
     assert rig.of(EstopSent)[1].reason == f"watchdog tripped ({tripped}); reset it to run again"
     wait_until(lambda: rig.server.board.state is BoardState.ESTOP)
+    reset_at = time.monotonic()
     rig.safety.reset()
-    rig.session.rearm()
+    rig.server.board.power_cycle()
     wait_until(lambda: len(rig.of(EstopSent)) == 3, 10.0)  # still hot: it trips again, on time
     third = rig.of(EstopSent)[2]
     assert third.reason.startswith("watchdog: module A board temperature")
     with rig.lock:
         events = list(rig.events)
-    closed = max(
-        i
-        for i, e in enumerate(events)
-        if isinstance(e, LinkStateChanged) and e.state is LinkState.DISCONNECTED
-    )
     hot = next(
         e
-        for e in events[closed:]
-        if isinstance(e, MessageReceived) and isinstance(e.message, BoardSensors)
+        for e in events
+        if isinstance(e, MessageReceived)
+        and isinstance(e.message, BoardSensors)
+        and e.t >= reset_at
     )
     assert third.t - hot.t >= HOLD_S  # the hold ran again from the first reading after reset
 
 
 def test_headless_arms_on_ready_and_prints_the_watchdogs_events(no_leaks: None) -> None:
-    server = PtyBoardServer(SimOptions(seed=1, bsense_period=0.1, overpower_after=0.5)).start()
+    sim = SimOptions(seed=1, init_delay=0.05, bsense_period=0.1, overpower_after=0.5)
+    server = PtyBoardServer(sim).start()
     try:
         c = creature(motor_power_w={"warning": 25, "limit": 30, "hold_s": HOLD_S})
         session = Session(c, {"A": server.path}, SessionOptions(mode="thread"))

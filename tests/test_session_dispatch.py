@@ -32,7 +32,7 @@ from creature_tui.session.reconcile import Reconciler
 from creature_tui.session.safety import install_safety
 from creature_tui.ui.bridge import Bridge, LogLine
 
-SIM = "sim://?board-version=4&seed=1"
+SIM = "sim://?board-version=4&seed=1&init-delay=0.05"
 EXAMPLES = Path(creature_tui.examples.__file__).parent
 LOG = MessageReceived("A", 1.0, Log(5, LogLevel.INFO, "hello"))
 LINK = LinkStateChanged("A", 1.0, LinkState.READY)

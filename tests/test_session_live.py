@@ -451,10 +451,11 @@ def test_board_reset_while_ready_restarts_the_handshake(
 def test_config_resent_when_no_ready_follows(
     board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
 ) -> None:
-    # silent right after its first INIT: the board hears CONFIG but its READY never arrives
+    # a board that hears CONFIG but whose READY never arrives (silent; its INIT sent by hand)
     peer = board_factory("pty", SimOptions(init_period=0.1, silent_after=0.0))
     engine = EngineOptions(ready_timeout=0.2)
     _session, events = start(DEMO, {"A": peer.url}, arm=False, engine=engine)
+    peer.send_raw(b"INIT\t4\n")
     wait_until(lambda: len(peer.lines(b"CONFIG")) >= 3)
     assert [n for n in events.of(Notice) if n.kind == "config-resent"]
     assert events.states()[-1] is LinkState.CONFIGURING

@@ -111,21 +111,22 @@ def test_offline_dynamixel_zeros_are_not_readings() -> None:
 
 # ---------------------------------------------------------------- against the simulator
 def test_live_telemetry_from_a_sim_url() -> None:
-    url = "sim://?bsense-period=0.1&msense-period=0.05&dsense-period=0.05&stats-period=0.3"
+    # A version-4 board, as the firmware: BSENSE, DSENSE and STATS, no MSENSE (version 2 only)
+    url = "sim://?init-delay=0.05&bsense-period=0.1&dsense-period=0.05&stats-period=0.3"
     session = Session(DEMO, {"A": url})
     session.start()
     try:
         wait_until(lambda: session.telemetry.snapshot("A").stats_delta, timeout=10)
         wait_until(lambda: len(session.telemetry.snapshot("A").series.get("temp", ())) >= 3)
+        wait_until(lambda: "D1.temp" in session.telemetry.snapshot("A").series)
         snap = session.telemetry.snapshot("A")
     finally:
         session.stop()
-    assert {"BoardSensors", "MotorSensors", "DynamixelSensors", "Stats", "Init"} <= set(
-        snap.last_seen
-    )
-    assert snap.board is not None and snap.motors is not None and snap.dynamixels is not None
+    assert {"BoardSensors", "DynamixelSensors", "Stats", "Init"} <= set(snap.last_seen)
+    assert "MotorSensors" not in snap.last_seen and snap.motors is None
+    assert snap.board is not None and snap.dynamixels is not None
     assert snap.stats_delta["USB_MRECV"] >= 0 and "HEAP_FREE" in snap.stats
-    assert "M0.pos" in snap.series and "D1.temp" in snap.series
+    assert "D1.temp" in snap.series
     assert snap.lines_in > 5 and snap.lines_out >= 1 and snap.bad_total == 0
     assert max(snap.last_seen.values()) <= snap.series["temp"][-1][0] + 1.0
 

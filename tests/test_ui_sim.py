@@ -108,7 +108,7 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
             # Without a creature file the board waits for a CONFIG, yet telemetry flows.
             await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
             assert _state(app) == "waiting for INIT"
-            other = "sim://?board-version=3&seed=2"
+            other = "sim://?board-version=3&seed=2&init-delay=0.05"
             app.query_one("#port-url", Input).value = other
             await pilot.click("#use-port")
             await wait_until(lambda: app.session is not session, timeout=10)
@@ -192,7 +192,10 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
 
 
 async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> None:
-    ports = {"A": "sim://?board-version=4&seed=1", "B": "sim://?board-version=3&seed=2"}
+    ports = {
+        "A": "sim://?board-version=4&seed=1&init-delay=0.05",
+        "B": "sim://?board-version=3&seed=2&init-delay=0.05",
+    }
     session = Session(None, ports, SessionOptions(mode="thread"))
     app = make_app(session, tmp_path)
     session.start()
@@ -206,7 +209,7 @@ async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> 
             await pilot.press("x")
             await wait_until(lambda: _state(app, "B") == "disconnected")
             assert _state(app, "A") == "waiting for INIT"
-            app.query_one("#port-url", Input).value = "sim://?seed=5"
+            app.query_one("#port-url", Input).value = "sim://?seed=5&init-delay=0.05"
             choice.value = ALL
             await pilot.click("#use-port")  # a port needs one module: refused, with a notice
             await pilot.pause()
@@ -233,7 +236,7 @@ async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) ->
             jaw.focus()
             await pilot.press("end")
             assert session.target("A", "0") == 1900
-            app.switch_port("A", "sim://?board-version=4&seed=7")
+            app.switch_port("A", "sim://?board-version=4&seed=7&init-delay=0.05")
             await wait_until(lambda: app.session is not session, timeout=10)
             await wait_until(lambda: _state(app) == "READY", timeout=10)
             assert app.watchdog is not handle and app.watchdog.session is app.session

@@ -30,7 +30,7 @@ from creature_tui.session import (
 from creature_tui.session.events import Level
 from creature_tui.ui.app import CreatureApp
 
-SIM_URL = "sim://?board-version=4&seed=1"
+SIM_URL = "sim://?board-version=4&seed=1&init-delay=0.05"
 T0 = 1000.0  # the fixed clock of scripted tests: events happen just after it
 
 
