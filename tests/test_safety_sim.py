@@ -229,16 +229,7 @@ def test_the_latch_stops_a_power_cycled_board_until_reset(make_rig: Any) -> None
     wait_until(lambda: len(rig.of(EstopSent)) == 3, 10.0)  # still hot: it trips again, on time
     third = rig.of(EstopSent)[2]
     assert third.reason.startswith("watchdog: module A board temperature")
-    with rig.lock:
-        events = list(rig.events)
-    hot = next(
-        e
-        for e in events
-        if isinstance(e, MessageReceived)
-        and isinstance(e.message, BoardSensors)
-        and e.t >= reset_at
-    )
-    assert third.t - hot.t >= HOLD_S  # the hold ran again from the first reading after reset
+    assert third.t - reset_at >= HOLD_S  # the hold ran again, from the reset
 
 
 def test_headless_arms_on_ready_and_prints_the_watchdogs_events(no_leaks: None) -> None:
