@@ -11,6 +11,7 @@ import yaml
 
 from creature_tui.config._fields import show
 from creature_tui.config._formats import parse_json_creature, parse_yaml_creature
+from creature_tui.config._workshop import split_workshop, with_workshop
 from creature_tui.config.model import Creature
 from creature_tui.errors import ConfigError
 
@@ -120,4 +121,5 @@ def parse_creature(data: object, source: str, fmt: Format | None = None) -> Crea
         )
     if shape == "json":
         return parse_json_creature(data, source)
-    return parse_yaml_creature(data, source)
+    own, workshop = split_workshop(data)  # poses, animations, controls: config/_workshop.py
+    return with_workshop(parse_yaml_creature(own, source), workshop)

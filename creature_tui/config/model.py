@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
+from creature_tui.config.workshop import Workshop
 from creature_tui.protocol import limits
 from creature_tui.protocol.messages import Config, DynamixelConfig, ServoConfig
 
@@ -186,13 +187,15 @@ class Creature:
     safety: Safety = field(default_factory=Safety)
     board_versions: Mapping[str, int] = field(default_factory=lambda: MappingProxyType({}))
     source: str = ""
+    workshop: Workshop = field(default_factory=Workshop)  # poses, animation files, controls
 
     def __hash__(self) -> int:
         # The generated hash would fail on the mappings; hash their items instead, so a
         # Creature can be a cache key or a set member like its motors.
         return hash(
             (self.name, self.description, self.motors, tuple(sorted(self.ports.items())),
-             self.safety, tuple(sorted(self.board_versions.items())), self.source)
+             self.safety, tuple(sorted(self.board_versions.items())), self.source,
+             self.workshop)
         )  # fmt: skip
 
     def modules(self) -> tuple[str, ...]:
