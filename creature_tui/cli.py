@@ -34,6 +34,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, metavar="SECONDS", help="headless: stop after this")
     p.add_argument("--disarmed", action="store_true", help="headless: do not arm on READY")
     p.add_argument("--raw-lines", action="store_true", help="headless: print every raw line too")
+    p.add_argument("--pose", metavar="NAME", help="headless: go to this pose once READY, hold it")
+    p.add_argument("--play", metavar="FILE", help="headless: play this animation (file or name)")
+    p.add_argument("--loop", action="store_true", help="with --play: loop until stopped")
+    p.add_argument("--show", action="store_true", help="console: start in show mode")
     p.add_argument("--theme", help="console theme (dark, light, high-contrast, ...)")
     p.add_argument("--record", metavar="FILE", help="record every line, both ways, as JSON Lines")
     p.add_argument("--replay", metavar="FILE", help="play a recording back (never opens a port)")
@@ -142,8 +146,9 @@ def _run(args: argparse.Namespace) -> int:
             from creature_tui.headless import run_headless
 
             return run_headless(
-                session, duration=args.duration, arm=not args.disarmed, raw_lines=args.raw_lines
-            )
+                session, duration=args.duration, arm=not args.disarmed, raw_lines=args.raw_lines,
+                motion=_motion(args, creature, session),
+            )  # fmt: skip
         from creature_tui.ui import run_console
 
         return int(
@@ -154,6 +159,26 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         if recorder is not None:
             recorder.close()
+
+
+def _motion(args: argparse.Namespace, creature: Any, session: Any) -> Any:
+    """--pose / --play / --loop as a headless MotionStarter (None without them).
+
+    Raises CreatureError for an unknown pose, a bad animation file or --disarmed with them.
+    """
+    if not (args.pose or args.play):
+        if args.loop:
+            raise CreatureError("--loop needs --play FILE")
+        return None
+    from creature_tui.headless import MotionStarter
+    from creature_tui.motion.cli import resolve_motion
+
+    if args.pose and args.play:
+        raise CreatureError("--pose and --play: give one of them")
+    if args.disarmed or args.replay:
+        raise CreatureError("--pose and --play move motors: not with --disarmed or --replay")
+    pose, animation = resolve_motion(creature, session, args.pose, args.play)
+    return MotionStarter(session, pose, animation, True if args.loop else None)
 
 
 def _version() -> str:

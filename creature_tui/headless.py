@@ -14,6 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import fields, is_dataclass
 from typing import IO, Any
 
+from creature_tui.motion.playback import MotionChanged
 from creature_tui.protocol import LinkState
 from creature_tui.session import (
     EstopSent,
@@ -23,7 +24,7 @@ from creature_tui.session import (
     MessageReceived,
     Session,
 )
-from creature_tui.session.events import all_but
+from creature_tui.session.events import ArmedChanged, all_but
 
 _NAMES = {
     "LinkStateChanged": "link",
@@ -38,6 +39,7 @@ _NAMES = {
     "SafetyAlert": "safety",
     "StaleChanged": "stale",
     "SessionError": "error",
+    "MotionChanged": "motion",
 }
 
 
@@ -162,17 +164,56 @@ class HeadlessPrinter:
                 self.out.flush()
 
 
+class MotionStarter:
+    """`--pose NAME` / `--play FILE`: started once, when the session first arms.
+
+    `done` is set when a played animation ends (finished, or stopped by ESTOP, disarm or
+    link loss); a pose holds, so it never sets it.
+    """
+
+    def __init__(self, session: Any, pose: str | None = None, animation: Any = None,
+                 loop: bool | None = None) -> None:  # fmt: skip
+        self.session, self.pose, self.animation, self.loop = session, pose, animation, loop
+        self.done = threading.Event()
+        self._started = False
+        self.accepts: frozenset[type] = frozenset({ArmedChanged, MotionChanged})
+
+    @property
+    def ends(self) -> bool:
+        """Whether it plays an animation that does not loop (so the run can end with it)."""
+        if self.animation is None:
+            return False
+        return not (self.animation.loop if self.loop is None else self.loop)
+
+    def on_event(self, event: Event) -> None:
+        if isinstance(event, ArmedChanged) and event.armed and not self._started:
+            self._started = True
+            if self.pose is not None:
+                self.session.go_pose(self.pose)
+            elif self.animation is not None:
+                self.session.play(self.animation, self.loop)
+        elif isinstance(event, MotionChanged) and event.what == "animation" and event.state in (
+            "finished", "stopped", "refused",
+        ):  # fmt: skip
+            self.done.set()
+
+
 def run_headless(
     session: Session | Any, *, duration: float | None, out: IO[str] = sys.stdout, arm: bool = True,
-    raw_lines: bool = False,
+    raw_lines: bool = False, motion: MotionStarter | None = None,
 ) -> int:  # fmt: skip
-    """Run until SIGINT, SIGTERM, the end of `duration`, or (replay) the end of the file.
+    """Run until SIGINT, SIGTERM, the end of `duration`, (replay) the end of the file, or
+    the end of the animation `motion` plays when there is no `duration` and it does not loop.
 
     Raises the session's CreatureError when it cannot start.
     """
     stop = threading.Event()
     printer = HeadlessPrinter(session, out, arm=arm, raw_lines=raw_lines)
     session.subscribe(printer)
+    if motion is not None:
+        session.subscribe(motion)  # after the printer: its events print before it acts
+        if duration is None and motion.ends:
+            stop = motion.done
     previous = {
         sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)
     }

@@ -72,3 +72,56 @@ motors:
     default: center
   - {id: neck_tilt, name: Neck Tilt, dxl_id: 2, min: 1500, max: 2600, smoothing: 0.4, inverted: true}
   - {id: body_twist, name: Body Twist, dxl_id: 3, min: 1800, max: 2300, smoothing: 0.6}
+
+# ---------------------------------------------------------------- workshop
+# Everything below is for demos (docs/workshop.md): named poses, animations
+# and keys that move motors. All of it is optional.
+
+# Seconds to ramp into a pose, so nothing snaps. Optional: 0.5 by default.
+pose_time: 0.5
+
+# Poses: motor values by id; motors a pose leaves out hold where they are. A
+# value is a raw number (µs, or ticks for a Dynamixel), min, max, center,
+# default, or a percentage of the motor's travel as its slider shows it
+# (`inverted` applied). A pose may also be one value for every motor. Keys
+# 1-9 in the console go to the first nine, in this order.
+poses:
+  rest: default
+  mouth_open: {jaw: max}
+  look_left: {neck_pan: 25%, eye_left: min, eye_right: min}
+  look_right: {neck_pan: 75%, eye_left: max, eye_right: max}
+  wings_up: {wings: max, tail: 80%, neck_tilt: 70%}
+  sleepy: {eyelids: min, jaw: min, neck_tilt: 20%, wings: min}
+
+# Animation files: without a list, those beside this file named after it
+# (demo-creature.*.anim.yaml), as here. Or list them, relative to this file,
+# globs allowed:
+# animations:
+#   - animations/nod.anim.yaml
+
+# Keys: hold one to move a motor at a rate (a percentage of its travel per
+# second, in its slider's direction), or press one for a pose, an animation
+# (by name), stop or estop. The console's own keys cannot be taken.
+controls:
+  keys:
+    j: {motor: neck_pan, rate: -60%}
+    l: {motor: neck_pan, rate: 60%}
+    i: {motor: neck_tilt, rate: 60%}
+    k: {motor: neck_tilt, rate: -60%}
+    o: {pose: mouth_open}
+    n: {play: Nod}
+    h: {play: Look around}
+    full_stop: stop
+  # A game controller (pip install 'creature-tui[gamepad]'): axes by their
+  # evdev names drive motors across their travel, buttons do actions.
+  gamepad:
+    axes:
+      ABS_X: neck_pan
+      ABS_Y: {motor: neck_tilt, invert: true}
+      ABS_RZ: jaw
+    buttons:
+      BTN_SOUTH: {pose: mouth_open}
+      BTN_EAST: {play: Nod}
+      BTN_WEST: {pose: rest}
+      BTN_NORTH: stop
+      BTN_MODE: estop

@@ -31,6 +31,8 @@ from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
+    from creature_tui.motion.animation import Animation
+    from creature_tui.motion.playback import MotionChanged, MotionTracker
 
 _ERRORS: dict[str, type[TransportError]] = {
     "PortNotFoundError": PortNotFoundError,
@@ -309,3 +311,55 @@ class Session(Dispatcher):
             self._open_done.set()
 
     _first_failure_kind = ""
+
+    # ------------------------------------------------------------------ workshop (motion/)
+    def _motion_tracker(self) -> MotionTracker:
+        tracker: MotionTracker | None = self.__dict__.get("_tracker")
+        if tracker is None:
+            from creature_tui.motion.playback import MotionTracker
+
+            tracker = self.__dict__["_tracker"] = MotionTracker(self._targets)
+            self.subscribe(tracker)
+        return tracker
+
+    @property
+    def motion(self) -> MotionChanged | None:
+        """The latest pose/animation event (what plays, where it is), None before any."""
+        return self._motion_tracker().latest
+
+    @property
+    def animations(self) -> dict[str, Animation]:
+        """The creature's animations by name, read once. Raises ConfigError for a bad file."""
+        found: dict[str, Animation] | None = self.__dict__.get("_animations")
+        if found is None:
+            from creature_tui.motion.files import load_animations
+
+            anims = load_animations(self.creature) if self.creature is not None else ()
+            found = self.__dict__["_animations"] = {a.name: a for a in anims}
+        return found
+
+    def go_pose(self, name: str) -> None:
+        """Ramp to pose `name` over the creature's pose_time, only while armed (KeyError:
+        no such pose). Motors the pose leaves out hold."""
+        if self.creature is None:
+            raise KeyError(name)
+        from creature_tui.motion.playback import pose_playback
+
+        playback = pose_playback(self.creature, name)
+        self._motion_tracker()
+        self._send("motion", playback)
+
+    def play(self, animation: Animation | str, loop: bool | None = None) -> None:
+        """Play an animation (or the creature's animation of that name; KeyError if none),
+        once or looping (None: as its file says), only while armed."""
+        if self.creature is None:
+            raise KeyError(animation)
+        anim = self.animations[animation] if isinstance(animation, str) else animation
+        from creature_tui.motion.playback import animation_playback
+
+        self._motion_tracker()
+        self._send("motion", animation_playback(self.creature, anim, loop))
+
+    def stop_motion(self) -> None:
+        """Stop the pose or animation playing; the motors hold where it left them."""
+        self._send("motion", None)

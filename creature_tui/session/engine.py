@@ -64,6 +64,9 @@ class Engine:
         os.set_blocking(self._out_fd, False)
         self.opener = PortOpener()
         self.waiter = make_waiter(signals=own_process)
+        from creature_tui.motion.playback import Player  # here: motion imports session events
+
+        self.player = Player()  # workshop: one pose or animation played into the targets
         self._control = {self._ctrl_fd: READ, self._estop_fd: READ, self.opener.fileno(): READ}
 
     # ------------------------------------------------------------------ plumbing
@@ -171,6 +174,8 @@ class Engine:
         self._set_armed(False, now, f"module {m.module} link lost")
 
     def _set_armed(self, armed: bool, now: float, reason: str) -> None:
+        if not armed:
+            self.outbox += self.player.stop(now, reason)  # motion never outlives arming
         if armed != self.armed:
             self.armed = armed
             self._emit(("armed", now, armed, reason))
@@ -213,8 +218,25 @@ class Engine:
         elif op == "flush":
             for m in self._selected(cmd[1]):
                 self._write(m, limits.BELL, now)
+        elif op == "motion":  # workshop: start a Playback, or stop the one playing (None)
+            self._motion(cmd[1], now)
         elif op == "stop":
             self.running = False
+
+    def _motion(self, playback: Any, now: float) -> None:
+        if playback is None:
+            self.outbox += self.player.stop(now, "stopped by the operator")
+            return
+        current = {(k, p): v for k, m in self.modules.items() for p, v in m.link.targets.items()}
+        self.outbox += self.player.start(playback, now, current, self.armed)
+
+    def _play(self, now: float) -> None:
+        """The playing motion's targets for this frame, clamped by each link's set_target."""
+        targets, events = self.player.tick(now)
+        for (module, pin), value in targets.items():
+            if module in self.modules:
+                self.modules[module].link.set_target(pin, value)
+        self.outbox += events
 
     def _arm(self, armed: bool, now: float, reason: str) -> None:
         if armed and not any(m.link.state is LinkState.READY for m in self.modules.values()):
@@ -348,6 +370,8 @@ class Engine:
 
     def _tick(self, now: float) -> None:
         epoch = time.time()
+        if self.player.playback is not None and self.armed:
+            self._play(now)  # before the frames are built: they carry this tick's targets
         for m in self.modules.values():
             if m.port is None:
                 continue

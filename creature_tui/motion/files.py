@@ -1,0 +1,144 @@
+"""Animation files: finding a creature's, reading and validating one (YAML keyframes)."""
+
+from __future__ import annotations
+
+import glob
+from collections.abc import Mapping
+from pathlib import Path
+
+from creature_tui.config._fields import Reader, show
+from creature_tui.config._workshop import motor_value
+from creature_tui.config.load import _parse_json, _parse_yaml, _read_text
+from creature_tui.config.model import Creature
+from creature_tui.errors import ConfigError
+from creature_tui.motion.animation import EASES, Animation, Track
+
+ANIMATION_SUFFIX = ".anim.yaml"  # what is looked for beside a creature file that lists none
+MAX_SECONDS = 3600.0
+
+
+def animation_paths(creature: Creature) -> list[Path]:
+    """The creature's animation files: those it lists (globs allowed, relative to the file),
+    else those beside it named after it (`heron.yaml`: `heron.*.anim.yaml`), so that two
+    creatures can share a folder. Raises ConfigError for a listed file that is missing."""
+    base = Path(creature.source).parent if creature.source else Path()
+    ws = creature.workshop
+    if not ws.animations_listed:
+        stem = glob.escape(Path(creature.source).name.rsplit(".", 1)[0])
+        return sorted(base.glob(f"{stem}.*{ANIMATION_SUFFIX}")) if creature.source else []
+    paths: list[Path] = []
+    problems = []
+    for entry in ws.animations:
+        pattern = str(base / entry)
+        if glob.has_magic(entry):
+            paths += sorted(Path(p) for p in glob.glob(pattern))
+        elif Path(pattern).is_file():
+            paths.append(Path(pattern))
+        else:
+            problems.append(f"{creature.source}: animations: {entry}: no such file")
+    if problems:
+        raise ConfigError(problems)
+    return paths
+
+
+Tracks = dict[str, list[tuple[float, float]]]
+
+
+def _keyframe(r: Reader, creature: Creature, tracks: Tracks) -> float | None:
+    t = r.number("t", 0.0, MAX_SECONDS, required=True)
+    ids = {m.id for m in creature.motors}
+    for key, value in r.data.items():
+        name = str(key)
+        if name == "t":
+            continue
+        if name not in ids:
+            r.problem(f"{name}: no such motor")
+            continue
+        raw = motor_value(creature.motor_by_id(name), value)
+        if isinstance(raw, str):
+            r.problem(f"{name}: {raw}")
+        elif t is not None:
+            tracks.setdefault(name, []).append((t, float(raw)))
+    return t
+
+
+def _keyframes(top: Reader, creature: Creature) -> Tracks:
+    frames = top.data.get("keyframes")
+    tracks: Tracks = {}
+    if not isinstance(frames, list) or not frames:
+        top.problem(f"keyframes must be a non-empty list of {{t: SECONDS, MOTOR: VALUE}}, "
+                    f"not {show(frames)}")  # fmt: skip
+        return tracks
+    last = -1.0
+    for index, entry in enumerate(frames):
+        where = f"{top.where}: keyframes[{index}]"
+        if not isinstance(entry, Mapping):
+            top.problems.append(f"{where}: must be a mapping such as {{t: 0.5, jaw: max}}")
+            continue
+        t = _keyframe(Reader(entry, where, top.problems), creature, tracks)
+        if t is not None and t <= last:
+            top.problems.append(f"{where}: t {t:g} is not after the keyframe before ({last:g})")
+        last = t if t is not None else last
+    return tracks
+
+
+def parse_animation(data: object, source: str, creature: Creature) -> Animation:
+    """One animation from parsed YAML. Raises ConfigError naming the file, keyframe and motor."""
+    if not isinstance(data, Mapping):
+        raise ConfigError([f"{source}: an animation file is a mapping with keyframes"])
+    top = Reader(data, source, [])
+    top.reject_unknown(("name", "loop", "ease", "keyframes"))
+    name = top.text("name") or Path(source).name.removesuffix(ANIMATION_SUFFIX).split(".")[-1]
+    loop = top.flag("loop")
+    ease = top.choice("ease", EASES)
+    tracks = _keyframes(top, creature)
+    if top.problems:
+        raise ConfigError(top.problems)
+    ordered = [m.id for m in creature.motors if m.id in tracks]  # file order of the creature
+    return Animation(
+        name, tuple(Track(m, tuple(tracks[m])) for m in ordered), ease or "linear", bool(loop),
+        source,
+    )  # fmt: skip
+
+
+def load_animation(path: str | Path, creature: Creature) -> Animation:
+    """Read one animation file: our YAML keyframes, or a creature server's JSON export.
+
+    Raises ConfigError with every problem, each naming the file.
+    """
+    source = str(path)
+    text = _read_text(Path(path), source)
+    if source.lower().endswith(".json"):
+        from creature_tui.motion.reference import parse_reference_animation
+
+        return parse_reference_animation(_parse_json(text, source), source, creature)
+    return parse_animation(_parse_yaml(text, source), source, creature)
+
+
+def load_animations(creature: Creature) -> tuple[Animation, ...]:
+    """Every animation of the creature, names unique, every `play:` control resolved.
+
+    Raises ConfigError listing the problems of every file.
+    """
+    problems: list[str] = []
+    found: dict[str, Animation] = {}
+    for path in animation_paths(creature):
+        try:
+            anim = load_animation(path, creature)
+        except ConfigError as err:
+            problems += err.problems
+            continue
+        if anim.name in found:
+            problems.append(f"{path}: animation {anim.name!r} is also {found[anim.name].source}")
+        found[anim.name] = anim
+    ws = creature.workshop
+    wanted = [(f"controls.keys.{k.key}", k.target) for k in ws.keys if k.action == "play"]
+    wanted += [(f"controls.gamepad.buttons.{b.button}", b.target) for b in ws.buttons
+               if b.action == "play"]  # fmt: skip
+    for where, target in wanted:
+        if target not in found:
+            names = ", ".join(found) or "none"
+            problems.append(f"{creature.source}: {where}: no animation {target!r} ({names})")
+    if problems:
+        raise ConfigError(problems)
+    return tuple(found.values())

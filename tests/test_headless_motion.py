@@ -1,0 +1,63 @@
+"""Headless --pose and --play as real programs against the simulator."""
+
+from __future__ import annotations
+
+import json
+import signal
+from typing import Any
+
+import pytest
+from test_headless import Program, sim  # noqa: F401  (the `sim` fixture)
+
+NOD = "creature_tui/examples/demo-creature.nod.anim.yaml"
+
+
+def events(text: str) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+def test_play_once_ends_the_run_when_the_animation_ends() -> None:
+    prog = Program("creature-tui", "--headless", "--demo", "--play", NOD)
+    code, out, err = prog.finish(timeout=30)
+    assert (code, err) == (0, "")
+    motion = [e for e in events(out) if e["event"] == "motion"]
+    assert next(e["state"] for e in motion) == "playing" and motion[-1]["state"] == "finished"
+    assert motion[-1]["name"] == "Nod" and motion[-1]["duration"] == 2.4
+    armed = next(e for e in events(out) if e["event"] == "armed")
+    assert armed["t"] <= motion[0]["t"], "it plays once armed, not before"
+
+
+def test_play_by_name_with_loop_runs_until_a_signal(sim: str) -> None:  # noqa: F811
+    prog = Program("creature-tui", "--headless", sim, "--demo", "--play", "Nod", "--loop")
+    prog.read_until(lambda line: '"state":"looped"' in line, timeout=20)
+    prog.proc.send_signal(signal.SIGTERM)
+    code, _, err = prog.finish()
+    assert (code, err) == (0, "")
+
+
+def test_pose_goes_there_and_holds() -> None:
+    prog = Program("creature-tui", "--headless", "--demo", "--pose", "mouth_open",
+                   "--duration", "2.5", "--raw-lines")  # fmt: skip
+    code, out, err = prog.finish(timeout=30)
+    assert (code, err) == (0, "")
+    found = events(out)
+    finished = [e for e in found if e["event"] == "motion" and e["state"] == "finished"]
+    assert finished and finished[0]["targets"] == [["A", "0", 1900]]
+    last_pos = [e["raw"] for e in found if e["event"] == "line" and "POS" in e["raw"]][-1]
+    assert "\t0 1900" in last_pos or " 0 1900" in last_pos.replace("\t", " "), last_pos
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--pose", "nope"], "--pose 'nope': no such pose (poses: rest, mouth_open"),
+        (["--play", "nope"], "--play 'nope': no such file or animation (animations:"),
+        (["--play", "tests/creatures/bad-syntax.yaml"], "bad-syntax.yaml"),
+        (["--pose", "rest", "--disarmed"], "not with --disarmed"),
+        (["--loop"], "--loop needs --play FILE"),
+    ],
+)
+def test_bad_motion_flags_are_one_line(args: list[str], words: str) -> None:
+    prog = Program("creature-tui", "--headless", "--demo", "--duration", "5", *args)
+    code, _, err = prog.finish(timeout=20)
+    assert code == 1 and err.count("\n") == 1 and words in err and "Traceback" not in err, err
