@@ -10,6 +10,7 @@ import pytest
 
 from creature_tui.config import ConfigError, demo_creature_path, load_creature, parse_creature
 from creature_tui.motion.animation import Animation, Track, curve, sample
+from creature_tui.motion.capture import simplify
 from creature_tui.motion.files import animation_paths, load_animation, load_animations
 from creature_tui.motion.playback import (
     MotionChanged,
@@ -202,3 +203,43 @@ def test_player_refuses_unarmed_stops_and_reports() -> None:
     player.start(pb, 20.0, {}, armed=True)
     assert [e.state for e in player.stop(20.1, "ESTOP")] == ["stopped"]
     assert player.stop(20.2, "again") == [] and player.tick(20.3) == ({}, [])
+
+
+# ---------------------------------------------------------------- capture and import
+def test_simplify_keeps_only_what_the_tolerance_needs() -> None:
+    line = [(i * 0.02, 100.0 + i) for i in range(50)]
+    assert simplify(line, 0.5) == [line[0], line[-1]]
+    bend = [*line, *[(0.98 + i * 0.02, 149.0 - i) for i in range(1, 50)]]
+    kept = simplify(bend, 0.5)
+    assert len(kept) == 3 and kept[1] == line[-1]
+    wave = [(i * 0.02, 100 * math.sin(i / 25)) for i in range(200)]
+    kept = simplify(wave, 1.0)
+    assert len(kept) < 60
+    assert max(abs(curve(tuple(kept), t) - v) for t, v in wave) <= 1.0
+
+
+def test_creature_server_animation_imports_inputs_named_like_motors(tmp_path: Path) -> None:
+    import base64
+    import json
+
+    ref = {"name": "Beaky", "id": "c1", "motors": [
+        {"type": "servo", "id": "beak", "name": "Beak", "output_module": "A", "output_header": 0,
+         "min_pulse_us": 1000, "max_pulse_us": 2000, "smoothing_value": 0.1, "inverted": False,
+         "default_position": "min"}],
+        "inputs": [{"name": "beak", "slot": 1, "width": 1},
+                   {"name": "head_height", "slot": 2, "width": 1}]}  # fmt: skip
+    creature_path = write(tmp_path, "beaky.json", json.dumps(ref))
+    frames = [base64.b64encode(bytes([b, 9])).decode() for b in (0, 255, 51)]
+    anim = {"id": "a1", "metadata": {"title": "Squawk", "milliseconds_per_frame": 20},
+            "tracks": [{"creature_id": "c1", "frames": frames}]}  # fmt: skip
+    c = load_creature(creature_path)
+    loaded = load_animation(write(tmp_path, "squawk.json", json.dumps(anim)), c)
+    assert loaded.name == "Squawk"
+    assert loaded.tracks == (Track("beak", ((0.0, 1000.0), (0.02, 2000.0), (0.04, 1200.0))),)
+    yaml_creature = creature()
+    with pytest.raises(ConfigError, match="needs the reference creature's JSON"):
+        load_animation(tmp_path / "squawk.json", yaml_creature)
+    ref["inputs"] = [{"name": "head_height", "slot": 2, "width": 1}]
+    c2 = load_creature(write(tmp_path, "beaky2.json", json.dumps(ref)))
+    with pytest.raises(ConfigError, match=r"no input maps onto a motor by name \(head_height\)"):
+        load_animation(tmp_path / "squawk.json", c2)

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import math
 import threading
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -13,6 +15,8 @@ from conftest import BoardPeer, wait_until
 
 from creature_tui.config import demo_creature_path, load_creature
 from creature_tui.motion.animation import curve
+from creature_tui.motion.capture import DEFAULT_TOLERANCE, Capture, save_animation
+from creature_tui.motion.files import load_animation
 from creature_tui.motion.playback import MotionChanged, Playback
 from creature_tui.protocol import LinkState, Pos, parse_host_line
 from creature_tui.session import (
@@ -180,3 +184,39 @@ def test_frames_are_clamped_and_nothing_moves_unarmed_or_after_estop(
     peer_idle = threading.Event()
     peer_idle.wait(0.3)  # proving absence needs a window
     assert not [t for t in peer.timed(b"POS") if t > stopped_at], "nothing after ESTOP"
+
+
+def test_capture_then_play_reproduces_the_motion_within_the_tolerance(
+    tmp_path: Path, start: Callable[..., Any]
+) -> None:
+    creature = bench(tmp_path)
+    session, events, _peer = start(creature)
+    capture = Capture(session)
+    begun = time.monotonic()
+    capture.start(begun)
+    deadline = begun
+    while deadline - begun < 1.2:  # the operator sweeps the tail, as a slider would
+        deadline += FRAME
+        session.set_fraction("A", "1", 0.5 + 0.5 * math.sin(2 * math.pi * (deadline - begun)))
+        time.sleep(max(0.0, deadline - time.monotonic()))
+    animation = capture.stop(time.monotonic(), "Take")
+    assert animation is not None and [tr.motor for tr in animation.tracks] == ["tail"]
+    path = save_animation(animation, creature, tmp_path)
+    loaded = load_animation(path, creature)  # the file is a valid animation file
+    keys = loaded.tracks[0].keys
+    assert 3 < len(keys) < 60, "simplified to keyframes, not every sample"
+    live = [(t - begun, p["1"]) for t, p in events.sent_pos() if begun <= t <= begun + 1.2]
+    session.play(loaded)
+    wait_until(lambda: events.motion("finished"), timeout=5)
+    t0 = events.motion("playing")[0].t
+    played = [(t - t0, p["1"]) for t, p in events.sent_pos() if t0 <= t <= t0 + 1.2]
+    tolerance = DEFAULT_TOLERANCE * 600  # the tail's travel
+    live_keys = tuple((t, float(v)) for t, v in live)
+    compared = 0
+    for at, value in played:
+        if 0.1 <= at <= 1.1:
+            expected = curve(live_keys, at)
+            jitter = max(abs(curve(live_keys, at + d) - expected) for d in (-2 * FRAME, 2 * FRAME))
+            assert abs(value - expected) <= tolerance + jitter + 1, (at, value, expected)
+            compared += 1
+    assert compared >= 30

@@ -49,6 +49,9 @@ def run_check(path: str, out: TextIO, err: TextIO) -> int:
     try:
         creature = load_creature(path)
         lines = summary(creature)
+        from creature_tui.motion.summary import workshop_lines  # motion builds on config
+
+        lines += workshop_lines(creature)
     except ConfigError as error:
         for problem in error.problems:
             print(problem, file=err)
