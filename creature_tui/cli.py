@@ -151,6 +151,11 @@ def _run(args: argparse.Namespace) -> int:
             )  # fmt: skip
         from creature_tui.ui import run_console
 
+        if args.show:
+            from creature_tui.ui.show import request_show
+
+            request_show()
+
         return int(
             run_console(
                 session, creature=creature, theme=args.theme, recorder=recorder, safety=safety

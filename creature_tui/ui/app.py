@@ -21,7 +21,6 @@ from textual.widgets import Footer, Input
 
 from creature_tui.config.model import Safety
 from creature_tui.session.realtime import BULK_SLICE_NS, set_slice
-from creature_tui.ui.actions import ConsoleActions
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.dashboard import Dashboard, ModuleDashboard
@@ -29,10 +28,12 @@ from creature_tui.ui.estop import Banner, SafetyBar
 from creature_tui.ui.estop_driver import EstopSender, estop_first
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
+from creature_tui.ui.show import SHOW_ALLOWED
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
 from creature_tui.ui.stats import StatsTable
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
 from creature_tui.ui.view_state import ViewState
+from creature_tui.ui.workshop import WORKSHOP_BINDINGS, WorkshopActions
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
@@ -100,7 +101,7 @@ def console_process(app: CreatureApp) -> Iterator[None]:
         sys.setswitchinterval(before)
 
 
-class CreatureApp(ConsoleActions):
+class CreatureApp(WorkshopActions):
     """The console. It never starts the session; `run_console` does (and stops it)."""
 
     TITLE = "creature-tui"
@@ -115,6 +116,7 @@ class CreatureApp(ConsoleActions):
         Binding("x", "disconnect", "Disconnect"),
         Binding("b", "flush", "Flush"),
         Binding("p", "toggle_follow", "Follow"),
+        *WORKSHOP_BINDINGS,  # poses 1-9, stop, capture, show mode (ui/workshop.py)
         *REPLAY_BINDINGS,  # active and shown only in a replay (check_action)
         Binding("slash", "focus_filter", "Filter", show=False),
         Binding("question_mark,f1", "help", "Help"),
@@ -191,6 +193,8 @@ class CreatureApp(ConsoleActions):
             with Vertical(id="left"):
                 yield ConnectionPanel(self.ports(), id="connection")
                 yield Dashboard(self.session.modules, self.safety, id="dashboard")
+                if (workshop := self.workshop_panel()) is not None:
+                    yield workshop
             yield SlidersPanel(motor_specs(self.creature), id="sliders")
         if self.replay:
             yield ReplayBar(id="replay-bar")
@@ -216,6 +220,7 @@ class CreatureApp(ConsoleActions):
             self.view.states[module] = self.session.telemetry.snapshot(module).state
         self.refresh_now()
         self.show_safety()
+        self.workshop_mount()  # the creature's control keys; --show opens show mode
         if self.live:
             self._loop = asyncio.get_running_loop()
             self.bridge.on_link = self._wake_on_link
@@ -310,6 +315,7 @@ class CreatureApp(ConsoleActions):
                 sliders.show_sensed(snap)
         stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
         stats.mark_stale(stale)
+        self.workshop_refresh()
 
     def get_driver_class(self) -> type[Driver]:
         return estop_first(super().get_driver_class(), self.estop_sender)
@@ -327,7 +333,10 @@ class CreatureApp(ConsoleActions):
 
     # ------------------------------------------------------------------ palette
     def get_system_commands(self, screen: Screen[Any]) -> Any:
+        if self.show_mode:
+            return  # show mode: nothing but ESTOP, poses and animations
         yield from super().get_system_commands(screen)
+        yield from self.workshop_commands()
         for title, help_text, action in self.PALETTE:
             if self.check_action(action, ()) is not True:
                 continue
@@ -335,8 +344,10 @@ class CreatureApp(ConsoleActions):
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         # False hides a binding from the footer and disables it: replay keys only in a replay.
-        if action.startswith("replay_"):
-            return self.replay
+        if self.show_mode and action not in SHOW_ALLOWED:
+            return False  # show mode: everything but poses, animations and ESTOP is inert
+        if action.startswith(("replay_", "workshop_")):
+            return self.replay == action.startswith("replay_")  # no motion in a replay
         return not (self.replay and action in INERT_IN_REPLAY)
 
     def action_focus_filter(self) -> None:

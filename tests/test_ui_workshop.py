@@ -1,0 +1,145 @@
+"""The workshop in the console (Pilot): pose keys, palette entries, the panel, show mode."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from test_ui_support import demo_creature, make_app, script, unstarted_session
+from textual.command import CommandPalette
+
+from creature_tui.motion.playback import MotionChanged
+from creature_tui.session.events import Level
+from creature_tui.ui.app import CreatureApp
+from creature_tui.ui.show import LEAVE_KEY, SHOW_ALLOWED, LeaveShow, ShowScreen
+from creature_tui.ui.workshop import WorkshopPanel, motion_line
+
+SIZE = (120, 40)
+INTENTS = ("go_pose", "play", "stop_motion", "arm", "disarm", "rearm", "connect", "disconnect",
+           "flush", "set_target", "estop")  # fmt: skip
+
+
+class Spy:
+    """Stands in for the session's intents: records each call, sends nothing."""
+
+    def __init__(self, session: Any) -> None:
+        self.calls: list[tuple[str, tuple[Any, ...]]] = []
+        for name in INTENTS:
+            setattr(session, name, self._record(name))
+
+    def _record(self, name: str) -> Any:
+        def call(*args: Any, **kw: Any) -> Any:
+            self.calls.append((name, args))
+
+        return call
+
+    def names(self) -> list[str]:
+        return [n for n, _ in self.calls]
+
+
+def armed_app(tmp_path: Path) -> tuple[CreatureApp, Spy]:
+    session = unstarted_session(demo_creature())
+    spy = Spy(session)
+    app = make_app(session, tmp_path, live=False)
+    script(session)
+    session.armed = True
+    return app, spy
+
+
+async def test_number_keys_go_to_the_first_nine_poses(tmp_path: Path) -> None:
+    app, spy = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await pilot.press("2", "1", "9", "s")
+        assert spy.calls == [("go_pose", ("mouth_open",)), ("go_pose", ("rest",)),
+                             ("stop_motion", ())]  # fmt: skip
+        app.session.armed = False
+        await pilot.press("3")
+        assert len(spy.calls) == 3, "nothing is asked of an unarmed session"
+
+
+async def test_control_keys_play_and_hold_to_move(tmp_path: Path) -> None:
+    app, spy = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await pilot.press("n", "o")
+        assert spy.calls[:2] == [("play", ("Nod", None)), ("go_pose", ("mouth_open",))]
+        await pilot.press("l")  # neck_pan, +60 % of travel a second while held
+        app._step_held()
+        assert spy.calls[-1][0] == "set_target" and spy.calls[-1][1][:2] == ("A", "D1")
+
+
+async def test_every_pose_and_animation_is_in_the_palette(tmp_path: Path) -> None:
+    app, _spy = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        titles = [c.title for c in app.get_system_commands(app.screen)]
+        for name in app.creature.workshop.pose_names:
+            assert f"Pose: {name}" in titles
+        for name in ("Nod", "Look around"):
+            assert f"Play: {name}" in titles and f"Loop: {name}" in titles
+        assert {"Stop motion", "Capture", "Show mode"} <= set(titles)
+        await pilot.press("ctrl+p")
+        assert isinstance(app.screen, CommandPalette)
+
+
+async def test_the_panel_shows_poses_animations_and_what_plays(tmp_path: Path) -> None:
+    app, _ = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        panel = app.query_one(WorkshopPanel)
+        text = panel.render()
+        assert "1[/b] rest" in text and "Look around · Nod" in text
+        nod = MotionChanged(None, 5.0, Level.INFO, "", "motion", "Nod", "animation", "playing",
+                            0.0, 2.4)  # fmt: skip
+        app.session._motion_tracker().on_event(nod)
+        app.workshop_refresh()
+        await pilot.pause()
+        assert panel.playing.startswith("▶ Nod  ") and panel.playing.endswith(" / 2.4 s")
+
+
+def test_motion_line() -> None:
+    assert motion_line(None, 0.0) == "nothing playing"
+    e = MotionChanged(None, 10.0, Level.INFO, "", "motion", "Wave", "animation", "looped",
+                      0.5, 2.0, True)  # fmt: skip
+    assert motion_line(e, 12.0) == "▶ Wave  0.5 / 2.0 s  (loop)"
+    done = MotionChanged(None, 1.0, Level.INFO, "", "motion", "rest", "pose", "stopped")
+    assert motion_line(done, 2.0) == "■ pose rest: stopped"
+
+
+async def test_show_mode_refuses_every_inert_key_and_keeps_estop(tmp_path: Path) -> None:
+    app, spy = armed_app(tmp_path)
+    live = {str(i) for i in range(1, 10)} | {c.key for c in app.creature.workshop.keys}
+    extra = {"ctrl+c", "ctrl+z", "ctrl+p", "tab", "escape"}
+    inert = sorted({key.strip() for b in CreatureApp.BINDINGS
+                    if b.action.split("(")[0] not in SHOW_ALLOWED and b.key != "space"
+                    for key in b.key.split(",")} - live | extra)  # fmt: skip
+    assert {"x", "b", "c", "ctrl+q", "r", "a", "z", "ctrl+r", "question_mark"} <= set(inert)
+    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+        await pilot.press("ctrl+g")
+        assert isinstance(app.screen, ShowScreen) and app.show_mode
+        for key in inert:
+            await pilot.press(key)
+            assert isinstance(app.screen, ShowScreen), f"{key} left show mode"
+            assert app.is_running, f"{key} quit"
+        assert [n for n in spy.names() if n not in ("go_pose", "stop_motion")] == [], spy.calls
+        assert list(app.get_system_commands(app.screen)) == []
+        await pilot.press("space")
+        assert app.view.estopped, "ESTOP stays live in show mode"
+        await pilot.press("2")
+        assert ("go_pose", ("mouth_open",)) in spy.calls
+        await pilot.press(LEAVE_KEY)
+        assert isinstance(app.screen, LeaveShow)
+        await pilot.press("n")  # anything but y stays
+        assert isinstance(app.screen, ShowScreen)
+        await pilot.press(LEAVE_KEY, "y")
+        assert not isinstance(app.screen, ShowScreen | LeaveShow) and not app.show_mode
+
+
+@pytest.mark.parametrize("button", ["pose-1", "anim-1", "stop"])
+async def test_show_mode_buttons(tmp_path: Path, button: str) -> None:
+    app, spy = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+        app.action_workshop_show()
+        await pilot.pause()
+        await pilot.click(f"#{button}")
+        expected = {"pose-1": ("go_pose", ("mouth_open",)), "anim-1": ("play", ("Nod", None)),
+                    "stop": ("stop_motion", ())}  # fmt: skip
+        assert spy.calls[-1] == expected[button]
