@@ -71,6 +71,7 @@ class WorkshopActions(ConsoleActions):
     creature: Any
     _held: dict[str, float]
     _capture: Any = None
+    _gamepad: Any = None
     show_mode = False  # True while the show screen is up (ui/show.py)
 
     def workshop_panel(self) -> WorkshopPanel | None:
@@ -96,6 +97,7 @@ class WorkshopActions(ConsoleActions):
         for control in self.creature.workshop.keys:
             self.bind(control.key, f"workshop_key('{control.key}')", show=False)
         self.set_interval(1 / STEP_HZ, self._step_held)
+        self._start_gamepad()
         from creature_tui.ui.show import wants_show
 
         if wants_show():
@@ -107,6 +109,28 @@ class WorkshopActions(ConsoleActions):
         text = motion_line(motion, time.monotonic())
         for panel in self.screen_stack[0].query(WorkshopPanel):
             panel.show_motion(text)
+
+    def _start_gamepad(self) -> None:
+        """The creature's gamepad, when it maps one and the `gamepad` extra is installed."""
+        from creature_tui.motion import gamepad
+
+        ws = self.creature.workshop
+        if not (ws.axes or ws.buttons) or not gamepad.available():
+            return
+        device = gamepad.find_device(self.creature)
+        if device is None:
+            return
+        app = self
+
+        class Live:  # the session of the moment: a port switch replaces it
+            def __getattr__(self, name: str) -> Any:
+                return getattr(app.session, name)
+
+        def failed(text: str) -> None:
+            self.call_from_thread(self.notify, text, severity="error")
+
+        self._gamepad = gamepad.GamepadReader(Live(), self.creature, device, failed)
+        self.notify(f"gamepad: {device.name}")
 
     # ------------------------------------------------------------------ intents
     def _can_move(self) -> bool:

@@ -1,0 +1,88 @@
+"""The gamepad mapping with real evdev events, and a virtual controller where uinput exists."""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+import pytest
+
+from creature_tui.config import demo_creature_path, load_creature
+
+evdev = pytest.importorskip("evdev", reason="the gamepad extra (evdev) is not installed")
+from evdev import InputEvent, ecodes  # noqa: E402
+
+from creature_tui.motion.gamepad import GamepadMap, GamepadReader, apply  # noqa: E402
+
+DEMO = load_creature(demo_creature_path())
+RANGES = {ecodes.ABS_X: (0, 255), ecodes.ABS_Y: (0, 255), ecodes.ABS_RZ: (0, 1023)}
+
+
+def event(kind: int, code: int, value: int) -> Any:
+    return InputEvent(1, 0, kind, code, value)
+
+
+def test_axes_set_their_motors_across_the_travel() -> None:
+    mapping = GamepadMap(DEMO)
+    assert mapping.intents(event(ecodes.EV_ABS, ecodes.ABS_X, 0), RANGES) == [
+        ("set_fraction", ("A", "D1", 0.0))]  # fmt: skip
+    assert mapping.intents(event(ecodes.EV_ABS, ecodes.ABS_X, 255), RANGES) == [
+        ("set_fraction", ("A", "D1", 1.0))]  # fmt: skip
+    # ABS_Y is inverted in the demo's mapping: up (0) is the far end
+    ((name, (module, pin, f)),) = mapping.intents(event(ecodes.EV_ABS, ecodes.ABS_Y, 64), RANGES)
+    assert (name, module, pin) == ("set_fraction", "A", "D2") and f == pytest.approx(1 - 64 / 255)
+    assert mapping.intents(event(ecodes.EV_ABS, ecodes.ABS_HAT0X, 1), RANGES) == []
+
+
+def test_buttons_do_their_actions_on_press_only() -> None:
+    mapping = GamepadMap(DEMO)
+    codes = (ecodes.BTN_SOUTH, ecodes.BTN_EAST, ecodes.BTN_NORTH, ecodes.BTN_MODE)
+    press = {c: mapping.intents(event(ecodes.EV_KEY, c, 1), RANGES) for c in codes}
+    assert press == {
+        ecodes.BTN_SOUTH: [("go_pose", ("mouth_open",))],
+        ecodes.BTN_EAST: [("play", ("Nod",))],
+        ecodes.BTN_NORTH: [("stop_motion", ())],
+        ecodes.BTN_MODE: [("estop", ("gamepad",))],
+    }
+    assert mapping.intents(event(ecodes.EV_KEY, ecodes.BTN_SOUTH, 0), RANGES) == []  # release
+    assert mapping.intents(event(ecodes.EV_SYN, 0, 0), RANGES) == []
+
+
+class Intents:
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, tuple[Any, ...]]] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return lambda *args: self.calls.append((name, args))
+
+
+def test_apply_calls_the_session() -> None:
+    session = Intents()
+    apply(session, [("go_pose", ("rest",)), ("estop", ("gamepad",))])
+    assert session.calls == [("go_pose", ("rest",)), ("estop", ("gamepad",))]
+
+
+NO_UINPUT = "no writable /dev/uinput here: the virtual controller needs it"
+
+
+@pytest.mark.skipif(not os.access("/dev/uinput", os.W_OK), reason=NO_UINPUT)
+def test_a_virtual_controller_drives_the_session() -> None:
+    caps = {ecodes.EV_KEY: [ecodes.BTN_SOUTH, ecodes.BTN_MODE],
+            ecodes.EV_ABS: [(ecodes.ABS_X, evdev.AbsInfo(0, 0, 255, 0, 0, 0))]}  # fmt: skip
+    with evdev.UInput(caps, name="creature-test-pad") as pad:
+        time.sleep(0.3)  # udev makes the event node
+        device = next(evdev.InputDevice(p) for p in evdev.list_devices()
+                      if evdev.InputDevice(p).name == "creature-test-pad")  # fmt: skip
+        session = Intents()
+        reader = GamepadReader(session, DEMO, device)
+        try:
+            pad.write(ecodes.EV_ABS, ecodes.ABS_X, 255)
+            pad.write(ecodes.EV_KEY, ecodes.BTN_SOUTH, 1)
+            pad.syn()
+            end = time.monotonic() + 3
+            while len(session.calls) < 2 and time.monotonic() < end:
+                time.sleep(0.01)
+        finally:
+            reader.close()
+    assert session.calls == [("set_fraction", ("A", "D1", 1.0)), ("go_pose", ("mouth_open",))]
