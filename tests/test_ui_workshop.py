@@ -13,6 +13,7 @@ from creature_tui.motion.playback import MotionChanged
 from creature_tui.session.events import Level
 from creature_tui.ui.app import CreatureApp
 from creature_tui.ui.show import LEAVE_KEY, SHOW_ALLOWED, LeaveShow, ShowScreen
+from creature_tui.ui.sliders import SlidersPanel
 from creature_tui.ui.workshop import WorkshopPanel, motion_line
 
 SIZE = (120, 40)
@@ -143,3 +144,15 @@ async def test_show_mode_buttons(tmp_path: Path, button: str) -> None:
         expected = {"pose-1": ("go_pose", ("mouth_open",)), "anim-1": ("play", ("Nod", None)),
                     "stop": ("stop_motion", ())}  # fmt: skip
         assert spy.calls[-1] == expected[button]
+
+
+async def test_sliders_show_where_a_playback_left_the_motors(tmp_path: Path) -> None:
+    app, _ = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        done = MotionChanged(None, 5.0, Level.INFO, "", "motion", "mouth_open", "pose",
+                             "finished", 0.5, 0.5, False, (("A", "0", 1900),))  # fmt: skip
+        app.session._motion_tracker().on_event(done)
+        assert app.session.target("A", "0") == 1900
+        app.workshop_refresh()
+        await pilot.pause()
+        assert app.query_one(SlidersPanel).slider("A", "0").value == 1900

@@ -113,7 +113,10 @@ class Player:
     def _event(self, now: float, state: str, at: float, why: str = "") -> MotionChanged:
         pb = self.playback
         assert pb is not None
-        level = Level.WARNING if state == "refused" else Level.INFO
+        # The start, the end and a refusal are news; "where it is" each second is detail.
+        level = {"refused": Level.WARNING, "playing": Level.DEBUG if at else Level.INFO}.get(
+            state, Level.INFO
+        )
         where = f" at {at:.1f} of {pb.duration:.1f} s" if pb.kind == "animation" else ""
         text = f"{pb.kind} {pb.name}: {state}{where}{f' ({why})' if why else ''}"
         last = self._last if state in ("finished", "stopped") else {}

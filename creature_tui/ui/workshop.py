@@ -11,6 +11,7 @@ from textual.widgets import Static
 
 from creature_tui.errors import CreatureError
 from creature_tui.ui.actions import ConsoleActions
+from creature_tui.ui.sliders import SlidersPanel
 
 HOLD_S = 0.3  # a held key repeats faster than this in every terminal: it moves until released
 STEP_HZ = 25  # how often held keys step their motors' targets
@@ -72,6 +73,7 @@ class WorkshopActions(ConsoleActions):
     _held: dict[str, float]
     _capture: Any = None
     _gamepad: Any = None
+    _synced: Any = None  # the motion event whose end the sliders show
     show_mode = False  # True while the show screen is up (ui/show.py)
 
     def workshop_panel(self) -> WorkshopPanel | None:
@@ -104,11 +106,21 @@ class WorkshopActions(ConsoleActions):
             self.action_workshop_show()
 
     def workshop_refresh(self) -> None:
-        """The panel's "what plays" line (called with the other periodic redraws)."""
+        """The panel's "what plays" line (called with the other periodic redraws); once a
+        playback ends, the sliders show where it left the motors."""
         motion = getattr(self.session, "motion", None)
         text = motion_line(motion, time.monotonic())
         for panel in self.screen_stack[0].query(WorkshopPanel):
             panel.show_motion(text)
+        if motion is not None and motion.targets and motion is not self._synced:
+            self._synced = motion
+            self._show_targets(tuple((m, p) for m, p, _ in motion.targets))
+
+    def _show_targets(self, keys: tuple[tuple[str, str], ...]) -> None:
+        for panel in self.screen_stack[0].query(SlidersPanel):
+            for slider in panel.sliders():
+                if slider.spec.key in keys:
+                    slider.set_value(self.session.target(*slider.spec.key))
 
     def _start_gamepad(self) -> None:
         """The creature's gamepad, when it maps one and the `gamepad` extra is installed."""
@@ -179,6 +191,7 @@ class WorkshopActions(ConsoleActions):
             module, pin = motor.key
             fraction = motor.to_fraction(self.session.target(module, pin))
             self.session.set_fraction(module, pin, fraction + control.rate / STEP_HZ)
+            self._show_targets((motor.key,))
 
     def action_workshop_capture(self) -> None:
         from creature_tui.motion.capture import Capture, save_animation
