@@ -243,3 +243,19 @@ def test_creature_server_animation_imports_inputs_named_like_motors(tmp_path: Pa
     c2 = load_creature(write(tmp_path, "beaky2.json", json.dumps(ref)))
     with pytest.raises(ConfigError, match=r"no input maps onto a motor by name \(head_height\)"):
         load_animation(tmp_path / "squawk.json", c2)
+
+
+def test_a_yaml_file_can_name_a_reference_json_creatures_motors(tmp_path: Path) -> None:
+    ref = Path(__file__).parent / "creatures" / "reference-extras.json"
+    text = (f"name: Beaky on stage\nextends: {ref}\npose_time: 0.2\n"
+            "poses: {open: {beak: max}, left: {neck_left: 25%}}\n")  # fmt: skip
+    c = load_creature(write(tmp_path, "beaky.yaml", text))
+    base = load_creature(ref)
+    assert (c.name, c.motors, c.safety) == ("Beaky on stage", base.motors, base.safety)
+    assert c.workshop.pose("open").values == (("beak", 2700),)
+    assert c.workshop.extends == str(ref) and c.source.endswith("beaky.yaml")
+    bad = write(tmp_path, "bad.yaml", f"extends: {ref}\nmotors: []\nposes: {{p: {{nose: 1}}}}\n")
+    with pytest.raises(ConfigError) as err:
+        load_creature(bad)
+    assert err.value.problems == [
+        f"{bad}: motors comes from the file `extends` names: leave it out"]  # fmt: skip

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
 from creature_tui.config._controls import parse_controls
@@ -138,6 +139,40 @@ def parse_workshop(extra: Mapping[str, Any], creature: Creature) -> Workshop:
     if top.problems:
         raise ConfigError(top.problems)
     return workshop
+
+
+EXTENDS_KEYS = ("name", "description", "extends")
+
+
+def build_yaml_creature(
+    own: Mapping[str, Any], extra: Mapping[str, Any], source: str,
+    parse: Callable[[Mapping[str, Any], str], Creature],
+) -> Creature:  # fmt: skip
+    """Our YAML creature with its workshop fields; with `extends: FILE.json`, the motors,
+    ports and safety of that reference-host file (which loads unchanged) instead of its own.
+
+    Raises ConfigError naming the file and the field.
+    """
+    if "extends" not in own:
+        return with_workshop(parse(own, source), extra)
+    top = Reader(own, source, [])
+    why = ("comes from the file `extends` names: leave it out", "")
+    top.reject_unknown(EXTENDS_KEYS, {k: why for k in ("motors", "ports", "safety")})
+    target = top.text("extends")
+    if top.problems or target is None:
+        raise ConfigError(top.problems)
+    from creature_tui.config.load import load_creature  # load.py calls this module
+
+    path = Path(source).parent / target
+    base = load_creature(path)
+    name = top.text("name") or base.name
+    description = top.text("description", empty=True) or base.description
+    if top.problems:
+        raise ConfigError(top.problems)
+    creature = dataclasses.replace(base, name=name, description=description, source=source)
+    creature = with_workshop(creature, extra)
+    workshop = dataclasses.replace(creature.workshop, extends=str(path))
+    return dataclasses.replace(creature, workshop=workshop)
 
 
 def with_workshop(creature: Creature, extra: Mapping[str, Any]) -> Creature:

@@ -11,7 +11,7 @@ import yaml
 
 from creature_tui.config._fields import show
 from creature_tui.config._formats import parse_json_creature, parse_yaml_creature
-from creature_tui.config._workshop import split_workshop, with_workshop
+from creature_tui.config._workshop import build_yaml_creature, split_workshop
 from creature_tui.config.model import Creature
 from creature_tui.errors import ConfigError
 
@@ -122,4 +122,4 @@ def parse_creature(data: object, source: str, fmt: Format | None = None) -> Crea
     if shape == "json":
         return parse_json_creature(data, source)
     own, workshop = split_workshop(data)  # poses, animations, controls: config/_workshop.py
-    return with_workshop(parse_yaml_creature(own, source), workshop)
+    return build_yaml_creature(own, workshop, source, parse_yaml_creature)

@@ -65,6 +65,7 @@ class Workshop:
     keys: tuple[KeyControl, ...] = ()
     axes: tuple[AxisControl, ...] = ()
     buttons: tuple[ButtonControl, ...] = ()
+    extends: str = ""  # the reference JSON file whose motors a YAML file names (`extends:`)
 
     def pose(self, name: str) -> Pose:
         """The pose called `name`. Raises KeyError when there is none."""

@@ -24,16 +24,17 @@ from creature_tui.motion.animation import Animation, Track
 
 def _inputs(creature: Creature, source: str) -> tuple[Mapping[str, Any], list[Any]]:
     """The reference creature file's own data and its `inputs` table (slot -> input name)."""
-    if not creature.source.lower().endswith(".json"):
+    ref = creature.workshop.extends or creature.source  # a YAML file may extend the JSON one
+    if not ref.lower().endswith(".json"):
         why = "needs the reference creature's JSON file (its `inputs` map bytes to motors)"
         raise ConfigError([f"{source}: a creature server animation {why} as --config"])
     try:
-        data = json.loads(Path(creature.source).read_text(encoding="utf-8"))
+        data = json.loads(Path(ref).read_text(encoding="utf-8"))
     except (OSError, ValueError) as err:
-        raise ConfigError([f"{creature.source}: cannot read its inputs: {err}"]) from None
+        raise ConfigError([f"{ref}: cannot read its inputs: {err}"]) from None
     inputs = data.get("inputs") if isinstance(data, dict) else None
     if not isinstance(inputs, list) or not inputs:
-        raise ConfigError([f"{source}: {creature.source} has no `inputs` to map bytes to motors"])
+        raise ConfigError([f"{source}: {ref} has no `inputs` to map bytes to motors"])
     return data, inputs
 
 
