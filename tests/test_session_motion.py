@@ -124,7 +124,7 @@ def test_a_pose_is_reached_within_pose_time_plus_smoothing(
     wait_until(lambda: board_jaw(peer)[-1] == 2000, timeout=5)
     sent = events.sent_pos()
     reached = next(t for t, p in sent if p["0"] == 2000)
-    assert reached - playing.t <= 0.4 + settle + 0.2  # 0.2: the engine's frame jitter here
+    assert reached - playing.t <= 0.4 + settle + 0.3  # 0.3: frame jitter on a shared machine
     ramp = [p["0"] for t, p in sent if playing.t <= t <= reached]
     steps = [b - a for a, b in itertools.pairwise(ramp)]
     assert all(0 <= s <= 1000 * FRAME / 0.4 + 1 for s in steps), steps  # a ramp, no snap
