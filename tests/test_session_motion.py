@@ -122,6 +122,8 @@ def test_a_pose_is_reached_within_pose_time_plus_smoothing(
     # Smoothing 0.5 on whole units: within half a unit of the target after log2(2000) frames.
     settle = 11 * FRAME
     wait_until(lambda: board_jaw(peer)[-1] == 2000, timeout=5)
+    # What the host wrote reaches its listeners in the engine's next batch: wait for it.
+    wait_until(lambda: any(p["0"] == 2000 for _, p in events.sent_pos()), timeout=5)
     sent = events.sent_pos()
     reached = next(t for t, p in sent if p["0"] == 2000)
     assert reached - playing.t <= 0.4 + settle + 0.3  # 0.3: frame jitter on a shared machine
