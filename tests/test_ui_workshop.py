@@ -112,7 +112,7 @@ async def test_show_mode_refuses_every_inert_key_and_keeps_estop(tmp_path: Path)
     inert = sorted({key.strip() for b in CreatureApp.BINDINGS
                     if b.action.split("(")[0] not in SHOW_ALLOWED and b.key != "space"
                     for key in b.key.split(",")} - live | extra)  # fmt: skip
-    assert {"x", "b", "c", "ctrl+q", "r", "a", "z", "ctrl+r", "question_mark"} <= set(inert)
+    assert {"x", "b", "c", "ctrl+q", "r", "ctrl+r", "question_mark"} <= set(inert)
     async with app.run_test(headless=True, size=(100, 30)) as pilot:
         await pilot.press("ctrl+g")
         assert isinstance(app.screen, ShowScreen) and app.show_mode
@@ -122,6 +122,8 @@ async def test_show_mode_refuses_every_inert_key_and_keeps_estop(tmp_path: Path)
             assert app.is_running, f"{key} quit"
         assert [n for n in spy.names() if n not in ("go_pose", "stop_motion")] == [], spy.calls
         assert list(app.get_system_commands(app.screen)) == []
+        await pilot.press("z", "a")  # a show may start disarmed: arm and disarm stay
+        assert spy.names()[-2:] == ["disarm", "arm"]
         await pilot.press("space")
         assert app.view.estopped, "ESTOP stays live in show mode"
         await pilot.press("2")

@@ -14,10 +14,11 @@ from textual.widgets import Button, Static
 from creature_tui.ui.workshop import motion_line
 
 # The app's actions that still work in show mode (CreatureApp.check_action refuses the rest:
-# no disconnect, flush, port picker, palette, arm, re-arm or quit). ESTOP is the space bar,
-# taken before any binding (CreatureApp.on_event), so it never depends on this list.
+# no disconnect, connect, flush, port picker, palette, re-arm or quit). Arm and disarm stay,
+# so a show can start disarmed (arming still refuses after an ESTOP). ESTOP is the space
+# bar, taken before any binding (CreatureApp.on_event), so it never depends on this list.
 SHOW_ALLOWED = frozenset(
-    {"estop", "workshop_pose", "workshop_play", "workshop_stop", "workshop_key"}
+    {"estop", "arm", "disarm", "workshop_pose", "workshop_play", "workshop_stop", "workshop_key"}
 )
 LEAVE_KEY = "ctrl+e"
 _start_in_show = [False]
@@ -98,7 +99,7 @@ class ShowScreen(Screen[None]):
         yield Static("", id="show-playing")
         with Vertical():
             yield Grid(*self._buttons(app), id="show-buttons")
-        yield Static(f"{LEAVE_KEY}: leave show mode", id="show-help")
+        yield Static(f"a arm   z disarm   {LEAVE_KEY}: leave show mode", id="show-help")
 
     def _buttons(self, app: Any) -> list[Button]:
         poses, anims = app.workshop_names()
