@@ -111,7 +111,7 @@ def test_wants_received_lines_ignores_a_listener_that_takes_only_sent_ones() -> 
 
 
 def test_all_but_and_event_types() -> None:
-    assert LineIO in EVENT_TYPES and len(EVENT_TYPES) == 13
+    assert LineIO in EVENT_TYPES and len(EVENT_TYPES) == 14
     assert all_but(LineIO) == EVENT_TYPES - {LineIO}
 
 

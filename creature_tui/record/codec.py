@@ -20,11 +20,13 @@ from creature_tui.session.events import (
     LinkStateChanged,
     MessageReceived,
     ModuleLost,
+    MotionChanged,
     Notice,
     PingMeasured,
     SafetyAlert,
     SessionError,
     StaleChanged,
+    TargetsReset,
 )
 
 NAMES: dict[type, str] = {
@@ -40,6 +42,8 @@ NAMES: dict[type, str] = {
     SafetyAlert: "safety",
     StaleChanged: "stale",
     SessionError: "error",
+    TargetsReset: "targets_reset",
+    MotionChanged: "motion",
 }
 TYPES: dict[str, type] = {name: cls for cls, name in NAMES.items()}
 # Durations that are never negative: a recorded "-3" or NaN here is a damaged row.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import queue
 import threading
 import time
@@ -17,18 +18,21 @@ from creature_tui.session.events import (
     ArmedChanged,
     Level,
     LinkStateChanged,
+    MotionChanged,
     Notice,
     SessionError,
     TargetsReset,
 )
 from creature_tui.session.ingest import Ingest, LineCounts
 from creature_tui.session.link import HALTED
+from creature_tui.session.motion import MotionTracker
 from creature_tui.session.plan import EngineOptions, ModulePlan, MotorPlan
 from creature_tui.session.runner import EngineHandle, Mode
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
+    from creature_tui.motion.animation import Animation
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,6 +117,8 @@ class Session(Dispatcher):
         self._arm_guards: list[Callable[[], str | None]] = []
         self._timers: list[list[Any]] = []  # [period, next due, callback]
         self._states: dict[str, LinkState] = {p.module: LinkState.DISCONNECTED for p in self.plans}
+        self._tracker = MotionTracker(self._targets)  # where a playback left the motors
+        self.subscribe(self._tracker)
         self.armed = False
         self.running = False
 
@@ -328,6 +334,43 @@ class Session(Dispatcher):
             self.emit(Notice(module, t, Level.ERROR, str(item.error), "open-failed"))
         if len(self._opened) == len(self.plans):
             self._open_done.set()
+
+    # ------------------------------------------------------------------ poses and animations
+    @property
+    def motion(self) -> MotionChanged | None:
+        """The latest pose/animation event (what plays, where it is), None before any."""
+        return self._tracker.latest
+
+    @functools.cached_property
+    def animations(self) -> dict[str, Animation]:
+        """The creature's animations by name, read once. Raises ConfigError for a bad file."""
+        from creature_tui.motion.files import load_animations
+
+        found = load_animations(self.creature) if self.creature is not None else ()
+        return {a.name: a for a in found}
+
+    def go_pose(self, name: str) -> None:
+        """Ramp to pose `name` over the creature's pose_time, only while armed (KeyError:
+        no such pose). Motors the pose leaves out hold."""
+        from creature_tui.motion.playback import pose_playback
+
+        if self.creature is None:
+            raise KeyError(name)
+        self._send(cmd.Play(pose_playback(self.creature, name)))
+
+    def play(self, animation: Animation | str, loop: bool | None = None) -> None:
+        """Play an animation (or the creature's animation of that name; KeyError if none),
+        once or looping (None: as its file says), only while armed."""
+        from creature_tui.motion.playback import animation_playback
+
+        if self.creature is None:
+            raise KeyError(animation)
+        anim = self.animations[animation] if isinstance(animation, str) else animation
+        self._send(cmd.Play(animation_playback(self.creature, anim, loop)))
+
+    def stop_motion(self) -> None:
+        """Stop the pose or animation playing; the motors hold where it left them."""
+        self._send(cmd.StopMotion())
 
 
 if TYPE_CHECKING:

@@ -35,6 +35,7 @@ from creature_tui.session.commands import (
 from creature_tui.session.events import ArmedChanged, EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ModuleLink
 from creature_tui.session.modport import ModulePort
+from creature_tui.session.motion import Player
 from creature_tui.session.plan import EngineOptions, ModulePlan
 from creature_tui.transport.opener import Opened, PortOpener
 
@@ -74,7 +75,7 @@ class Engine:
         self.commands, self.estop_conn, self.events = commands, estop, events
         self.armed = False
         self.running = True
-        self.playback: Any = None  # drives targets while armed (creature_tui.motion)
+        self.player = Player()  # a pose or an animation, played into the targets while armed
         self.dropped = 0
         self._last_flush = 0.0
         self.opener = PortOpener()
@@ -170,7 +171,7 @@ class Engine:
 
     def _set_armed(self, armed: bool, now: float, reason: str) -> None:
         if not armed:
-            self.playback = None  # ESTOP, disarm, link loss and board reset stop motion
+            self.outbox += self.player.stop(now, reason)  # ESTOP, disarm, loss, reset stop it
         if armed != self.armed:
             self.armed = armed
             self.outbox.append(ArmedChanged(now, armed, reason))
@@ -216,11 +217,22 @@ class Engine:
         elif isinstance(cmd, PostNotice):
             self.outbox.append(Notice(cmd.module, now, cmd.level, cmd.text, cmd.kind))
         elif isinstance(cmd, Play):
-            self.playback = cmd.playback if self.armed else None
+            current = {
+                (k, p): v for k, m in self.modules.items() for p, v in m.link.targets.items()
+            }
+            self.outbox += self.player.start(cmd.playback, now, current, self.armed)
         elif isinstance(cmd, StopMotion):
-            self.playback = None
+            self.outbox += self.player.stop(now, "stopped by the operator")
         elif isinstance(cmd, Stop):
             self.running = False
+
+    def _play(self, now: float) -> None:
+        """The playing motion's targets for this frame, clamped by each link's set_target."""
+        targets, events = self.player.tick(now)
+        for (module, pin), value in targets.items():
+            if module in self.modules:
+                self.modules[module].link.set_target(pin, value)
+        self.outbox += events
 
     def _arm(self, armed: bool, now: float, reason: str) -> None:
         if armed and not any(m.link.state is LinkState.READY for m in self.modules.values()):
@@ -338,8 +350,8 @@ class Engine:
         self.estop_all(now, reason)
 
     def _tick(self, now: float) -> None:
-        if self.armed and self.playback is not None:
-            self._play(now)
+        if self.armed and self.player.playback is not None:
+            self._play(now)  # before the frames are built: they carry this tick's targets
         epoch = time.time()
         for m in self.modules.values():
             if m.port is None:
@@ -358,15 +370,6 @@ class Engine:
                 # A board that answers no PING may not be moving what we send: stop, hold.
                 lost_after = self.options.lost_after
                 self._set_armed(False, now, f"module {m.module} lost: no PONG for {lost_after:g} s")
-
-    def _play(self, now: float) -> None:
-        targets = self.playback.targets_at(now)
-        if targets is None:
-            self.playback = None
-            return
-        for (module, wire_pin), value in targets.items():
-            if module in self.modules:
-                self.modules[module].link.set_target(wire_pin, value)
 
 
 def _backlog(events: EventSink) -> int:

@@ -123,6 +123,28 @@ class Notice:
 
 
 @dataclass(frozen=True, slots=True)
+class MotionChanged:
+    """A pose or animation started, played on, looped, finished, was stopped or refused.
+
+    `at` is how far in it was at `t` (seconds), `duration` its length; `targets` (on the
+    last event of a playback) where it left each motor: (module, pin, value) triples.
+    """
+
+    module: str | None
+    t: float
+    level: Level
+    text: str
+    kind: str = "motion"
+    name: str = ""
+    what: str = ""  # "pose" | "animation"
+    state: str = ""  # "playing" | "looped" | "finished" | "stopped" | "refused"
+    at: float = 0.0
+    duration: float = 0.0
+    loop: bool = False
+    targets: tuple[tuple[str, str, int], ...] = field(default=())
+
+
+@dataclass(frozen=True, slots=True)
 class SafetyAlert:
     """A watchdog reading crossed its warning level or held its limit (then ESTOP follows)."""
 
@@ -167,6 +189,7 @@ Event = (
     | EstopSent
     | TargetsReset
     | Notice
+    | MotionChanged
     | SafetyAlert
     | StaleChanged
     | SessionError
