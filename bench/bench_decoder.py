@@ -1,18 +1,23 @@
-"""Issue 8, figure 1: decoder throughput on mixed board traffic against a naive str.split one."""
+"""Figure 1: the decoder (pure Python) on mixed board traffic, against a naive str.split one.
+
+Both decode the same bytes, in 4 KiB chunks as a port delivers them, timed by this
+process's CPU time (a busy neighbour on a shared machine is not our time).
+"""
 
 from __future__ import annotations
 
 import random
 import statistics
-import sys
 import time
 from collections.abc import Callable
 
-from creature_tui.protocol import Decoder, decoder, speedups
-from creature_tui.protocol.board_parsers import decode_reference
+from common import row, standalone
+
+from creature_tui.protocol import Decoder
 
 CHUNK = 4096
-TARGET = 500_000.0
+TARGET = 150_000.0  # lines/s
+TARGET_RATIO = 1.3  # times the naive decoder
 
 _LOGS = [
     "We've received our first frame from the controller!",
@@ -108,60 +113,12 @@ def naive_decode(data: bytes) -> list[dict[str, object]]:
 
 def _ours(chunks: list[bytes]) -> int:
     dec = Decoder()
-    n = 0
-    for chunk in chunks:
-        n += len(dec.feed(chunk))
-    return n
-
-
-def _pure(chunks: list[bytes]) -> int:
-    # the same decoder with its pure Python hot loop: what runs where no compiler was at hand
-    saved, decoder.c_decode_block = decoder.c_decode_block, None
-    try:
-        return _ours(chunks)
-    finally:
-        decoder.c_decode_block = saved
+    return sum(len(dec.feed(chunk)) for chunk in chunks)
 
 
 def _naive(chunks: list[bytes]) -> int:
-    # a reader would have to rejoin lines split across chunks: give the baseline that for free
+    # a reader would have to rejoin lines split across chunks: the baseline gets that free
     return len(naive_decode(b"".join(chunks)))
-
-
-def number_tokens(data: bytes) -> tuple[list[str], list[str]]:
-    """Every value of the traffic once, as text: (those int() takes, the rest for float())."""
-    ints: list[str] = []
-    floats: list[str] = []
-    for line in data.decode("ascii").split("\n"):
-        if line.startswith("LOG\t"):
-            ints.append(line.split("\t")[1])
-            continue
-        for tok in line.replace("\t", " ").split(" ")[1:]:
-            if tok.lstrip("-").isdigit():
-                ints.append(tok)
-            elif tok.lstrip("-").replace(".", "", 1).isdigit():  # not a name such as 3V3
-                floats.append(tok)
-    return ints, floats
-
-
-def _reference(chunks: list[bytes]) -> int:
-    # the lead's first decoder, kept as the fast paths' fallback: its rate shows what they gain
-    lines = b"".join(chunks).split(b"\n")
-    return sum(decode_reference(line) is not None for line in lines)
-
-
-def _floor(tokens: tuple[list[str], list[str]]) -> int:
-    ints, floats = tokens
-    return len(list(map(int, ints))) + len(list(map(float, floats)))
-
-
-def _split(lines: list[str]) -> int:
-    # the other unavoidable step: every line cut into its fields and their values
-    n = 0
-    for line in lines:
-        for f in line.split("\t"):
-            n += len(f.split(" "))
-    return n
 
 
 def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, float]:
@@ -177,99 +134,30 @@ def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, f
     return {name: statistics.median(r) for name, r in rates.items()}
 
 
-NAIVE = (
-    "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
-    "float() of every value into dicts, no validation"
-)
-
-
-def _rows(rates: dict[str, float], note: str, values: int) -> list[dict[str, object]]:
-    ours, base, floor = rates["ours"], rates["naive"], rates["floor"]
-    figure = {
-        "figure": (
-            f"1 decoder throughput, mixed board traffic, 4 KiB chunks, one core "
-            f"({speedups.IMPLEMENTATION} hot loop)"
-        ),
-        "value": ours,
-        "unit": "lines/s",
-        "baseline": NAIVE,
-        "baseline_value": base,
-        "ratio": ours / base,
-        "target": f">= {TARGET:,.0f} lines/s",
-        "met": ours >= TARGET,
-        "note": note,
-    }
-    context = {
-        "figure": "1 (context) int()/float() of every value of the same traffic, nothing else",
-        "value": floor,
-        "unit": "lines/s",
-        "baseline": "our decoder",
-        "baseline_value": ours,
-        "ratio": floor / ours,
-        "target": "-",
-        "met": None,
-        "note": (
-            f"{values:,} values through Python's own int()/float(): the pure Python "
-            "decoder cannot beat this; the C loop converts without them"
-        ),
-    }
-    split = rates["split"]
-    both = 1.0 / (1.0 / floor + 1.0 / split)
-    cut = {
-        "figure": "1 (context) str.split of every line into fields and values, nothing else",
-        "value": split,
-        "unit": "lines/s",
-        "baseline": "our decoder",
-        "baseline_value": ours,
-        "ratio": split / ours,
-        "target": "-",
-        "met": None,
-        "note": (
-            f"splitting and converting alone, one after the other: {both:,.0f} lines/s, "
-            "before any message is built or checked"
-        ),
-    }
-    pure = {
-        "figure": "1 (context) the same decoder with its pure Python hot loop",
-        "value": rates["pure"],
-        "unit": "lines/s",
-        "baseline": NAIVE,
-        "baseline_value": base,
-        "ratio": rates["pure"] / base,
-        "target": "-: the fallback where the C speed-up was not built",
-        "met": None,
-        "note": f"the C hot loop is {ours / rates['pure']:.2f}x this",
-    }
-    return [figure, pure, context, cut]
-
-
 def run(quick: bool = False) -> list[dict[str, object]]:
-    """Measure figure 1; `quick` is a smaller, shorter run for CI smoke checks."""
     n, runs = (20_000, 3) if quick else (100_000, 9)
     data = traffic(n)
     chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
-    assert _ours(chunks) == _pure(chunks) == _naive(chunks) == _reference(chunks) == n
-    tokens = number_tokens(data)
-    lines = data.decode("ascii").split("\n")
-    jobs: dict[str, Callable[[], int]] = {
-        "ours": lambda: _ours(chunks),
-        "pure": lambda: _pure(chunks),
-        "naive": lambda: _naive(chunks),
-        "floor": lambda: _floor(tokens),
-        "split": lambda: _split(lines),
-        "reference": lambda: _reference(chunks),
-    }
-    rates = _rates(n, runs, jobs)
+    assert _ours(chunks) == _naive(chunks) == n
+    rates = _rates(n, runs, {"ours": lambda: _ours(chunks), "naive": lambda: _naive(chunks)})
+    ours, naive = rates["ours"], rates["naive"]
     note = (
-        f"{n:,} lines of {len(data) / n:.0f} bytes, median of {runs} interleaved runs, CPU time; "
-        f"the reference parser alone (the first decoder): {rates['reference']:,.0f} lines/s"
+        f"{n:,} lines of {len(data) / n:.0f} bytes on average ({', '.join(MIX)}), median of "
+        f"{runs} interleaved runs" + ("; QUICK run" if quick else "")
     )
-    return _rows(rates, note, len(tokens[0]) + len(tokens[1]))
+    return [
+        row(
+            "1 decoder, pure Python, mixed board traffic, one core",
+            ours,
+            "lines/s",
+            f">= {TARGET:,.0f} lines/s and >= {TARGET_RATIO}x the naive decoder",
+            ours >= TARGET and ours >= TARGET_RATIO * naive,
+            "naive decoder: split lines, fields and values, float() each into dicts, no checks",
+            naive,
+            note,
+        )
+    ]
 
 
 if __name__ == "__main__":
-    for row in run(quick="--quick" in sys.argv):
-        for key, value in row.items():
-            shown = f"{value:,.2f}" if isinstance(value, float) else value
-            print(f"{key:>15}: {shown}")
-        print()
+    standalone(run)

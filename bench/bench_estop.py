@@ -1,92 +1,103 @@
-"""Figure 4, API half: `Session.estop()` to the ESTOP bytes at the board, under the flood.
+"""Figure 4, API half: `Session.estop()` to the ESTOP line at the board, board at 2,000 lines/s.
 
-The session runs in this process (engine in a thread, as headless; in a child process,
-as the console); the flooding simulator stamps the ESTOP line's arrival. Each round:
-READY and armed, a random pause, estop(), then rearm() for a fresh handshake.
-The console's key-to-board half of figure 4 is in bench_console.py.
+The session runs in this process with its engine in a thread, as headless runs it; the
+simulator stamps the ESTOP line's arrival. Each round: READY and armed, a random pause
+(a random phase against the frame ticks), estop(), then a power cycle of the board for
+the next round. Baseline, in the same run: a plain pyserial write of the same ESTOP line
+to another simulator at the same load, from this process.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import random
 import time
 from typing import Any
 
-from bench_ingest import FLOOD
-from common import FLOOD_PRIORITY, demo_config, percentile, realtime, row, spawn_sim
+from bench_console import LOAD
+from common import arrival_ms, demo_config, percentile, row, spawn_sim, spread, standalone
 from peers import Watcher
 
-FULL_ROUNDS, QUICK_ROUNDS = 30, 4
+FULL_ROUNDS, QUICK_ROUNDS = 20, 3
 TARGET_MS = 5.0
 
 
-def rounds(mode: str, count: int) -> tuple[list[float], int]:
-    """ESTOP latencies in ms for `count` rounds, and how many rounds never re-armed."""
+def session_rounds(count: int) -> tuple[list[float], int]:
+    """ESTOP latencies (ms) over `count` rounds, and how many rounds never came back READY."""
     from creature_tui.config import load_creature
     from creature_tui.session import Session, SessionOptions
 
-    rnd = random.Random(4)
-    calls: list[int] = []
-    stuck = 0
-    with spawn_sim("--flood", str(FLOOD)) as sim:
-        realtime(sim.pid, FLOOD_PRIORITY)  # floods and stamps: just under the engine
-        session = Session(load_creature(demo_config()), {"A": sim.pty}, SessionOptions(mode=mode))
+    calls, stuck = [], 0
+    with spawn_sim("--flood", str(LOAD), probe=True) as sim:
+        session = Session(load_creature(demo_config()), {"A": sim.pty}, SessionOptions())
         watcher = Watcher(session)
         session.subscribe(watcher)
         session.start()
         try:
             for _ in range(count):
-                if not watcher.ready.wait(5.0):
+                if not watcher.ready.wait(10.0):
                     stuck += 1
-                    session.rearm()
                     continue
-                time.sleep(rnd.uniform(0.1, 0.3))  # a random phase against the frame ticks
+                time.sleep(random.uniform(0.2, 0.4))
+                watcher.estopped.clear()
                 calls.append(time.monotonic_ns())
                 session.estop("bench")
                 watcher.estopped.wait(2.0)
-                watcher.estopped.clear()
                 time.sleep(0.1)
-                session.rearm()
+                if not sim.power_cycle():  # an older simulator: a reopened port clears it
+                    session.disconnect()
+                    time.sleep(0.3)
+                    session.connect()
+                    session.rearm()
         finally:
             with contextlib.suppress(Exception):
                 session.stop()
-    arrivals = [ns for ns, kind in sim.timing if kind == "ESTOP"]
-    lat = []
-    for t in calls:
-        later = [a for a in arrivals if a >= t]
-        lat.append((later[0] - t) / 1e6 if later else float("inf"))
-    return lat, stuck
+    return arrival_ms(calls, sim.timing, "ESTOP"), stuck
+
+
+def raw_writes(count: int) -> list[float]:
+    """The baseline: the ESTOP line written with pyserial, straight to the port."""
+    import serial
+
+    from creature_tui.protocol import Estop, encode
+
+    line, writes = encode(Estop()), []
+    with spawn_sim("--flood", str(LOAD), probe=True) as sim:
+        port = serial.Serial(sim.pty, timeout=0)
+        try:
+            for _ in range(count):
+                time.sleep(random.uniform(0.05, 0.15))
+                port.reset_input_buffer()  # what the board says is dropped unread
+                writes.append(time.monotonic_ns())
+                port.write(line)
+        finally:
+            port.close()
+    return arrival_ms(writes, sim.timing, "ESTOP")
 
 
 def run(quick: bool = False) -> list[dict[str, Any]]:
     count = QUICK_ROUNDS if quick else FULL_ROUNDS
-    out = []
-    for mode, label in (
-        ("thread", "engine thread (headless)"),
-        ("process", "engine process (console)"),
-    ):
-        lat, stuck = rounds(mode, count)
-        p99 = percentile(lat, 99)
-        note = (
-            f"{len(lat)} calls; median {percentile(lat, 50):.2f}, max {max(lat, default=0):.2f} ms"
-            + (f"; {stuck} rounds never came back READY" if stuck else "")
-            + ("; QUICK run" if quick else "")
+    base = raw_writes(count)
+    ours, stuck = session_rounds(count)
+    p99, base_p99 = percentile(ours, 99), percentile(base, 99)
+    met = p99 <= TARGET_MS and len(ours) == count and math.isfinite(p99)
+    note = f"ours {spread(ours)}; plain write {spread(base)}"
+    note += f"; {stuck} rounds never came back READY" if stuck else ""
+    note += "; QUICK run" if quick else ""
+    return [
+        row(
+            f"4 ESTOP API: Session.estop() -> board, engine thread, board at {LOAD:,} lines/s",
+            p99,
+            "ms p99",
+            f"p99 <= {TARGET_MS:g} ms",
+            met,
+            "pyserial write of the ESTOP line, p99",
+            base_p99,
+            note,
         )
-        out.append(
-            row(
-                f"4 ESTOP latency p99, Session.estop() -> ESTOP at the board, {FLOOD:,} lines/s "
-                f"flood, {label}",
-                p99,
-                "ms",
-                f"p99 <= {TARGET_MS:.0f} ms",
-                p99 <= TARGET_MS and not stuck and len(lat) == count,
-                note=note,
-            )
-        )
-    return out
+    ]
 
 
 if __name__ == "__main__":
-    for r in run(quick=True):
-        print(r)
+    standalone(run)

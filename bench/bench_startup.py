@@ -1,31 +1,26 @@
-"""Figure 7: `creature-tui --demo` in a real pty, from spawn to the word READY on the screen.
+"""Figure 7: `creature-tui --demo` in a real pty, from the board's first INIT to READY on screen.
 
-The baseline is a bare Textual app that shows the word READY at once: the floor that
-Python, Textual and this terminal set before any of our code runs.
+The board's first INIT is the first line the console's recording (`--record`) kept from
+it: recording times are CLOCK_MONOTONIC, as the bench's, so the two can be set side by
+side. The simulated board, like the firmware, sends its first INIT a while after the port
+opens; what a user waits for after that is ours. Baseline, in the same run: a bare Textual
+app showing the word READY, from spawn to screen (the floor Python and Textual set).
 """
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
-import os
+import json
 import re
-import select
-import signal
-import struct
-import subprocess
 import sys
-import termios
-import time
+import tempfile
+from pathlib import Path
 from typing import Any
 
-from common import median, row, tool
+from common import median, row, standalone, tool
+from terminal import READY_ON_SCREEN, Terminal
 
-FULL_RUNS, QUICK_RUNS = 7, 1
-TARGET_S = 1.5
-_ESCAPES = re.compile(
-    rb"\x1b\[[0-9;?<>=]*[ -/]*[@-~]|\x1b\][^\x07\x1b]*(\x07|\x1b\\)|\x1b[()=>][0-9A-Za-z]?"
-)
+FULL_RUNS, QUICK_RUNS = 5, 1
+TARGET_S = 0.5
 BARE_APP = (
     "from textual.app import App\n"
     "from textual.widgets import Static\n"
@@ -36,83 +31,65 @@ BARE_APP = (
 )
 
 
-def time_to_word(
-    cmd: list[str], word: bytes = b"READY", timeout: float = 20.0
-) -> tuple[float, float]:
-    """Seconds from spawn to the first output, and to `word` on screen (inf if never)."""
-    master, slave = os.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 45, 140, 0, 0))
-    env = {k: v for k, v in os.environ.items() if k not in ("NO_COLOR", "TEXTUAL_THEME")}
-    env["TERM"] = "xterm-256color"
-    t0 = time.monotonic()
-    proc = subprocess.Popen(
-        cmd, stdin=slave, stdout=slave, stderr=slave, env=env, start_new_session=True
-    )
-    os.close(slave)
-    first, found, buf = float("inf"), float("inf"), b""
-    try:
-        while time.monotonic() - t0 < timeout:
-            ready, _, _ = select.select([master], [], [], 0.05)
-            if not ready:
-                if proc.poll() is not None:
-                    break
-                continue
-            try:
-                data = os.read(master, 1 << 16)
-            except OSError:
-                break
-            first = min(first, time.monotonic() - t0)
-            buf += data
-            if word in _ESCAPES.sub(b"", buf):
-                found = time.monotonic() - t0
-                break
-    finally:
-        _quit(proc, master)
-    if found == float("inf"):
-        tail = _ESCAPES.sub(b" ", buf).decode(errors="replace").split()
-        raise RuntimeError(
-            f"{' '.join(cmd[-2:])}: no READY on screen; it showed: " + " ".join(tail[-40:])
-        )
-    return first, found
+def first_line(recording: Path, prefix: str) -> float:
+    """When (monotonic seconds) the first line from the board starting with `prefix` came."""
+    rows = recording.read_text().splitlines()
+    t0 = float(json.loads(rows[0])["t0"])
+    for text in rows[1:]:
+        r = json.loads(text)
+        if r.get("d") == "in" and str(r.get("line", "")).startswith(prefix):
+            return t0 + float(r["t"])
+    raise RuntimeError(f"{recording}: no {prefix} line from the board")
 
 
-def _quit(proc: subprocess.Popen[bytes], master: int) -> None:
-    # What we time is over: end its process group (the console and its engine child) now.
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(proc.pid, signal.SIGTERM)
+def demo_once() -> dict[str, float]:
+    """One `--demo` start: spawn, first INIT, the board's READY, READY on screen (seconds)."""
+    with tempfile.TemporaryDirectory(prefix="creature-startup-") as tmp:
+        recording = Path(tmp) / "start.jsonl"
+        cmd = [tool("creature-tui"), "--demo", "--record", str(recording)]
+        term = Terminal(cmd, cwd=tmp, watch=READY_ON_SCREEN)
+        try:
+            on_screen = term.wait_for()
+        finally:
+            term.close()
+        init, ready = first_line(recording, "INIT"), first_line(recording, "READY")
+    return {"spawn": term.started, "init": init, "ready": ready, "screen": on_screen}
+
+
+def bare_once() -> float:
+    term = Terminal([sys.executable, "-c", BARE_APP], watch=re.compile(rb"READY"))
     try:
-        proc.wait(3.0)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+        return term.wait_for() - term.started
     finally:
-        os.close(master)
+        term.close()
 
 
 def run(quick: bool = False) -> list[dict[str, Any]]:
-    runs = QUICK_RUNS if quick else FULL_RUNS
-    ours, firsts, bare = [], [], []
-    for _ in range(runs):
-        bare.append(time_to_word([sys.executable, "-c", BARE_APP])[1])
-        first, ready = time_to_word([tool("creature-tui"), "--demo"])
-        ours.append(ready)
-        firsts.append(first)
-    value = median(ours)
+    runs = [(demo_once(), bare_once()) for _ in range(QUICK_RUNS if quick else FULL_RUNS)]
+    after_init = [d["screen"] - d["init"] for d, _ in runs]
+    value = median(after_init)
+    spawn_init = median([d["init"] - d["spawn"] for d, _ in runs])
+    handshake = median([(d["ready"] - d["init"]) * 1e3 for d, _ in runs])
+    spawn_screen = median([d["screen"] - d["spawn"] for d, _ in runs])
+    note = (
+        f"{len(runs)} runs, max {max(after_init):.2f} s; from spawn: first INIT at "
+        f"{spawn_init:.2f} s, READY on screen at {spawn_screen:.2f} s; INIT -> the board's "
+        f"READY line {handshake:.0f} ms; started with --record to know the INIT's time"
+        + ("; QUICK run" if quick else "")
+    )
     return [
         row(
-            "7 start-up, creature-tui --demo to READY on screen (median)",
+            "7 start-up: --demo, the board's first INIT -> READY on screen (median)",
             value,
             "s",
             f"<= {TARGET_S} s",
             value <= TARGET_S,
-            "a bare Textual app showing READY",
-            median(bare),
-            f"{runs} runs; max {max(ours):.2f} s; first output at {median(firsts):.2f} s"
-            + ("; QUICK run" if quick else ""),
+            "a bare Textual app, spawn -> its word on screen",
+            median([b for _, b in runs]),
+            note,
         )
     ]
 
 
 if __name__ == "__main__":
-    for r in run(quick=True):
-        print(r)
+    standalone(run)

@@ -1,20 +1,20 @@
-"""Shared benchmark helpers: statistics, the simulator as a subprocess, its timing log, RSS."""
+"""Shared bench helpers: statistics, result rows, the simulator as a process, /proc readings."""
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import itertools
 import math
 import os
 import platform
-import re
 import select
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,10 @@ BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
 VENV_BIN = Path(sys.executable).parent
 FRAME_PERIOD_NS = 20_000_000
+# A simulator that stamps arrivals is the board's stand-in, not product: where the system
+# allows it, it runs SCHED_FIFO above the engine's own request (10), so that a stamp never
+# waits behind the host it times. A real board has a CPU of its own.
+PROBE_PRIORITY = 20
 
 
 # ---------------------------------------------------------------------- statistics
@@ -40,6 +44,17 @@ def median(values: Sequence[float]) -> float:
     return percentile(values, 50.0)
 
 
+def spread(values: Sequence[float], unit: str = "ms") -> str:
+    """`p50 a / p99 b / max c ms (n)`: how a latency figure is described in notes."""
+    if not values:
+        return "no samples"
+    top = max(values)
+    return (
+        f"p50 {median(values):.2f} / p99 {percentile(values, 99):.2f} / max {top:.2f} {unit} "
+        f"({len(values)})"
+    )
+
+
 def row(
     figure: str,
     value: float,
@@ -49,65 +64,70 @@ def row(
     baseline: str = "",
     baseline_value: float | None = None,
     note: str = "",
+    ratio: bool = True,
 ) -> dict[str, Any]:
-    """One result line in the shape every bench module returns; the ratio is value/baseline."""
-    ratio = None
-    if baseline_value not in (None, 0) and not math.isnan(value):
-        assert baseline_value is not None
-        ratio = value / baseline_value
+    """One result in the shape every bench module returns; `ratio` is value / baseline."""
     out: dict[str, Any] = {
         "figure": figure,
         "value": float(value),
         "unit": unit,
-        "baseline": baseline,
-        "baseline_value": baseline_value,
-        "ratio": ratio,
         "target": target,
         "met": bool(met),
+        "baseline": baseline,
+        "baseline_value": None if baseline_value is None else float(baseline_value),
+        "ratio": None,
+        "note": note,
     }
-    if note:
-        out["note"] = note
+    if ratio and baseline_value and math.isfinite(value) and math.isfinite(baseline_value):
+        out["ratio"] = value / baseline_value
     return out
+
+
+def standalone(run: Callable[..., list[dict[str, Any]]]) -> None:
+    """`python bench/bench_X.py [--quick]`: run one module and print its rows."""
+    for r in run(quick="--quick" in sys.argv):
+        print(f"{r['figure']}: {r['value']:.4g} {r['unit']} (target {r['target']}; "
+              f"{'met' if r['met'] else 'MISSED'})")  # fmt: skip
+        if r["baseline"]:
+            ratio = "-" if r["ratio"] is None else f"{r['ratio']:.2f}x"
+            print(f"    baseline {r['baseline']}: {r['baseline_value']}, ratio {ratio}")
+        print(f"    {r['note']}")
 
 
 # ---------------------------------------------------------------------- the simulator
 @dataclass
 class Sim:
-    """A running `creature-sim`: its pty path, its timing log, and what it printed."""
+    """A running `creature-sim`: its pty path and, once stopped, its timing log."""
 
     proc: subprocess.Popen[bytes]
     pty: str
     timing_log: Path | None
-    lines: list[str] = field(default_factory=list)  # stdout after the first line
+    timing: list[tuple[int, str]] = field(default_factory=list)  # filled by stop()
     stderr: str = ""
-    timing: list[tuple[int, str]] = field(default_factory=list)  # filled when it stopped
 
     @property
     def pid(self) -> int:
         return self.proc.pid
 
     def stop(self) -> None:
-        """SIGINT, then collect what it printed and its timing log; kill after 5 s."""
-        if self.proc.returncode is not None:
-            return
+        """SIGINT, then read its timing log (it is flushed only when the sim stops)."""
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
         try:
-            out, err = self.proc.communicate(timeout=5.0)
+            _, err = self.proc.communicate(timeout=5.0)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            out, err = self.proc.communicate()
-        self.lines += out.decode(errors="replace").splitlines()
+            _, err = self.proc.communicate()
         self.stderr += err.decode(errors="replace")
-        self.timing = read_timing_log(self.timing_log)  # flushed only when the sim stops
+        self.timing = read_timing_log(self.timing_log)
 
-    def summary_numbers(self) -> dict[str, float]:
-        """`name=value` or `name: value` pairs from what the simulator printed after its pty."""
-        found: dict[str, float] = {}
-        for text in [*self.lines, *self.stderr.splitlines()]:
-            for key, value in re.findall(r"([A-Za-z_][\w-]*)[=:]\s*(-?\d+(?:\.\d+)?)", text):
-                found[key.lower().replace("-", "_")] = float(value)
-        return found
+    def power_cycle(self) -> bool:
+        """Power-cycle the board behind an open port (SIGUSR1), as after an ESTOP; False
+        when this simulator cannot, and the caller must reopen the port instead."""
+        if not sim_power_cycles():
+            return False
+        os.kill(self.pid, signal.SIGUSR1)
+        return True
 
 
 def sim_command() -> list[str]:
@@ -115,52 +135,61 @@ def sim_command() -> list[str]:
     return [str(exe)] if exe.exists() else [sys.executable, "-m", "creature_tui.sim.cli"]
 
 
-@contextlib.contextmanager
-def spawn_sim(*args: str, timing: bool = True, start_timeout: float = 10.0) -> Iterator[Sim]:
-    """Run `creature-sim ARGS` and yield once it printed its pty path (or, with `--listen`,
-    its socket:// URL) on its first line.
+@functools.cache
+def sim_power_cycles() -> bool:
+    """Whether `creature-sim` power-cycles its board on SIGUSR1 (newer simulators do; older
+    ones clear an ESTOP when the port is reopened)."""
+    out = subprocess.run([*sim_command(), "--help"], capture_output=True, text=True, timeout=30)
+    return "SIGUSR1" in out.stdout
 
-    With `timing`, the simulator logs every host line it receives to a temporary file.
+
+@contextlib.contextmanager
+def spawn_sim(*args: str, timing: bool = True, probe: bool = False) -> Iterator[Sim]:
+    """Run `creature-sim ARGS`; yield once it printed its pty path. With `timing`, it stamps
+    every host line it receives; with `probe`, it runs at PROBE_PRIORITY where permitted.
+
     Raises RuntimeError when the simulator does not start.
     """
-    tmp = tempfile.TemporaryDirectory(prefix="creature-bench-")
-    log = Path(tmp.name) / "timing.log" if timing else None
-    cmd = [*sim_command(), *args]
-    if log is not None:
-        cmd += ["--timing-log", str(log)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    sim: Sim | None = None
-    try:
-        first = _first_line(proc, start_timeout)
-        path = first.split()[-1] if first.split() else ""
-        if not path.startswith(("/dev/", "socket://")):
+    with tempfile.TemporaryDirectory(prefix="creature-bench-") as tmp:
+        log = Path(tmp) / "timing.log" if timing else None
+        cmd = [*sim_command(), *args, *(["--timing-log", str(log)] if log else [])]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        first = _first_line(proc, 15.0)
+        if not first.startswith("/dev/"):
             proc.kill()
             err = proc.communicate()[1].decode(errors="replace")
-            raise RuntimeError(f"creature-sim did not print a pty path: {first!r} {err[-500:]}")
-        sim = Sim(proc, path, log)
-        yield sim
-    finally:
-        if sim is not None:
+            raise RuntimeError(f"creature-sim printed {first!r}, not a pty path: {err[-500:]}")
+        if probe:
+            realtime(proc.pid, PROBE_PRIORITY)
+        sim = Sim(proc, first, log)
+        try:
+            yield sim
+        finally:
             sim.stop()
-        elif proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-        tmp.cleanup()
 
 
 def _first_line(proc: subprocess.Popen[bytes], timeout: float) -> str:
     assert proc.stdout is not None
-    fd = proc.stdout.fileno()
-    data = b""
+    fd, data = proc.stdout.fileno(), b""
     end = time.monotonic() + timeout
     while b"\n" not in data and time.monotonic() < end:
-        ready, _, _ = select.select([fd], [], [], 0.1)
-        if ready:
-            chunk = os.read(fd, 1)  # byte by byte: the rest stays in the pipe for stop()
+        if select.select([fd], [], [], 0.1)[0]:
+            chunk = os.read(fd, 1)  # byte by byte: nothing past the line is taken
             if not chunk:
                 break
             data += chunk
     return data.decode(errors="replace").strip()
+
+
+def realtime(pid: int, priority: int) -> bool:
+    """SCHED_FIFO for every thread of `pid`; False where the system refuses it."""
+    ok = True
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            os.sched_setscheduler(int(task.name), os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, ValueError):
+            ok = False
+    return ok
 
 
 def read_timing_log(path: Path | None) -> list[tuple[int, str]]:
@@ -175,18 +204,16 @@ def read_timing_log(path: Path | None) -> list[tuple[int, str]]:
     return out
 
 
-def frame_intervals(log: list[tuple[int, str]], since_ns: int = 0) -> list[int]:
-    """Nanoseconds between consecutive POS lines received after `since_ns`."""
-    times = [ns for ns, kind in log if kind == "POS" and ns >= since_ns]
-    return [b - a for a, b in itertools.pairwise(times)]
-
-
-def frame_figures(intervals: Sequence[int], period_ns: int = FRAME_PERIOD_NS) -> dict[str, float]:
-    """Interval error p50/p99/max in ms, and frames missed (a gap of 1.5 periods or more)."""
-    errors = [abs(i - period_ns) / 1e6 for i in intervals]
-    missed = sum(round(i / period_ns) - 1 for i in intervals if i >= 1.5 * period_ns)
+def frame_figures(log: list[tuple[int, str]], since: int, until: int) -> dict[str, float]:
+    """POS arrivals in [since, until] ns: interval error p50/p99/max (ms), frames, missed
+    (an interval of 1.5 periods or more hides round(interval / period) - 1 frames)."""
+    times = [ns for ns, kind in log if kind == "POS" and since <= ns <= until]
+    intervals = [b - a for a, b in itertools.pairwise(times)]
+    errors = [abs(i - FRAME_PERIOD_NS) / 1e6 for i in intervals]
+    missed = sum(round(i / FRAME_PERIOD_NS) - 1 for i in intervals if i >= 1.5 * FRAME_PERIOD_NS)
     return {
-        "frames": float(len(intervals) + 1 if intervals else 0),
+        "frames": float(len(times)),
+        "expected": (until - since) / FRAME_PERIOD_NS,
         "p50_ms": median(errors),
         "p99_ms": percentile(errors, 99),
         "max_ms": max(errors, default=math.nan),
@@ -194,9 +221,30 @@ def frame_figures(intervals: Sequence[int], period_ns: int = FRAME_PERIOD_NS) ->
     }
 
 
+def describe_frames(f: dict[str, float]) -> str:
+    return (
+        f"p50 {f['p50_ms']:.3f} / p99 {f['p99_ms']:.3f} / max {f['max_ms']:.3f} ms, "
+        f"{f['frames']:.0f} of {f['expected']:.0f} frames, {f['missed']:.0f} missed"
+    )
+
+
+def arrival_ms(presses: Sequence[int], log: list[tuple[int, str]], kind: str) -> list[float]:
+    """For each press (ns), ms until the first `kind` line the board got after it (inf: none)."""
+    arrivals = sorted(ns for ns, k in log if k == kind)
+    out = []
+    for t in presses:
+        later = next((a for a in arrivals if a >= t), None)
+        out.append(math.inf if later is None else (later - t) / 1e6)
+    return out
+
+
 # ---------------------------------------------------------------------- processes
+def _stat_fields(pid: int) -> list[str]:
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+
+
 def rss_kib(pid: int) -> int:
-    """Resident set size of one process in KiB (VmRSS), 0 if it is gone."""
+    """Resident set size of one process in KiB, 0 if it is gone."""
     try:
         for text in Path(f"/proc/{pid}/status").read_text().splitlines():
             if text.startswith("VmRSS:"):
@@ -207,17 +255,14 @@ def rss_kib(pid: int) -> int:
 
 
 def children_of(pid: int) -> list[int]:
-    """Every descendant of `pid` (from /proc/*/stat)."""
+    """Every descendant of `pid`."""
     parents: dict[int, list[int]] = {}
     for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-        except OSError:
-            continue
-        ppid = int(stat.rsplit(")", 1)[1].split()[1])
-        parents.setdefault(ppid, []).append(int(entry.name))
+        if entry.name.isdigit():
+            with contextlib.suppress(OSError, IndexError):
+                parents.setdefault(int(_stat_fields(int(entry.name))[1]), []).append(
+                    int(entry.name)
+                )
     out, todo = [], [pid]
     while todo:
         kids = parents.get(todo.pop(), [])
@@ -232,9 +277,9 @@ def tree_rss_kib(pid: int) -> int:
 
 
 def cpu_seconds(pid: int) -> float:
-    """User + system CPU time a process has used so far."""
+    """User + system CPU time a process has used so far; nan if it is gone."""
     try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        fields = _stat_fields(pid)
     except OSError:
         return math.nan
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -266,55 +311,13 @@ def machine() -> dict[str, str]:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "load": " ".join(f"{x:.2f}" for x in os.getloadavg()),
-        "cpu_pressure": _cpu_pressure(),
     }
 
 
-def _cpu_pressure() -> str:
-    """Linux PSI: the share of time runnable tasks waited for a CPU (the machine is shared)."""
-    try:
-        some = dict(f.split("=") for f in Path("/proc/pressure/cpu").read_text().split()[1:4])
-    except (OSError, ValueError):
-        return "unknown"
-    return f"{float(some['avg10']):.0f} % (10 s), {float(some['avg60']):.0f} % (60 s)"
-
-
 def cpu_pressure_total() -> float:
-    """Seconds, since boot, that some runnable task waited for a CPU (PSI `some total`)."""
+    """Seconds, since boot, that some runnable task waited for a CPU (Linux PSI)."""
     try:
         text = Path("/proc/pressure/cpu").read_text().split()
         return int(next(f for f in text if f.startswith("total=")).split("=")[1]) / 1e6
     except (OSError, StopIteration, ValueError):
         return math.nan
-
-
-def steal_seconds() -> float:
-    """CPU time the hypervisor gave others while this VM wanted it (no policy here helps)."""
-    try:
-        return int(Path("/proc/stat").read_text().split(maxsplit=9)[8]) / os.sysconf("SC_CLK_TCK")
-    except (OSError, IndexError, ValueError):
-        return math.nan
-
-
-# Who gets which priority where frames are timed at the board: the engine (product) what it
-# asks for itself (session/realtime.py); a simulator that only stamps arrivals (a probe,
-# apparatus) PROBE_PRIORITY, above the engine, so it never stamps late behind what it
-# times; the console, a flood, the sleep-loop baseline and the bench's threads stay normal.
-PROBE_PRIORITY = 20
-# A simulator that floods and stamps from one interpreter is load and probe at once: above
-# the engine, or at its priority, its flood starves the engine now and then (bench_console
-# tried both: 72 of 115 frames missed; 250-400 ms stalls in 1 quick run of 4), and at normal
-# priority its stamps wait behind the host it times. Just under the engine it can never
-# delay the engine, and the console and the session wait for it, not it for them.
-FLOOD_PRIORITY = 5
-
-
-def realtime(pid: int, priority: int = 10) -> bool:
-    """SCHED_FIFO for every thread of `pid` (and its later threads); False if refused."""
-    ok = True
-    for task in Path(f"/proc/{pid}/task").iterdir():
-        try:
-            os.sched_setscheduler(int(task.name), os.SCHED_FIFO, os.sched_param(priority))
-        except (OSError, ValueError):
-            ok = False
-    return ok
