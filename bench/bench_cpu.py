@@ -59,7 +59,7 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
             "% of a core",
             f"console process <= {TARGET_PERCENT:g} %",
             ours <= TARGET_PERCENT,
-            "a bare idle Textual app, % of a core",
+            "a bare idle Textual app",
             base,
             note,
         )

@@ -152,7 +152,7 @@ def run(quick: bool = False) -> list[dict[str, object]]:
             "lines/s",
             f">= {TARGET:,.0f} lines/s and >= {TARGET_RATIO}x the naive decoder",
             ours >= TARGET and ours >= TARGET_RATIO * naive,
-            "naive decoder: split lines, fields and values, float() each into dicts, no checks",
+            "a naive str.split decoder (float() of every value into dicts, no checks)",
             naive,
             note,
         )

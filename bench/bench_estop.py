@@ -92,7 +92,7 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
             "ms p99",
             f"p99 <= {TARGET_MS:g} ms",
             met,
-            "pyserial write of the ESTOP line, p99",
+            "a plain pyserial write of the ESTOP line",
             base_p99,
             note,
         )

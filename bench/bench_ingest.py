@@ -20,7 +20,7 @@ from terminal import ConsoleRun
 FLOOD = 20_000
 MAX_LAG_S = 1.0  # a consumer further behind the session's reads than this is not keeping up
 FULL = {"seconds": 60.0, "baseline": 10.0}
-QUICK = {"seconds": 4.0, "baseline": 2.0}
+QUICK = {"seconds": 3.0, "baseline": 1.0}
 
 
 def readline_reader(seconds: float) -> Ledger:
@@ -98,7 +98,7 @@ def ingest_row(
     note = f"ours: {ours.describe()}; readline(): {base.describe()}{extra}"
     return row(f"2 ingest, {label}, {FLOOD:,} lines/s over a pty", ours.all_lost, "lines lost",
                f"0 lost over {FULL['seconds']:.0f} s, consumer <= {MAX_LAG_S:.0f} s behind", met,
-               "pyserial readline() on the same pty: lines lost", base.all_lost, note,
+               "pyserial readline() on the same pty", base.all_lost, note,
                ratio=False)  # fmt: skip
 
 

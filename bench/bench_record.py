@@ -89,7 +89,7 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
             "lines lost",
             "0 lost",
             met,
-            "naive recorder (dumps + write + flush per line): lines lost",
+            "a naive recorder: json.dumps, write, flush per line",
             base_lost,
             note,
             ratio=False,

@@ -271,11 +271,6 @@ def children_of(pid: int) -> list[int]:
     return out
 
 
-def tree_rss_kib(pid: int) -> int:
-    """RSS of a process and all its descendants (the console and its engine child)."""
-    return rss_kib(pid) + sum(rss_kib(c) for c in children_of(pid))
-
-
 def cpu_seconds(pid: int) -> float:
     """User + system CPU time a process has used so far; nan if it is gone."""
     try:

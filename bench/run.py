@@ -68,7 +68,9 @@ def _num(value: Any) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-" if value is None else str(value)
     v = float(value)
-    return f"{v:,.0f}" if abs(v) >= 100 else f"{v:.2f}" if abs(v) >= 1 else f"{v:.3f}"
+    if v == int(v) or abs(v) >= 100:
+        return f"{v:,.0f}"
+    return f"{v:.2f}" if abs(v) >= 1 else f"{v:.3f}"
 
 
 def format_row(r: dict[str, Any]) -> str:
@@ -85,7 +87,7 @@ def markdown(rows: list[dict[str, Any]], quick: bool, when: str) -> str:
     label = f"quick run, {when}, not the full run" if quick else f"full run, {when}"
     out = ["| # | figure | target | value | baseline | ratio | met | how to run |",
            "|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for r in rows:
+    for r in sorted(rows, key=lambda r: int(r["figure"].split()[0])):
         number, _, figure = r["figure"].partition(" ")
         base = f"{_num(r['baseline_value'])} ({r['baseline']})" if r.get("baseline") else "-"
         ratio = "-" if r.get("ratio") is None else f"{r['ratio']:.2f}x"

@@ -131,16 +131,17 @@ class ConsoleRun(Terminal):
         cmd = [sys.executable, str(BENCH / "console_harness.py"), "--port", port]
         cmd += ["--duration", str(duration), "--out", str(self.out), "--status", str(self.status)]
         cmd += ["--baseline-port", baseline_port] if baseline_port else []
-        super().__init__(cmd)
+        super().__init__(cmd, watch=READY_ON_SCREEN)
 
     def readies(self) -> int:
         return sum(1 for x in self.status.read_text().splitlines() if x.startswith("ready"))
 
     def wait_ready(self, count: int = 1, timeout: float = 20.0) -> bool:
-        """Wait until the session has been READY (and armed) `count` times in all."""
+        """Wait until the session has been READY (and armed) `count` times in all, and the
+        console has drawn READY once: keys typed before it runs would wait for its start."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            if self.readies() >= count:
+            if self.readies() >= count and self._found is not None:
                 return True
             if self.proc.poll() is not None:
                 return False
