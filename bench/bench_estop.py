@@ -49,7 +49,6 @@ def session_rounds(count: int) -> tuple[list[float], int]:
                     session.disconnect()
                     time.sleep(0.3)
                     session.connect()
-                    session.rearm()
         finally:
             with contextlib.suppress(Exception):
                 session.stop()
