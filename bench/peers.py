@@ -78,7 +78,8 @@ class Ledger:
     @classmethod
     def from_dict(cls, doc: dict[str, Any]) -> Ledger:
         """A ledger back from `to_dict()` JSON (whose tuples came back as lists)."""
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in doc.items()})
+        fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in doc.items()}
+        return cls(**fields)
 
 
 def stats_values(line: bytes) -> dict[str, float]:
