@@ -1,12 +1,17 @@
-"""Figure 1: the pure Python decoder on mixed board traffic, against a naive str.split one."""
+"""Figure 1: the decoder (pure Python) on mixed board traffic, against a naive str.split one.
+
+Both decode the same bytes, in 4 KiB chunks as a port delivers them, timed by this
+process's CPU time (a busy neighbour on a shared machine is not our time).
+"""
 
 from __future__ import annotations
 
 import random
 import statistics
-import sys
 import time
 from collections.abc import Callable
+
+from common import row, standalone
 
 from creature_tui.protocol import Decoder
 
@@ -108,21 +113,18 @@ def naive_decode(data: bytes) -> list[dict[str, object]]:
 
 def _ours(chunks: list[bytes]) -> int:
     dec = Decoder()
-    n = 0
-    for chunk in chunks:
-        n += len(dec.feed(chunk))
-    return n
+    return sum(len(dec.feed(chunk)) for chunk in chunks)
 
 
 def _naive(chunks: list[bytes]) -> int:
-    # a reader would have to rejoin lines split across chunks: give the baseline that for free
+    # a reader would have to rejoin lines split across chunks: the baseline gets that free
     return len(naive_decode(b"".join(chunks)))
 
 
 def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, float]:
     """Median lines/s of each job, by this process's CPU time: on a shared machine a busy
     neighbour then does not count as our time. The jobs take turns in every round, so that
-    what noise is left (caches, a shared core) falls on both alike."""
+    what noise is left (caches, a shared core) falls on all of them alike."""
     rates: dict[str, list[float]] = {name: [] for name in jobs}
     for _ in range(runs):
         for name, job in jobs.items():
@@ -132,41 +134,30 @@ def _rates(n: int, runs: int, jobs: dict[str, Callable[[], int]]) -> dict[str, f
     return {name: statistics.median(r) for name, r in rates.items()}
 
 
-NAIVE = (
-    "naive decoder: bytes.decode().split('\\n'), split('\\t')/split(' '), "
-    "float() of every value into dicts, no validation"
-)
-
-
 def run(quick: bool = False) -> list[dict[str, object]]:
-    """Measure figure 1; `quick` is a smaller, shorter run for CI smoke checks."""
     n, runs = (20_000, 3) if quick else (100_000, 9)
     data = traffic(n)
     chunks = [data[i : i + CHUNK] for i in range(0, len(data), CHUNK)]
     assert _ours(chunks) == _naive(chunks) == n
     rates = _rates(n, runs, {"ours": lambda: _ours(chunks), "naive": lambda: _naive(chunks)})
-    ours, base = rates["ours"], rates["naive"]
+    ours, naive = rates["ours"], rates["naive"]
+    note = (
+        f"{n:,} lines of {len(data) / n:.0f} bytes on average ({', '.join(MIX)}), median of "
+        f"{runs} interleaved runs" + ("; QUICK run" if quick else "")
+    )
     return [
-        {
-            "figure": "1 decoder throughput, pure Python, mixed board traffic, 4 KiB chunks",
-            "value": ours,
-            "unit": "lines/s",
-            "baseline": NAIVE,
-            "baseline_value": base,
-            "ratio": ours / base,
-            "target": f">= {TARGET:,.0f} lines/s and >= {TARGET_RATIO}x the baseline",
-            "met": ours >= TARGET and ours / base >= TARGET_RATIO,
-            "note": (
-                f"{n:,} lines of {len(data) / n:.0f} bytes, median of {runs} interleaved runs, "
-                "CPU time of one core"
-            ),
-        }
+        row(
+            "1 decoder, pure Python, mixed board traffic, one core",
+            ours,
+            "lines/s",
+            f">= {TARGET:,.0f} lines/s and >= {TARGET_RATIO}x the naive decoder",
+            ours >= TARGET and ours >= TARGET_RATIO * naive,
+            "a naive str.split decoder (float() of every value into dicts, no checks)",
+            naive,
+            note,
+        )
     ]
 
 
 if __name__ == "__main__":
-    for row in run(quick="--quick" in sys.argv):
-        for key, value in row.items():
-            shown = f"{value:,.2f}" if isinstance(value, float) else value
-            print(f"{key:>15}: {shown}")
-        print()
+    standalone(run)
