@@ -32,7 +32,7 @@ def build_app(session: Any, creature: Any, record: dict[str, list[int]], home: P
     from textual.binding import Binding
 
     from creature_tui.record import RecordingControl
-    from creature_tui.session.safety import install_safety
+    from creature_tui.safety.handle import install_safety
     from creature_tui.ui.app import CreatureApp
 
     class BenchApp(CreatureApp):

@@ -149,7 +149,7 @@ def _run(args: argparse.Namespace) -> int:
     safety = None
     if not args.replay:
         from creature_tui.record import RecordingControl
-        from creature_tui.session.safety import install_safety
+        from creature_tui.safety.handle import install_safety
 
         safety = install_safety(session)
         # Subscribed once; --record starts it at once, the console's key toggles it.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from creature_tui.protocol import BadLine, BadLineReason, LinkState, Stats, limits
+from creature_tui.safety.reconcile import _TRIM_EVERY, Reconciler
 from creature_tui.session import (
     BadLineReceived,
     Direction,
@@ -14,7 +15,7 @@ from creature_tui.session import (
     Notice,
     PingMeasured,
 )
-from creature_tui.session.reconcile import _TRIM_EVERY, Reconciler, counter_changes
+from creature_tui.session.telemetry import counter_changes
 
 POS = b"POS\t0 1500\tCS 123"
 PING = b"PING\t1700000000\tCS 456"

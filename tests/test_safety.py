@@ -7,6 +7,7 @@ from typing import Any
 
 from creature_tui.config import Safety, Threshold, parse_creature
 from creature_tui.protocol import BoardSensors, LinkState
+from creature_tui.safety.handle import CHECK_PERIOD, install_safety
 from creature_tui.session import (
     ArmedChanged,
     Event,
@@ -20,7 +21,6 @@ from creature_tui.session import (
     StaleChanged,
     build_plans,
 )
-from creature_tui.session.safety import CHECK_PERIOD, install_safety
 
 
 class Clock:

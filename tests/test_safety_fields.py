@@ -11,6 +11,7 @@ from conftest import BoardPeer, wait_until
 
 from creature_tui.config import Creature, parse_creature
 from creature_tui.protocol import LinkState
+from creature_tui.safety.handle import install_safety
 from creature_tui.session import (
     EngineOptions,
     EstopSent,
@@ -21,7 +22,6 @@ from creature_tui.session import (
     SessionError,
     SessionOptions,
 )
-from creature_tui.session.safety import install_safety
 from creature_tui.sim import SimOptions
 
 HOLD_S = 0.5

@@ -16,6 +16,7 @@ from conftest import wait_until
 from creature_tui.config import Creature, parse_creature
 from creature_tui.headless import run_headless
 from creature_tui.protocol import BoardSensors, DynamixelSensors, LinkState
+from creature_tui.safety.handle import SafetyHandle, install_safety
 from creature_tui.session import (
     ArmedChanged,
     EngineOptions,
@@ -29,7 +30,6 @@ from creature_tui.session import (
     SessionOptions,
     StaleChanged,
 )
-from creature_tui.session.safety import SafetyHandle, install_safety
 from creature_tui.sim import BoardState, PtyBoardServer, SimOptions
 
 HOLD_S = 0.5

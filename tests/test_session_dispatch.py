@@ -13,6 +13,8 @@ import creature_tui.examples
 from creature_tui.config.load import load_creature
 from creature_tui.protocol import LinkState, Log, LogLevel, Stats
 from creature_tui.record import RecordingControl, ReplaySession
+from creature_tui.safety.handle import install_safety
+from creature_tui.safety.reconcile import Reconciler
 from creature_tui.session import (
     BadLineReceived,
     Direction,
@@ -28,8 +30,6 @@ from creature_tui.session.commands import Received, Sent
 from creature_tui.session.dispatch import Dispatcher, takes
 from creature_tui.session.events import EVENT_TYPES, Level, all_but
 from creature_tui.session.ingest import Ingest
-from creature_tui.session.reconcile import Reconciler
-from creature_tui.session.safety import install_safety
 from creature_tui.ui.bridge import Bridge, LogLine
 
 SIM = "sim://?board-version=4&seed=1&init-delay=0.05"

@@ -10,8 +10,8 @@ from creature_tui.protocol import (
     Pong,
     Stats,
 )
+from creature_tui.safety.stale import StaleTracker
 from creature_tui.session import Event, LinkStateChanged, MessageReceived, ModuleLost, StaleChanged
-from creature_tui.session.stale import StaleTracker
 
 BSENSE = BoardSensors(90.0, {"MP_IN": (7.0, 0.1, 0.7)})
 DSENSE = DynamixelSensors({"D1": DynamixelReading(90.0, 10, 7400, 2048, True)})

@@ -17,6 +17,7 @@ from creature_tui.protocol import (
     LogLevel,
 )
 from creature_tui.protocol import Log as LogMsg
+from creature_tui.safety.handle import install_safety
 from creature_tui.session import (
     ArmedChanged,
     EstopSent,
@@ -26,7 +27,6 @@ from creature_tui.session import (
     SafetyAlert,
     StaleChanged,
 )
-from creature_tui.session.safety import install_safety
 from creature_tui.ui.connection import ModuleTable
 from creature_tui.ui.dashboard import ModuleDashboard, RowView
 from creature_tui.ui.estop import ArmedIndicator, Banner

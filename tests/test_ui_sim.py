@@ -10,8 +10,8 @@ from textual.widgets import Input, Select
 
 from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
+from creature_tui.safety.handle import install_safety
 from creature_tui.session import Session, SessionOptions
-from creature_tui.session.safety import install_safety
 from creature_tui.ui.connection import ALL, ConnectionPanel, ModuleTable
 from creature_tui.ui.dashboard import ModuleDashboard
 from creature_tui.ui.estop import Banner

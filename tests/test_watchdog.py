@@ -14,8 +14,8 @@ from creature_tui.protocol import (
     DynamixelSensors,
     LinkState,
 )
+from creature_tui.safety.watchdog import Watchdog, dynamixel_readings
 from creature_tui.session import Event, LinkStateChanged, MessageReceived, SafetyAlert
-from creature_tui.session.watchdog import Watchdog, dynamixel_readings
 
 
 class Rig:

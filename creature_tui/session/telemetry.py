@@ -30,10 +30,36 @@ from creature_tui.session.events import (
     PingMeasured,
 )
 from creature_tui.session.ingest import LineCounts
-from creature_tui.session.reconcile import counter_changes
 
 HISTORY = 600  # points per series: ten minutes of BSENSE, two of DSENSE
 Point = tuple[float, float]
+
+
+COUNTER_WRAP = 1 << 32  # the board's counters are 32-bit (PROTOCOL.md): they wrap to 0
+# A counter that went backwards wrapped when what it gained across the wrap is at most this,
+# far more than any counter gains between two STATS (20 s); else the board restarted them.
+MAX_GAIN = 1 << 30
+GAUGES = frozenset({"HEAP_FREE", "TEMP"})  # they go up and down: no sign of a reset
+
+
+def counter_changes(
+    old: Mapping[str, int | float], new: Mapping[str, int | float]
+) -> tuple[dict[str, int | float], bool]:
+    """Each value's change from one STATS to the next (names in both), and whether the board
+    reset in between: a counter that went backwards further than a wrap explains. After a
+    reset no change is known, so the changes are then empty. Never raises (nan, inf)."""
+    changes: dict[str, int | float] = {}
+    for name, value in new.items():
+        before = old.get(name)
+        if before is None:
+            continue
+        change = value - before
+        if change < 0 and name not in GAUGES and type(value) is int and type(before) is int:
+            change += COUNTER_WRAP
+            if change > MAX_GAIN:
+                return {}, True
+        changes[name] = change
+    return changes, False
 
 
 @dataclass(slots=True)

@@ -33,7 +33,7 @@ class ConsoleActions(App[int]):
     view: ViewState
     bridge: Bridge
     recorder: Any
-    watchdog: Any  # a session.safety.SafetyHandle (tripped, reset()), or None
+    watchdog: Any  # a safety.handle.SafetyHandle (tripped, reset()), or None
     estop_sender: EstopSender
     screenshot_dir: Path
 
@@ -158,7 +158,7 @@ class ConsoleActions(App[int]):
         their session; the recording control is subscribed and pointed at the new session.
         """
         if self.watchdog is not None:
-            from creature_tui.session.safety import install_safety
+            from creature_tui.safety.handle import install_safety
 
             self.watchdog = install_safety(new)
         if self.recorder is not None and hasattr(self.recorder, "on_event"):

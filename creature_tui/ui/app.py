@@ -108,7 +108,7 @@ class CreatureApp(WorkshopActions):
         self.session = session
         self.creature = creature if creature is not None else session.creature
         self.recorder = recorder
-        self.watchdog = watchdog  # a session.safety.SafetyHandle: re-arm resets its latch
+        self.watchdog = watchdog  # a safety.handle.SafetyHandle: re-arm resets its latch
         self.replay = bool(getattr(session, "replay", False))
         recorded: Any = session  # a ReplaySession, when self.replay
         if clock is None:  # a replay's ages and log times are on the recorded clock

@@ -9,6 +9,9 @@ from typing import Protocol
 
 from creature_tui.config.model import Safety
 from creature_tui.protocol import LinkState
+from creature_tui.safety.reconcile import Reconciler, Reconciliation
+from creature_tui.safety.stale import StaleTracker
+from creature_tui.safety.watchdog import Reading, Watchdog
 from creature_tui.session.events import (
     ArmedChanged,
     Direction,
@@ -22,9 +25,6 @@ from creature_tui.session.events import (
     Notice,
 )
 from creature_tui.session.plan import ModulePlan
-from creature_tui.session.reconcile import Reconciler, Reconciliation
-from creature_tui.session.stale import StaleTracker
-from creature_tui.session.watchdog import Reading, Watchdog
 
 _IN = Direction.IN
 CHECK_PERIOD = 0.1  # how often held limits and overdue types are judged, seconds
