@@ -311,3 +311,35 @@ def test_every_board_refused_ends_the_run_non_zero(tmp_path: Path) -> None:
     assert "every board was refused" in proc.stderr
     refused = [json.loads(line) for line in proc.stdout.splitlines() if '"refused"' in line]
     assert refused and "version 4 hardware" in refused[0]["text"]
+
+
+def test_after_an_estop_it_says_power_cycle_and_does_not_arm_again() -> None:
+    import threading
+
+    from creature_tui.sim import BoardState
+
+    server = PtyBoardServer(SimOptions(seed=1, init_delay=0.05)).start()
+    session = Session(load_creature(demo_creature_path()), {"A": server.path})
+
+    def operator() -> None:
+        wait_until(lambda: session.armed)
+        session.estop("operator")
+        wait_until(lambda: server.board.state is BoardState.ESTOP)
+        time.sleep(0.3)
+        server.board.power_cycle()  # the operator unplugs the board's power
+
+    thread = threading.Thread(target=operator)
+    thread.start()
+    out = io.StringIO()
+    try:
+        assert run_headless(session, duration=3.5, out=out) == 0
+    finally:
+        thread.join()
+        server.stop()
+    rows = [json.loads(line) for line in out.getvalue().splitlines()]
+    halted = [r for r in rows if r["event"] == "notice" and r["kind"] == "halted"]
+    assert halted and "power-cycle" in halted[0]["text"]
+    assert [r["kind"] for r in rows if r["event"] == "notice" and r["kind"] == "power-cycled"]
+    states = [r["state"] for r in rows if r["event"] == "link"]
+    assert states.count("READY") == 2, "it handshakes again after the power cycle"
+    assert [r["armed"] for r in rows if r["event"] == "armed"] == [True, False], "not re-armed"

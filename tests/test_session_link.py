@@ -321,6 +321,16 @@ def test_a_board_clock_that_restarts_ends_the_halt() -> None:
     assert link.on_message(Init(4), 5.0) == CONFIG
 
 
+def test_a_clock_at_its_wrap_is_not_a_power_cycle() -> None:
+    link = ready_link()
+    link.estop(1.0, "test")
+    link.on_message(Log(2**32 - 1_000, LogLevel.WARNING, "system in emergency stop state"), 2.0)
+    link.on_message(Log(3_000, LogLevel.WARNING, "system in emergency stop state"), 3.0)
+    assert link.state is LinkState.ESTOPPED, "49.7 days up: the 32-bit clock wrapped"
+    link.on_message(Log(100, LogLevel.DEBUG, "sent init request"), 4.0)
+    assert link.state is LinkState.WAITING_INIT, "a clock that goes back soon after boot"
+
+
 def test_ready_in_the_chunk_of_its_init_is_not_an_answer() -> None:
     link = make_link()
     link.opened(0.0)

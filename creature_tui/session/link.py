@@ -32,8 +32,10 @@ from creature_tui.session.events import (
 from creature_tui.session.plan import EngineOptions, ModulePlan
 
 ESTOP_LINE = encode(Estop())
-# A board time this far below the last one seen means the board started again from power-on.
-RESTART_MS = 500
+# A board clock that goes back to a time this soon after power-on started again: the board
+# was power-cycled. Not near its 32-bit wrap (49.7 days), where it goes back to 0 by itself.
+RESTARTED_BEFORE_MS = 60_000
+WRAP_MS = 1 << 32
 HALTED = (
     "board halted by ESTOP — power-cycle it (unplug its power, or press the board's reset); "
     "it takes nothing until then"
@@ -130,7 +132,9 @@ class ModuleLink:
 
     def _on_board_time(self, board_ms: int, now: float) -> None:
         last, self._board_ms = self._board_ms, board_ms
-        if self.state is LinkState.ESTOPPED and last is not None and board_ms + RESTART_MS < last:
+        if self.state is not LinkState.ESTOPPED or last is None or board_ms >= last:
+            return
+        if board_ms < RESTARTED_BEFORE_MS and last < WRAP_MS - RESTARTED_BEFORE_MS:
             self._power_cycled(now, f"its clock restarted ({last} ms, then {board_ms} ms)")
 
     def _power_cycled(self, now: float, how: str) -> None:
