@@ -314,6 +314,7 @@ def test_a_board_clock_that_restarts_ends_the_halt() -> None:
     link.estop(1.0, "test")
     link.on_message(Log(60_000, LogLevel.WARNING, "system in emergency stop state"), 2.0)
     link.on_message(Log(61_000, LogLevel.DEBUG, "sent init request"), 3.0)
+    link.on_message(Log(60_980, LogLevel.INFO, "We heard the bell!"), 3.0)  # two tasks' logs
     assert link.state is LinkState.ESTOPPED, "a clock that goes on is the same halted board"
     link.on_message(Log(1_000, LogLevel.DEBUG, "sent init request"), 4.0)
     assert link.state is LinkState.WAITING_INIT

@@ -36,6 +36,9 @@ ESTOP_LINE = encode(Estop())
 # was power-cycled. Not near its 32-bit wrap (49.7 days), where it goes back to 0 by itself.
 RESTARTED_BEFORE_MS = 60_000
 WRAP_MS = 1 << 32
+# Logs from the board's tasks can come a little out of time order: a clock that goes back by
+# less than this is not read as a restart.
+JITTER_MS = 100
 HALTED = (
     "board halted by ESTOP — power-cycle it (unplug its power, or press the board's reset); "
     "it takes nothing until then"
@@ -132,7 +135,7 @@ class ModuleLink:
 
     def _on_board_time(self, board_ms: int, now: float) -> None:
         last, self._board_ms = self._board_ms, board_ms
-        if self.state is not LinkState.ESTOPPED or last is None or board_ms >= last:
+        if self.state is not LinkState.ESTOPPED or last is None or board_ms > last - JITTER_MS:
             return
         if board_ms < RESTARTED_BEFORE_MS and last < WRAP_MS - RESTARTED_BEFORE_MS:
             self._power_cycled(now, f"its clock restarted ({last} ms, then {board_ms} ms)")
