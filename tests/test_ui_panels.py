@@ -27,21 +27,25 @@ from creature_tui.session import (
     StaleChanged,
 )
 from creature_tui.session.safety import install_safety
+from creature_tui.ui.board import BoardBlock
 from creature_tui.ui.connection import ModuleTable
-from creature_tui.ui.dashboard import ModuleDashboard, RowView
-from creature_tui.ui.estop import ArmedIndicator, Banner
+from creature_tui.ui.estop import Banner
 from creature_tui.ui.graph import bars
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import NO_CREATURE, SlidersPanel
-from creature_tui.ui.stats import StatsTable
+from creature_tui.ui.stats import StatsScreen, StatsTable
 
 SIZE = (120, 40)
 
 
-def _row(app, module: str, key: str) -> RowView:  # type: ignore[no-untyped-def]
-    return app.query_one(f"#dash-{module}", ModuleDashboard).rows[key]
+def _level(app, module: str, key: str) -> str:  # type: ignore[no-untyped-def]
+    return app.query_one(BoardBlock).level(module, key)
+
+
+def _extra(app, wire_pin: str) -> tuple[str, str]:  # type: ignore[no-untyped-def]
+    return app.query_one(SlidersPanel).slider("A", wire_pin).extra
 
 
 async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path: Path) -> None:
@@ -56,18 +60,29 @@ async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path
         row = list(table.get_row("A"))
         assert row[:3] == ["A", "READY", "4"]
         assert row[3].startswith("4 ")  # last PING round trip, ms
-        # Dashboard: every rail, the temperature, motors and Dynamixels, with graphs.
-        for key in ("temp", "rail-VBUS", "rail-MP_IN", "rail-3V3", "motor-M0", "dxl-D1"):
-            assert _row(app, "A", key).level == "ok", key
-        assert "MP_IN" in _row(app, "A", "rail-MP_IN").text
-        dash = app.query_one("#dash-A", ModuleDashboard)
-        assert dash.graphs["rail-MP_IN"] == (tuple(2.7 + i * 0.1 for i in range(10)),)
-        assert len(dash.graphs["dxl-D1"]) == 2  # temperature and load
-        order = list(dash.rows)
-        assert order[:4] == ["temp", "rail-VBUS", "rail-MP_IN", "rail-3V3"]
-        assert order.index("motor-M1") < order.index("dxl-D1")
-        # STATS: every counter, unknown names too, the change, and the trouble mark.
-        stats = app.query_one(StatsTable)
+        # Board: the temperature and every rail, each graph on its stated scale.
+        board = app.query_one(BoardBlock)
+        for key in ("temp", "rail-VBUS", "rail-MP_IN", "rail-3V3"):
+            assert _level(app, "A", key) == "ok", key
+        assert list(board.rows["A"]) == ["temp", "rail-VBUS", "rail-MP_IN", "rail-3V3"]
+        mp_in = board.rows["A"]["rail-MP_IN"]
+        assert "3.6W" in mp_in.text and mp_in.scale.label() == "0\u201330 W"
+        assert board.rows["A"]["rail-VBUS"].scale.label() == "4.5\u20135.5 V"  # nominal ± 10 %
+        assert max(v for v in board.cells["A"]["rail-MP_IN"] if v is not None) == 3.6
+        # Motors: named as the creature names them; sensed only where the board reports it.
+        jaw, neck = (
+            app.query_one(SlidersPanel).slider("A", "0"),
+            app.query_one(SlidersPanel).slider("A", "D1"),
+        )
+        assert jaw.sensed == 1100.0 and neck.sensed == 2048.0
+        assert app.query_one(SlidersPanel).slider("A", "2").sensed is None  # no M2 in MSENSE
+        assert neck.extra[0] == " 95°F  11%"  # the last DSENSE: 95 °F, load 110 of 1000
+        assert neck.graph.strip()  # its sensed position over the last minute
+        # STATS, one key away: every counter, unknown names too, the change, the trouble mark.
+        await pilot.press("s")
+        await pilot.pause()
+        assert isinstance(app.screen, StatsScreen)
+        stats = app.screen.query_one(StatsTable)
         cells = {str(stats.get_row(k)[1]): [str(c) for c in stats.get_row(k)]
                  for k in stats.rows}  # fmt: skip
         assert set(cells) == {"HEAP_FREE", "CHKFAIL", "TEMP", "NEW_ONE"}
@@ -75,6 +90,7 @@ async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path
         assert cells["CHKFAIL"][2:] == ["2", "+2", "⚠ moved"]
         assert cells["NEW_ONE"][2:4] == ["7", ""]  # no earlier report: no change to show
         assert stats.trouble() == ["A:CHKFAIL"]
+        await pilot.press("escape")
         session.emit(ModuleLost("A", T0 + 3, True, 3.0))
         app.refresh_now()
         assert table.get_row("A")[1] == "lost"
@@ -90,22 +106,20 @@ async def test_thresholds_colour_and_offline_servos(tmp_path: Path) -> None:
         session.emit(MessageReceived("A", T0 + 1.9, dsense(145.0, 960)))
         app.refresh_now()
         await pilot.pause()
-        assert _row(app, "A", "temp").level == "warning"  # 185 °F: over 180, under 200
-        assert _row(app, "A", "rail-MP_IN").level == "limit"  # 31 W: over the 30 W limit
-        assert _row(app, "A", "dxl-D1").level == "limit"  # load 96 %: over 95 %
+        assert _level(app, "A", "temp") == "warning"  # 185 °F: over 180, under 200
+        assert _level(app, "A", "rail-MP_IN") == "limit"  # 31 W: over the 30 W limit
+        assert "red" in _extra(app, "D1")[1]  # load 96 %: over 95 %
         # An offline servo shows as offline, not as zeros.
         session.emit(MessageReceived("A", T0 + 1.9, dsense(online=False)))
         app.refresh_now()
         await pilot.pause()
-        row = _row(app, "A", "dxl-D2")
-        assert row.level == "offline" and "OFFLINE" in row.text
-        assert "0.0" not in row.text
+        assert _extra(app, "D2")[0] == "OFFLINE"
+        assert app.query_one(SlidersPanel).slider("A", "D2").sensed is None
         only_d1 = DynamixelSensors({"D1": DynamixelReading(90.0, 10, 7400, 2048, True)})
         session.emit(MessageReceived("A", T0 + 1.95, only_d1))
         app.refresh_now()
-        assert _row(app, "A", "dxl-D3").level == "stale"  # left out: not frozen
-        assert "not in the last report" in _row(app, "A", "dxl-D3").text
-        assert _row(app, "A", "dxl-D1").level != "stale"
+        assert _extra(app, "D3")[0] == "no report"  # left out: not frozen
+        assert _extra(app, "D1")[0] == " 90°F   1%"
 
 
 async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> None:
@@ -115,25 +129,29 @@ async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> 
     async with app.run_test(headless=True, size=SIZE) as pilot:
         script(session)
         app.refresh_now()
-        assert _row(app, "A", "dxl-D1").level != "stale"
+        assert _extra(app, "D1")[0] != "stale"
         now[0] = T0 + 10.0  # DSENSE and BSENSE last came ~9 s ago
         app.refresh_now()
         await pilot.pause()
-        assert _row(app, "A", "dxl-D1").level == "stale"
-        assert "stale" in _row(app, "A", "temp").text
+        assert _extra(app, "D1")[0] == "stale"
+        assert _level(app, "A", "temp") == "stale"
+        assert "A.BSENSE" in app.query_one("#health").values["stale"][0]
         now[0] = T0 + 2.0
         session.emit(StaleChanged("A", T0 + 2, "BSENSE", True, 4.0))  # the session's word
         app.refresh_now()
-        assert _row(app, "A", "rail-VBUS").level == "stale"
-        assert _row(app, "A", "dxl-D1").level != "stale"
+        assert _level(app, "A", "rail-VBUS") == "stale"
+        assert _extra(app, "D1")[0] != "stale"
         session.emit(StaleChanged("A", T0 + 2, "STATS", True, 61.0))
         app.refresh_now()
-        assert "stale" in str(app.query_one(StatsTable).border_title)
+        await pilot.press("s")
+        assert "stale" in str(app.screen.query_one(StatsTable).border_title)
+        await pilot.press("escape")
         session.emit(StaleChanged("A", T0 + 2, "BSENSE", False, 0.1))
         session.emit(StaleChanged("A", T0 + 2, "STATS", False, 0.1))
         app.refresh_now()
-        assert _row(app, "A", "rail-VBUS").level != "stale"
-        assert "stale" not in str(app.query_one(StatsTable).border_title)
+        assert _level(app, "A", "rail-VBUS") != "stale"
+        await pilot.press("s")
+        assert "stale" not in str(app.screen.query_one(StatsTable).border_title)
 
 
 async def test_log_pane_levels_text_filter_and_follow(tmp_path: Path) -> None:
@@ -217,7 +235,7 @@ async def test_no_creature_still_shows_telemetry_and_explains(tmp_path: Path) ->
         assert not app.query(MotorSlider)
         note = app.query_one("#no-creature")
         assert str(note.render()) == NO_CREATURE
-        assert _row(app, "A", "rail-VBUS").level == "ok"
+        assert _level(app, "A", "rail-VBUS") == "ok"
         assert any("bell" in line for line in app.query_one("#log", Log).lines)
 
 
@@ -229,7 +247,7 @@ async def test_estop_event_banner_locks_and_alert_banner(tmp_path: Path) -> None
         session.emit(ArmedChanged(T0 + 1, True, "operator"))
         app.refresh_now()
         await pilot.pause()
-        assert app.query_one(ArmedIndicator).armed
+        assert app.view.armed and "ARMED" in str(app.query_one("#state-text").render())
         session.emit(SafetyAlert(T0 + 1.1, "board_temp_f", 185, 180, "warning", "board hot"))
         app.refresh_now()
         alert = app.query_one("#alert-banner", Banner)
@@ -239,7 +257,7 @@ async def test_estop_event_banner_locks_and_alert_banner(tmp_path: Path) -> None
         app.refresh_now()
         await pilot.pause()
         assert app.query_one("#estop-banner", Banner).shown
-        assert not app.query_one(ArmedIndicator).armed
+        assert "DISARMED" in str(app.query_one("#state-text").render())
         assert all(s.disabled for s in app.query(MotorSlider))
         session.emit(SafetyAlert(T0 + 2, "board_temp_f", 170, 180, "clear", "cooled"))
         app.refresh_now()
@@ -269,14 +287,16 @@ async def test_a_tripped_watchdog_shows_until_re_arm_resets_it(tmp_path: Path) -
         app.refresh_now()
         await pilot.pause()
         banner = app.query_one("#estop-banner", Banner)
-        assert banner.shown and "watchdog" in str(banner.render())
+        assert banner.shown and "watchdog" in banner.text
         assert app.query_one("#alert-banner", Banner).has_class("-limit")
         assert all(s.disabled for s in app.query(MotorSlider))
         await pilot.press("r")
         assert handle.tripped is None and not banner.shown
 
 
-async def test_space_is_estop_in_the_palette_and_on_the_help_screen(tmp_path: Path) -> None:
+async def test_ctrl_e_is_estop_in_the_palette_and_space_on_the_help_screen(
+    tmp_path: Path,
+) -> None:
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
@@ -284,10 +304,10 @@ async def test_space_is_estop_in_the_palette_and_on_the_help_screen(tmp_path: Pa
         await pilot.press("ctrl+p")
         await pilot.pause()
         assert isinstance(app.screen, CommandPalette)
-        await pilot.press("space")
+        await pilot.press("ctrl+e")
         assert banner.shown and app.view.estopped
         await pilot.press("escape")
-        await pilot.press("r")
+        await pilot.press("r")  # nothing was halted (no module took the ESTOP): re-arm at once
         assert not banner.shown
         await pilot.press("question_mark")
         assert isinstance(app.screen, HelpScreen)

@@ -13,8 +13,8 @@ from creature_tui.protocol import LinkState
 from creature_tui.record import Recorder, ReplaySession
 from creature_tui.session.events import Direction, Level, LineIO, LinkStateChanged, Notice
 from creature_tui.ui.app import CreatureApp
+from creature_tui.ui.board import BoardBlock
 from creature_tui.ui.bridge import LogLine
-from creature_tui.ui.dashboard import ModuleDashboard
 from creature_tui.ui.estop import Banner
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
@@ -27,7 +27,7 @@ from creature_tui.ui.replaybar import (
     split_at_seek,
 )
 from creature_tui.ui.slider import MotorSlider
-from creature_tui.ui.stats import StatsTable
+from creature_tui.ui.stats import StatsScreen, StatsTable
 
 SIZE = (120, 40)
 T0 = 100.0  # the recorded monotonic clock at the start of the recording
@@ -72,7 +72,7 @@ def _bar(app: CreatureApp) -> str:
 
 
 def _ticks(app: CreatureApp) -> list[str]:
-    return [line.text for line in app.query_one(LogPane).lines if line.text.startswith("tick")]
+    return [line.text for line in app.main.query_one(LogPane).lines if line.text.startswith("tick")]
 
 
 # ---------------------------------------------------------------------- pure parts
@@ -135,23 +135,27 @@ async def test_backward_seek_clears_the_log_and_the_views(
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
         await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
-        stats = app.query_one(StatsTable)
+        await pilot.press("s")
+        assert isinstance(app.screen, StatsScreen)
+        stats = app.screen.query_one(StatsTable)
         await wait_until(lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
-        await pilot.press("k")
+        await pilot.press("escape", "k")  # the STATS screen is modal: the replay keys are not
+        await pilot.press("s")
+        stats = app.screen.query_one(StatsTable)
         replay.seek(10.0)
         await wait_until(lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)
         await wait_until(lambda: _ticks(app) == [f"tick {i}" for i in range(11)])
-        pane = app.query_one(LogPane)
+        pane = app.main.query_one(LogPane)
         assert pane.lines[0].text.startswith("replay: back to the start")
         assert "tick 59" not in "\n".join(pane.log_widget.lines)
         await wait_until(lambda: stats.row_count == 0)  # STATS came at 30 s: not yet
         # Ages on the recorded clock: the reading of 10 s is fresh at 10 s, not days old.
-        dash = app.query_one("#dash-A", ModuleDashboard)
-        await wait_until(lambda: "READY" in dash.title and "temp" in dash.rows)
-        assert "STALE" not in dash.title
+        board = app.main.query_one(BoardBlock)
+        await wait_until(lambda: "temp" in board.rows["A"])
+        assert board.level("A", "temp") != "stale"
         # Log times count from the recording's start.
         tick3 = next(line for line in pane.lines if line.text == "tick 3")
-        assert tick3.render().startswith("     3.000 A    [I] tick 3")
+        assert tick3.render().startswith("3.000 A    [I] tick 3")
         assert app.view.states == {"A": "READY"}  # folded again from the rows up to 10 s
 
 
@@ -232,6 +236,7 @@ def test_run_console_gives_a_replay_its_recorded_clock(
         return 0
 
     monkeypatch.setattr(CreatureApp, "run", run)
+    monkeypatch.setattr("creature_tui.ui.has_terminal", lambda: True)
     assert run_console(replay, creature=None, theme=None, settings_dir=tmp_path) == 0  # type: ignore[arg-type]
     (app,) = seen
     assert app.clock == replay.now and app.bridge.t0 == T0

@@ -10,6 +10,12 @@ from creature_tui.session import Session, SessionOptions
 from creature_tui.ui import run_console
 
 
+@pytest.fixture(autouse=True)
+def _a_terminal(monkeypatch: pytest.MonkeyPatch) -> None:
+    # These start the console as a terminal would; with no terminal it refuses at once.
+    monkeypatch.setattr("creature_tui.ui.has_terminal", lambda: True)
+
+
 def test_a_missing_port_is_one_line_on_stderr_and_status_1(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

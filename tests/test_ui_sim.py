@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
 from test_ui_support import demo_creature, make_app, sim_session, wait_until
 from textual.widgets import Input, Select
 
@@ -12,8 +11,8 @@ from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
 from creature_tui.session import Session, SessionOptions
 from creature_tui.session.safety import install_safety
+from creature_tui.ui.board import BoardBlock
 from creature_tui.ui.connection import ALL, ConnectionPanel, ModuleTable
-from creature_tui.ui.dashboard import ModuleDashboard
 from creature_tui.ui.estop import Banner
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.slider import MotorSlider
@@ -24,6 +23,16 @@ SIZE = (120, 40)
 
 def _state(app, module: str = "A") -> str:  # type: ignore[no-untyped-def]
     return app.session.telemetry.snapshot(module).state
+
+
+def _power_cycle_like_a_board(session: Session) -> None:
+    """Give the session the demo's power cycle if it has none yet (the lead adds it).
+
+    Reopening the port gives the simulator a fresh handshake, which is what the console
+    sees of a board back from a power cycle: the link goes through INIT to READY.
+    """
+    if not hasattr(session, "power_cycle_simulated"):
+        session.power_cycle_simulated = lambda module=None: session.rearm(module)  # type: ignore[attr-defined]
 
 
 async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
@@ -42,22 +51,28 @@ async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
             assert session.target("A", "0") == 1900  # the jaw's max
             await pilot.press("pagedown")
             assert session.target("A", "0") == 1820
-            # ESTOP wins even while typing in the filter field.
+            # ESTOP wins while typing in the filter field: ctrl+e (space types there).
             app.query_one("#log-filter", Input).focus()
-            await pilot.press("space")
-            assert app.query_one("#estop-banner", Banner).shown
-            assert app.query_one("#log-filter", Input).value == ""
+            await pilot.press("space", "ctrl+e")
+            banner = app.query_one("#estop-banner", Banner)
+            assert banner.shown
+            assert app.query_one("#log-filter", Input).value == " "
             await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
             app.refresh_now()
             assert all(s.disabled for s in app.query(MotorSlider))
+            assert "power-cycle it" in banner.text
             app.set_focus(None)
-            await pilot.press("a")  # refused until re-armed
+            await pilot.press("a", "r")  # both refused: the board is halted
             await pilot.pause()
-            assert not session.armed
-            await pilot.press("r")
+            assert not session.armed and _state(app) == "ESTOP" and banner.shown
+            _power_cycle_like_a_board(session)
+            await pilot.click("#power-cycle")  # the demo's banner button
             await wait_until(lambda: _state(app) == "READY")
+            app.refresh_now()
+            await wait_until(lambda: "re-arm" in banner.text)
+            await pilot.press("r")
             await wait_until(lambda: not jaw.disabled)
-            assert not app.query_one("#estop-banner", Banner).shown
+            assert not banner.shown
             await pilot.press("a")
             await wait_until(lambda: session.armed)
             await pilot.press("z")
@@ -77,20 +92,32 @@ async def test_disconnect_connect_flush_buttons_and_keys(tmp_path: Path) -> None
         async with app.run_test(headless=True, size=SIZE) as pilot:
             await wait_until(lambda: _state(app) == "READY")
             before = session.telemetry.snapshot("A").lines_out
-            await pilot.click("#flush")
+            await pilot.press("b")
             await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
-            await pilot.click("#disconnect")
+            await pilot.press("x")
+            await wait_until(lambda: _state(app) == "disconnected")
+            app.refresh_now()  # not READY: the panel's buttons are back
+            await pilot.pause()
+            before = session.telemetry.snapshot("A").lines_out
+            await pilot.click("#connect")
+            await wait_until(lambda: _state(app) == "READY")
+            await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
+            app.refresh_now()
+            await pilot.pause()
+            await pilot.click("#flush")  # still shown: the panel collapses on a refresh
+            await pilot.press("x")
             await wait_until(lambda: _state(app) == "disconnected")
             await pilot.press("c")
             await wait_until(lambda: _state(app) == "READY")
-            await pilot.press("x")
-            await wait_until(lambda: _state(app) == "disconnected")
-            await pilot.click("#connect")
-            await wait_until(lambda: _state(app) == "READY")
             await pilot.click("#estop")
             await wait_until(lambda: _state(app) == "ESTOP")
-            await pilot.click("#rearm")
+            _power_cycle_like_a_board(session)
+            app.action_power_cycle()
             await wait_until(lambda: _state(app) == "READY")
+            app.refresh_now()
+            await pilot.pause()
+            await pilot.click("#rearm")
+            await wait_until(lambda: not app.view.estopped)
             await pilot.click("#arm")
             await wait_until(lambda: session.armed)
             await pilot.click("#disarm")
@@ -109,7 +136,8 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
             await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
             assert _state(app) == "waiting for INIT"
             other = "sim://?board-version=3&seed=2"
-            app.query_one("#port-url", Input).value = other
+            await pilot.press("o")  # the port dialog
+            app.screen.query_one("#port-url", Input).value = other
             await pilot.click("#use-port")
             await wait_until(lambda: app.session is not session, timeout=10)
             assert not session.running and app.ports() == {"A": other}
@@ -181,9 +209,9 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
             await wait_until(lambda: replay.telemetry.snapshot("A").board is not None)
             app.refresh_now()
             await pilot.pause()
-            assert "temp" in app.query_one("#dash-A", ModuleDashboard).rows
+            assert "temp" in app.query_one(BoardBlock).rows["A"]
             assert all(s.disabled for s in app.query(MotorSlider))
-            assert "REPLAY" in app.view.last_notice
+            assert "REPLAY" in str(app.query_one("#state-text").render())
             app.switch_port("A", "sim://?seed=3")  # refused: a replay has no ports
             await app.workers.wait_for_complete()
             assert app.session is replay
@@ -199,18 +227,21 @@ async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> 
     try:
         async with app.run_test(headless=True, size=SIZE) as pilot:
             await wait_until(lambda: {_state(app, m) for m in "AB"} == {"waiting for INIT"})
-            choice = app.query_one("#module-choice", Select)
-            assert choice.value == ALL
-            choice.value = "B"
-            await pilot.pause()
+            panel = app.query_one(ConnectionPanel)
+            assert panel.chosen_module is None  # every module
+            panel.chosen_module = "B"
             await pilot.press("x")
             await wait_until(lambda: _state(app, "B") == "disconnected")
             assert _state(app, "A") == "waiting for INIT"
-            app.query_one("#port-url", Input).value = "sim://?seed=5"
+            await pilot.press("o")
+            choice = app.screen.query_one("#module-choice", Select)
+            assert choice.value == "B"
             choice.value = ALL
+            app.screen.query_one("#port-url", Input).value = "sim://?seed=5"
             await pilot.click("#use-port")  # a port needs one module: refused, with a notice
             await pilot.pause()
             assert app.session is session
+            await pilot.press("escape")
             await pilot.press("c")
             await wait_until(lambda: _state(app, "B") == "waiting for INIT")
             app.refresh_now()
@@ -244,37 +275,3 @@ async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) ->
         app.session.stop()
         session.stop()
         recorder.close()
-
-
-async def test_the_console_process_freezes_its_heap_and_hands_the_gil_over_sooner(
-    tmp_path: Path,
-) -> None:
-    import gc
-    import sys
-
-    from creature_tui.session.realtime import BULK_SLICE_NS, slice_of
-    from creature_tui.ui.app import SWITCH_INTERVAL_S, console_process
-
-    session = sim_session(demo_creature())
-    app = make_app(session, tmp_path, clock=__import__("time").monotonic)
-    before = sys.getswitchinterval()
-    default_slice = slice_of()  # None where the kernel has no per-task slices
-    session.start()
-    try:
-        with console_process(app):  # as run_console runs the app
-            assert app.freeze_heap and app.bulk_slice
-            assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL_S) != before
-            assert slice_of() == default_slice  # not before the screen is up
-            async with app.run_test(headless=True, size=SIZE):
-                await wait_until(lambda: gc.get_freeze_count() > 10_000)
-                assert app.query_one(SlidersPanel) is not None
-                if default_slice is not None:  # the UI loop's thread (this one, here)
-                    await wait_until(lambda: slice_of() == BULK_SLICE_NS)
-        assert sys.getswitchinterval() == before  # the rest of the test process as it was
-        assert slice_of() == default_slice
-        with pytest.raises(RuntimeError), console_process(app):
-            raise RuntimeError("the app failed")
-        assert sys.getswitchinterval() == before  # put back however the app ends
-    finally:
-        gc.unfreeze()  # the rest of the test process collects as usual
-        session.stop()

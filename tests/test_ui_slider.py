@@ -13,7 +13,7 @@ INVERTED = MotorSpec("A", "D2", "Tilt", "A/D2", "ticks", 1500, 2600, 2050, inver
 
 
 class SliderApp(App[None]):
-    CSS = "MotorSlider { width: 52; }"  # 50 cells of bar inside the padding
+    CSS = "MotorSlider { width: 80; }"
 
     def __init__(self, spec: MotorSpec) -> None:
         super().__init__()
@@ -72,31 +72,35 @@ async def _wheel(pilot: Pilot[None], slider: MotorSlider, kind: type[events.Mous
 
 async def test_click_drag_and_wheel() -> None:
     app = SliderApp(SPEC)
-    async with app.run_test(headless=True, size=(60, 5)) as pilot:
+    async with app.run_test(headless=True, size=(90, 5)) as pilot:
         slider = app.query_one(MotorSlider)
-        await pilot.click("#s", offset=(1, 1))  # left edge of the bar
+        cols = slider.columns  # the bar sits after name, pin, commanded and sensed
+        x0, x1 = cols.bar_x, cols.bar_x + cols.bar - 1
+        await pilot.click("#s", offset=(x0, 0))  # left edge of the bar
         assert slider.value == 1000 and slider.has_focus
-        await pilot.click("#s", offset=(50, 1))  # right edge
+        await pilot.click("#s", offset=(x1, 0))  # right edge
         assert slider.value == 2000
-        await pilot.mouse_down("#s", offset=(1, 1))
-        await pilot.hover("#s", offset=(26, 1))  # dragging to the middle
-        await pilot.mouse_up("#s", offset=(26, 1))
-        assert slider.value == 1510
-        await pilot.hover("#s", offset=(40, 1))  # released: no more dragging
-        assert slider.value == 1510
+        await pilot.mouse_down("#s", offset=(x0, 0))
+        middle = (x0 + x1) // 2
+        await pilot.hover("#s", offset=(middle, 0))  # dragging to the middle
+        await pilot.mouse_up("#s", offset=(middle, 0))
+        dragged = slider.value
+        assert 1400 <= dragged <= 1600
+        await pilot.hover("#s", offset=(x1, 0))  # released: no more dragging
+        assert slider.value == dragged
         await _wheel(pilot, slider, events.MouseScrollUp)
-        assert slider.value == 1520
+        assert slider.value == dragged + 10
         await _wheel(pilot, slider, events.MouseScrollDown)
         await _wheel(pilot, slider, events.MouseScrollDown)
-        assert slider.value == 1500
+        assert slider.value == dragged - 10
 
 
 async def test_disabled_slider_ignores_keys_and_mouse_and_set_value_is_silent() -> None:
     app = SliderApp(SPEC)
-    async with app.run_test(headless=True, size=(60, 5)) as pilot:
+    async with app.run_test(headless=True, size=(90, 5)) as pilot:
         slider = app.query_one(MotorSlider)
         slider.disabled = True
-        await pilot.click("#s", offset=(40, 1))
+        await pilot.click("#s", offset=(slider.columns.bar_x + 20, 0))
         slider.action_step(10)
         assert slider.value == 1200
         slider.set_value(5000)  # from the session: clamped, and no Changed

@@ -31,6 +31,17 @@ class _Starter(threading.Thread):
             self.error = err
 
 
+NO_TERMINAL = (
+    "creature-tui: the console needs a terminal (stdin and stderr are not both one); "
+    "use --headless to run without one"
+)
+
+
+def has_terminal() -> bool:
+    """Textual reads keys from stdin and draws on stderr: without both it would spin a core."""
+    return sys.stdin is not None and sys.stdin.isatty() and sys.stderr.isatty()
+
+
 def _make_app(session: Session, bridge: Bridge, **kwargs: Any) -> Any:
     from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
 
@@ -53,7 +64,12 @@ def run_console(
     if the operator chose another port). A port that cannot be opened at start is
     reported on stderr as one line and gives status 1. `settings_dir` holds the
     remembered theme (default `$XDG_CONFIG_HOME/creature-tui`); tests must pass one.
+    A console with no terminal refuses at once (status 2, one line pointing to --headless).
     """
+    if not has_terminal():
+        print(NO_TERMINAL, file=sys.stderr)
+        session.stop()
+        return 2
     clocks: dict[str, Any] = {}
     t0 = time.monotonic()  # log times count from here
     if getattr(session, "replay", False):  # ages, staleness and log times as recorded
@@ -79,11 +95,8 @@ def run_console(
             print(f"creature-tui: {starter.error}", file=sys.stderr)
             session.stop()
             return 1
-    from creature_tui.ui.app import console_process
-
     try:
-        with console_process(app):  # for the console's life; a test's app is left alone
-            result = app.run()
+        result = app.run()
     finally:
         app.session.stop()  # the one running now: choosing another port replaces it
         session.stop()

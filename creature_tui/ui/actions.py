@@ -8,34 +8,71 @@ from typing import TYPE_CHECKING, Any
 from textual import work
 from textual.app import App
 from textual.screen import Screen
-from textual.widgets import Static
+from textual.widgets import Input, TextArea
 
+from creature_tui.config.model import Safety
 from creature_tui.errors import CreatureError
-from creature_tui.ui.connection import ConnectionPanel
-from creature_tui.ui.estop import ESTOP_TEXT, ArmedIndicator, Banner
-from creature_tui.ui.estop_driver import EstopSender
+from creature_tui.ui.connection import ConnectionPanel, PortScreen
+from creature_tui.ui.estop import (
+    BACK_TEXT,
+    COMING_BACK_TEXT,
+    ESTOP_KEY,
+    ESTOP_KEY_ALT,
+    HALTED_TEXT,
+    POWER_CYCLE,
+    Banner,
+    StateLine,
+    state_text,
+)
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import REPLAY_PALETTE, SEEK_SHORT, ReplayBar, faster, slower
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import SlidersPanel
+from creature_tui.ui.stats import StatsScreen
 
 if TYPE_CHECKING:
+    from creature_tui.config.model import Creature
     from creature_tui.session import Session
+    from creature_tui.session.telemetry import ModuleTelemetry
     from creature_tui.ui.bridge import Bridge
     from creature_tui.ui.view_state import ViewState
+
+OPERATOR = "operator (console)"
 
 
 class ConsoleActions(App[int]):
     """CreatureApp's actions, kept apart so that app.py stays composition and refreshing."""
 
     session: Session
+    creature: Creature | None
     view: ViewState
     bridge: Bridge
     recorder: Any
     watchdog: Any  # a session.safety.SafetyHandle (tripped, reset()), or None
-    estop_sender: EstopSender
     screenshot_dir: Path
+    demo: bool
+    safety: Safety
+    clock: Any
+
+    def ports(self) -> dict[str, str]:
+        return {p.module: p.port for p in self.session.plans}
+
+    def snapshots(self) -> list[ModuleTelemetry]:
+        return [self.session.telemetry.snapshot(m) for m in self.session.modules]
+
+    def _replay_title(self) -> str:
+        return f"REPLAY {getattr(self.session, 'path', '')}"
+
+    @property
+    def typing(self) -> bool:
+        """A text field has focus: space types, and ESTOP is ctrl+e."""
+        return isinstance(self.focused, Input | TextArea)
+
+    @property
+    def estop_key(self) -> str:
+        """The ESTOP key that works right now, as the state line shows it."""
+        return ESTOP_KEY_ALT if self.typing else f"{ESTOP_KEY}/{ESTOP_KEY_ALT}"
 
     @property
     def main(self) -> Screen[Any]:
@@ -44,10 +81,15 @@ class ConsoleActions(App[int]):
 
     # (title, help, action name): the command palette lists each of these.
     PALETTE = [
-        ("ESTOP", "Emergency stop every module now (space)", "estop"),
+        ("ESTOP", "Emergency stop every module now (space, or ctrl+e in a text field)", "estop"),
         ("Arm", "Allow motion once a module is READY (a)", "arm"),
         ("Disarm", "Stop sending motion, hold positions (z)", "disarm"),
-        ("Re-arm after ESTOP", "Reset the watchdog, reconnect for a fresh handshake (r)", "rearm"),
+        ("Re-arm after ESTOP", "Once the board is back and READY: reset the watchdog (r)", "rearm"),
+        (POWER_CYCLE, "What unplugging a real board's power does (demo only)", "power_cycle"),
+        ("Motors", "Move the focus to the first motor's slider (m)", "focus_motors"),
+        ("Graphs", "Plot a series over the last five minutes (g)", "graphs"),
+        ("STATS", "Every counter the board reports (s)", "stats"),
+        ("Ports", "Put a module on another port or URL (o)", "ports"),
         ("Connect", "Open the chosen module's port, or every module's (c)", "connect"),
         ("Disconnect", "Close the chosen module's port, or every module's (x)", "disconnect"),
         ("Flush", "Send the bell: the board drops its partial input line (b)", "flush"),
@@ -60,50 +102,93 @@ class ConsoleActions(App[int]):
 
     # ------------------------------------------------------------------ safety
     def action_estop(self) -> None:
-        # Lock the UI first: the banner shows even before the engine confirms. The space
-        # bar's ESTOP usually left already, from the input thread (estop_driver.py).
-        self.estop_sender.from_app()
+        # The session's estop() is a pipe write to the engine: it leaves before the redraw.
+        self.session.estop(OPERATOR)
         self.view.estopped = True
-        self.view.estop_reason = "operator (console)"
+        self.view.estop_reason = OPERATOR
         self.show_safety()
+
+    def action_estop_key(self) -> None:
+        self.action_estop()  # space: the app's check_action lets a text field have it
 
     def action_arm(self) -> None:
         if self.view.estopped:
-            self.notify("ESTOP is active: re-arm (r) first", severity="warning")
+            what = "re-arm (r) first" if self.view.board_back else "power-cycle the board first"
+            self.notify(f"ESTOP is active: {what}", severity="warning")
             return
-        self.session.arm("operator (console)")
+        self.session.arm(OPERATOR)
 
     def action_disarm(self) -> None:
-        self.session.disarm("operator (console)")
+        self.session.disarm(OPERATOR)
 
     def action_rearm(self) -> None:
+        """Offered once every halted module is back and READY: clear the stop, stay disarmed."""
+        if self.view.estopped and not self.view.board_back:
+            self.notify(HALTED_TEXT, severity="warning")
+            return
         if self.watchdog is not None:
             self.watchdog.reset()  # the operator's re-arm is the explicit answer to a tripped limit
         self.session.rearm()
         self.view.rearmed()
         self.show_safety()
 
+    def action_power_cycle(self) -> None:
+        """The demo's simulated board loses power and comes back (the session's method)."""
+        self.session.power_cycle_simulated(module=None)  # type: ignore[attr-defined]
+        self.notify("simulated board power-cycled: it handshakes again, disarmed")
+
+    def _tripped(self) -> str | None:
+        return self.watchdog.tripped if self.watchdog is not None else None
+
     def show_safety(self) -> None:
-        """Banner, ARMED word and slider locks from the view state."""
-        view = self.view
-        self.main.query_one(ArmedIndicator).armed = view.armed
-        banner = self.main.query_one("#estop-banner", Banner)
-        tripped = self.watchdog.tripped if self.watchdog is not None else None
-        if view.estopped or tripped:
+        """State line, banners and slider locks from the view state."""
+        view, main = self.view, self.main
+        tripped = self._tripped()
+        stopped = view.estopped or tripped is not None
+        main.query_one(StateLine).show(self.state_line(), stopped and view.board_back)
+        banner = main.query_one("#estop-banner", Banner)
+        if stopped:
             reason = tripped or view.estop_reason  # the watchdog's reason names itself
-            banner.show(f"{ESTOP_TEXT}  ({reason})", "estop")
+            banner.show(f"EMERGENCY STOP ({reason}): {self.estop_advice()}", "estop",
+                        power_cycle=not view.board_back)  # fmt: skip
         else:
             banner.hide()
-        alert = self.main.query_one("#alert-banner", Banner)
+        alert = main.query_one("#alert-banner", Banner)
         if view.alert is not None:
             alert.show(f"SAFETY: {view.alert.text}", view.alert.severity)
         else:
             alert.hide()
-        locked = view.estopped or tripped is not None
-        self.main.query_one(SlidersPanel).update_locks(view.ready, locked, view.replay)
-        title = self.main.query_one("#safety-title", Static)
-        if str(title.content) != view.last_notice:
-            title.update(view.last_notice, layout=False)
+        main.query_one(SlidersPanel).update_locks(view.ready, stopped, view.replay)
+
+    def estop_advice(self) -> str:
+        view = self.view
+        if view.board_back:
+            return BACK_TEXT
+        if any(view.states.get(m) == "ESTOP" for m in view.halted):
+            return HALTED_TEXT
+        return COMING_BACK_TEXT
+
+    def state_line(self) -> Any:
+        name = self.creature.name if self.creature else "no creature file"
+        if self.view.replay:
+            name = f"{name} │ {self._replay_title()}"
+        modules = [
+            (m, self.view.word(m, self.view.lost.get(m, False))) for m in self.session.modules
+        ]
+        recorder = self.recorder
+        recording = None
+        if recorder is not None and getattr(recorder, "active", False):
+            recording = Path(str(getattr(recorder, "path", "") or "")).name
+        width = self.main.query_one("#state-text").content_size.width or 200
+        return state_text(name, modules, self.view.armed, self.estop_key, recording, width)
+
+    def connection_hint(self) -> str:
+        """The line under the module table: what to do now, if anything."""
+        view = self.view
+        if view.estopped and not view.board_back:
+            return HALTED_TEXT
+        hints = [view.hint(m) for m in self.session.modules]
+        return "  ".join(h for h in hints if h)
 
     # ------------------------------------------------------------------ links
     def _chosen(self) -> str | None:
@@ -118,6 +203,18 @@ class ConsoleActions(App[int]):
 
     def action_flush(self) -> None:
         self.session.flush(self._chosen())
+
+    def action_ports(self) -> None:
+        if self.view.replay:
+            self.notify("a replay has no ports to change", severity="warning")
+            return
+
+        def chosen(result: tuple[str, str] | None) -> None:
+            if result is not None:
+                self.main.query_one(ConnectionPanel).chosen_module = result[0]
+                self.switch_port(*result)
+
+        self.push_screen(PortScreen(self.ports(), self._chosen()), chosen)
 
     def on_motor_slider_changed(self, event: MotorSlider.Changed) -> None:
         # The session keeps only the latest target; its engine sends the frames.
@@ -175,6 +272,27 @@ class ConsoleActions(App[int]):
         self.show_safety()
         self.notify(note)
 
+    # ------------------------------------------------------------------ views
+    def action_focus_motors(self) -> None:
+        sliders = self.main.query(MotorSlider)
+        if sliders:
+            sliders.first().focus()
+        else:
+            self.notify("no motors: start with --config CREATURE.yaml", severity="warning")
+
+    def action_stats(self) -> None:
+        if not isinstance(self.screen, StatsScreen):
+            stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
+            self.push_screen(StatsScreen(self.snapshots, stale))
+
+    def action_graphs(self) -> None:
+        from creature_tui.ui.plot import GraphScreen  # plotext loads when first asked for
+
+        if isinstance(self.screen, GraphScreen):
+            return
+        names = {s.where: s.name for s in self.main.query_one(SlidersPanel).specs}
+        self.push_screen(GraphScreen(self.snapshots, self.safety, names, self.clock))
+
     # ------------------------------------------------------------------ replay
     # Only reachable in a replay (CreatureApp.check_action): `session` is a ReplaySession.
     def action_replay_toggle(self) -> None:
@@ -227,7 +345,7 @@ class ConsoleActions(App[int]):
             self.push_screen(HelpScreen(replay=self.view.replay))
 
     def action_toggle_recording(self) -> None:
-        """Start or stop the lead's recorder (a RecordingControl: `toggle()`, `active`)."""
+        """Start or stop the recorder (a RecordingControl: `toggle()`, `active`, `path`)."""
         recorder: Any = self.recorder
         if recorder is None:
             self.notify("recording is not available in this session", severity="warning")
@@ -238,8 +356,8 @@ class ConsoleActions(App[int]):
             self.notify(f"recording failed: {err}", severity="error")
             return
         on = bool(getattr(recorder, "active", path is not None))
-        self.notify(f"recording to {path}" if on else "recording stopped")
-        self.main.query_one("#safety-title", Static).update("● REC" if on else "", layout=False)
+        self.notify(f"recording to {path}" if on else f"recording stopped: {path} kept")
+        self.show_safety()
 
     def action_screenshot(self, filename: str | None = None, path: str | None = None) -> None:
         """Save an SVG of the screen (by default into `screenshot_dir`) and say where."""

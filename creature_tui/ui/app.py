@@ -4,33 +4,28 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import gc
-import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from textual import events
 from textual.app import ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
-from textual.driver import Driver
 from textual.screen import Screen
 from textual.widgets import Footer, Input
 
 from creature_tui.config.model import Safety
-from creature_tui.session.realtime import BULK_SLICE_NS, set_slice
+from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.ui.actions import ConsoleActions
+from creature_tui.ui.board import BoardBlock, stale_kinds
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
-from creature_tui.ui.dashboard import Dashboard, ModuleDashboard
-from creature_tui.ui.estop import Banner, SafetyBar
-from creature_tui.ui.estop_driver import EstopSender, estop_first
+from creature_tui.ui.estop import ESTOP_KEY_ALT, Banner, StateLine
+from creature_tui.ui.health import HealthStrip
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
-from creature_tui.ui.stats import StatsTable
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
 from creature_tui.ui.view_state import ViewState
 
@@ -39,65 +34,21 @@ if TYPE_CHECKING:
     from creature_tui.session import Session
 
 LOG_HZ = 10  # log pane and control events
-TABLE_HZ = 4  # telemetry and graphs
-STATS_EVERY = 4  # telemetry refreshes per STATS table refresh (boards report every 20 s)
+ARMED_S = 0.25  # telemetry redraw period while armed (motion to follow)
+REST_S = 1.0  # ...and while disarmed: the console at rest stays near idle
+_ESTOP = Binding.Group("ESTOP")
 
 CSS = """
 #main { height: 1fr; }
-#left { width: 1fr; }
-#left > Dashboard { height: 1fr; }
-SlidersPanel { width: 50; }
-#bottom { height: 12; }
-#bottom > LogPane { width: 1fr; }
-#bottom > StatsTable { width: 46; }
-.-narrow SlidersPanel { width: 38; }
-.-narrow #bottom { height: 8; }
-.-narrow SafetyBar { height: 1; }
-.-narrow SafetyBar Button { height: 1; border: none; min-width: 8; }
-.-narrow ArmedIndicator { height: 1; border: none; }
-.-narrow ConnectionPanel ModuleTable { max-height: 3; }
-.-narrow #bottom > StatsTable { width: 30; }
+#left { width: 62%; max-width: 124; height: 100%; }
+#left > SlidersPanel { max-height: 1fr; }
+#main > LogPane { width: 1fr; height: 100%; }
+.-narrow #main { layout: vertical; }
+.-narrow #left { width: 100%; max-width: 100%; height: auto; }
+.-narrow #left > SlidersPanel { border: none; border-top: round $primary; padding: 0; }
+.-narrow BoardBlock { border: none; border-top: round $primary; padding: 0; }
+.-narrow #main > LogPane { height: 1fr; min-height: 4; border: none; border-top: round $primary; }
 """
-
-
-def freeze_heap() -> None:
-    """Collect once, then freeze every object alive: the console's widgets, styles and modules.
-
-    A full collection of the mounted console walks some 80k objects with the GIL held
-    (about 36 ms here), and under a flood the young objects trigger one every few seconds:
-    a key press or the input thread's ESTOP then waits behind it. Frozen objects are
-    never walked again, so later collections see only what the flood made.
-    """
-    gc.collect()
-    gc.freeze()
-
-
-# How often CPython hands the GIL from one thread to a waiting one in the console's process
-# (its default is 5 ms). Under a flood the session thread and Textual's loop pass it between
-# them; Textual's input thread, which sends the space bar's ESTOP, waited for up to several
-# of those turns: key -> ESTOP at the board p99 7-69 ms over six full bench runs at 5 ms.
-# 1 ms made Textual's loop fall behind the keys (key -> handler missed 100 ms in 2 runs of
-# 10); 2 ms missed it in none of 18, with ESTOP as at 1 ms (a miss in 1 of 10 at 1 ms, 2 of
-# 18 at 2 ms). Those ESTOP misses were garbage collections, not the interval: 65-72 ms from
-# the key to the input thread's read, under 1 ms after it (BENCHMARKS.md).
-SWITCH_INTERVAL_S = 0.002
-
-
-@contextlib.contextmanager
-def console_process(app: CreatureApp) -> Iterator[None]:
-    """What the console's own process gets while `app` runs (run_console, and the bench's
-    console harness through this same function): the heap frozen once the screen is up,
-    the GIL handed over every SWITCH_INTERVAL_S, and a long scheduler slice for the UI
-    loop's thread once Textual's input thread is running (see `bulk_slice`). The interval
-    and the slice are put back afterwards."""
-    app.freeze_heap = app.bulk_slice = True
-    before = sys.getswitchinterval()
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
-    try:
-        yield
-    finally:
-        set_slice(0)
-        sys.setswitchinterval(before)
 
 
 class CreatureApp(ConsoleActions):
@@ -107,13 +58,19 @@ class CreatureApp(ConsoleActions):
     CSS = CSS
     HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (110, "-wide")]
     BINDINGS = [
-        Binding("space", "estop", "ESTOP", priority=True),
+        # Priority: ESTOP wins over whatever has focus, except that space types in a text field.
+        Binding("space", "estop_key", "ESTOP", priority=True, group=_ESTOP),
+        Binding(ESTOP_KEY_ALT, "estop", "ESTOP", priority=True, group=_ESTOP, key_display="^e"),
         Binding("a", "arm", "Arm"),
         Binding("z", "disarm", "Disarm"),
         Binding("r", "rearm", "Re-arm"),
-        Binding("c", "connect", "Connect"),
-        Binding("x", "disconnect", "Disconnect"),
-        Binding("b", "flush", "Flush"),
+        Binding("m", "focus_motors", "Motors"),
+        Binding("g", "graphs", "Graphs"),
+        Binding("s", "stats", "STATS"),
+        Binding("o", "ports", "Ports"),
+        Binding("c", "connect", "Connect", show=False),
+        Binding("x", "disconnect", "Disconnect", show=False),
+        Binding("b", "flush", "Flush", show=False),
         Binding("p", "toggle_follow", "Follow"),
         *REPLAY_BINDINGS,  # active and shown only in a replay (check_action)
         Binding("slash", "focus_filter", "Filter", show=False),
@@ -122,15 +79,6 @@ class CreatureApp(ConsoleActions):
         Binding("ctrl+s", "screenshot", "Screenshot", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
-
-    freeze_heap = False
-    """console_process() sets it: once the screen is up, the heap is frozen (freeze_heap())."""
-    bulk_slice = False
-    """console_process() sets it: once the screen is up, the UI loop's thread asks for a long
-    scheduler slice (realtime.BULK_SLICE_NS): under a flood its rendering is bulk work, and
-    the kernel's tty workers that wake beside it go first. Only then, so that Textual's
-    input thread (the space bar's ESTOP) keeps the default slice; the thread workers the
-    loop starts later inherit the long one."""
 
     def __init__(
         self,
@@ -145,9 +93,8 @@ class CreatureApp(ConsoleActions):
         live: bool = True,
         t0: float | None = None,
         bridge: Bridge | None = None,
+        demo: bool | None = None,
     ) -> None:
-        # Before App.__init__, which asks get_driver_class() for the ESTOP-first driver.
-        self.estop_sender = EstopSender(lambda: self.session)
         super().__init__()
         self.session = session
         self.creature = creature if creature is not None else session.creature
@@ -165,14 +112,18 @@ class CreatureApp(ConsoleActions):
             bridge = Bridge(t0=t0)  # log times count from here
             session.subscribe(bridge)
         self.bridge = bridge
+        if demo is None:  # the simulated board: the console can power-cycle it
+            demo = not self.replay and all(p.startswith("sim://") for p in self.ports().values())
+        self.demo = demo
         self.view = ViewState(armed=session.armed, replay=self.replay)
         self.safety = self.creature.safety if self.creature is not None else Safety()
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
         self._preselect_theme()
         self.screenshot_dir = Path.cwd()
-        self._refreshes = 0
         self._link_redraw_due = False  # one redraw queued for any number of link changes
+        self._telemetry_due = True
+        self._drawn_at = float("-inf")
         self._loop: asyncio.AbstractEventLoop | None = None
 
     def _preselect_theme(self) -> None:
@@ -184,19 +135,19 @@ class CreatureApp(ConsoleActions):
 
     # ------------------------------------------------------------------ composition
     def compose(self) -> ComposeResult:
-        yield SafetyBar(id="safety")
-        yield Banner(id="estop-banner")
+        yield StateLine(id="safety")
+        yield HealthStrip(id="health")
+        yield Banner(with_power_cycle=self.demo, id="estop-banner")
         yield Banner(id="alert-banner")
+        yield ConnectionPanel(self.ports(), id="connection")
         with Horizontal(id="main"):
+            # The left column: motors, then the board; a workshop panel may follow them.
             with Vertical(id="left"):
-                yield ConnectionPanel(self.ports(), id="connection")
-                yield Dashboard(self.session.modules, self.safety, id="dashboard")
-            yield SlidersPanel(motor_specs(self.creature), id="sliders")
+                yield SlidersPanel(motor_specs(self.creature), self.safety, id="sliders")
+                yield BoardBlock(self.session.modules, self.safety, id="board")
+            yield LogPane(id="logpane")
         if self.replay:
             yield ReplayBar(id="replay-bar")
-        with Horizontal(id="bottom"):
-            yield LogPane(id="logpane")
-            yield StatsTable(id="stats")
         yield Footer()
 
     def get_theme_variable_defaults(self) -> dict[str, str]:
@@ -209,22 +160,16 @@ class CreatureApp(ConsoleActions):
         self.settings.save_theme(self.theme)  # --theme is remembered (unchanged: no write)
         self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
         self.sub_title = self.creature.name if self.creature else "no creature file"
-        self.view.last_notice = self.sub_title
-        if self.replay:
-            self.view.last_notice = self._replay_title()
+        for button in self.query("StateLine Button, ConnectionPanel Button"):
+            button.can_focus = False  # Tab goes to the motors; these have keys
         for module in self.session.modules:
             self.view.states[module] = self.session.telemetry.snapshot(module).state
         self.refresh_now()
-        self.show_safety()
         if self.live:
             self._loop = asyncio.get_running_loop()
             self.bridge.on_link = self._wake_on_link
             self.set_interval(1 / LOG_HZ, self.drain)
-            self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
-            if self.freeze_heap:
-                self.call_after_refresh(freeze_heap)
-            if self.bulk_slice:
-                self.call_after_refresh(set_slice, BULK_SLICE_NS)
+            self.set_interval(ARMED_S, self.refresh_telemetry)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
@@ -238,14 +183,11 @@ class CreatureApp(ConsoleActions):
         # A timer can fire while the app is closing and its widgets are going away.
         return self.is_running and bool(self.screen_stack) and self.main.is_mounted
 
-    def ports(self) -> dict[str, str]:
-        return {p.module: p.port for p in self.session.plans}
-
     # ------------------------------------------------------------------ refreshing
     def refresh_now(self) -> None:
         """Drain the bridge and redraw everything once (tests and snapshots call this)."""
         self.drain()
-        self.refresh_telemetry(with_stats=True)
+        self.refresh_telemetry(force=True)
 
     def _wake_on_link(self) -> None:
         # On the dispatch thread: READY (or a lost link) shows now, not a table tick later.
@@ -258,13 +200,14 @@ class CreatureApp(ConsoleActions):
     def _redraw_links(self) -> None:
         self._link_redraw_due = False
         self.drain()
-        self.refresh_telemetry()
+        self.refresh_telemetry(force=True)
 
     def drain(self) -> None:
         if not self._ready_to_draw():
             return
         batch = self.bridge.drain()
         logs, events = batch.logs, batch.events
+        self._telemetry_due |= batch.telemetry or bool(events)
         if self.replay:
             seeked, logs, events = split_at_seek(logs, events)
             if seeked:
@@ -277,53 +220,58 @@ class CreatureApp(ConsoleActions):
         if batch.events:
             self.show_safety()
 
-    def _replay_title(self) -> str:
-        return f"REPLAY  {getattr(self.session, 'path', '')}"
-
     def _forget_before_seek(self) -> None:
         """A backward seek replays from the start: drop what the console kept from before it."""
         self.view = ViewState(replay=True, last_notice=self._replay_title())
         self.main.query_one(LogPane).clear()
-        for dash in self.main.query(ModuleDashboard):
-            # Rows stay once seen (a missing one turns stale); these are pre-seek readings.
-            dash.rows, dash.graphs = {}, {}
-            dash.refresh(layout=True)
-        stats = self.main.query_one(StatsTable)
-        stats.clear()
-        stats._shown.clear()  # its cell cache: without this it would update the removed rows
+        self.main.query_one(BoardBlock).forget()
 
-    def refresh_telemetry(self, with_stats: bool = False) -> None:
-        """Redraw from telemetry snapshots; the STATS table only every STATS_EVERY calls."""
+    def refresh_telemetry(self, force: bool = False) -> None:
+        """Redraw from telemetry snapshots when something new came (and ages once a second)."""
         if not self._ready_to_draw():
             return
-        now = self.clock()
-        dashboard, stats = self.main.query_one(Dashboard), self.main.query_one(StatsTable)
-        snaps = [self.session.telemetry.snapshot(m) for m in self.session.modules]
-        self.main.query_one(ConnectionPanel).show(snaps, self.ports())
-        sliders = self.main.query_one(SlidersPanel)
-        self._refreshes += 1
-        for snap in snaps:
-            dashboard.show(snap, now, self.view.stale.get(snap.module, ()))
-            if with_stats or self._refreshes % STATS_EVERY == 1:
-                stats.show(snap)
-            if snap.motors or snap.dynamixels:
-                sliders.show_sensed(snap)
-        stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
-        stats.mark_stale(stale)
-
-    def get_driver_class(self) -> type[Driver]:
-        return estop_first(super().get_driver_class(), self.estop_sender)
-
-    async def on_event(self, event: events.Event) -> None:
-        # ESTOP must win over whatever has focus. A priority binding is not enough:
-        # Textual drops even those for keys a focused Input consumes (it types spaces),
-        # so the space bar is taken here, before any screen or widget sees it.
-        if isinstance(event, events.Key) and event.key == "space" and not event.is_forwarded:
-            event.stop()
-            event.prevent_default()
-            self.action_estop()
+        now = time.monotonic()
+        since = now - self._drawn_at
+        if not force and since < (ARMED_S if self.view.armed else REST_S) * 0.9:
             return
-        await super().on_event(event)
+        if not (force or self._telemetry_due or since >= REST_S * 0.9):
+            return
+        self._drawn_at, self._telemetry_due = now, False
+        self._draw_telemetry(self.clock())
+
+    def _draw_telemetry(self, now: float) -> None:
+        snaps = self.snapshots()
+        main = self.main
+        lost = {s.module: s.lost for s in snaps}
+        if lost != self.view.lost:
+            self.view.lost = lost
+            self.show_safety()
+        words = {s.module: self.view.word(s.module, s.lost) for s in snaps}
+        main.query_one(ConnectionPanel).show(snaps, self.ports(), words, self.connection_hint())
+        main.query_one(HealthStrip).show(snaps, now, self._stale_words(snaps, now))
+        board, sliders = main.query_one(BoardBlock), main.query_one(SlidersPanel)
+        for snap in snaps:
+            flagged = self.view.stale.get(snap.module, ())
+            board.show(snap, now, flagged)
+            sliders.show(snap, now, flagged)
+        if self.replay:
+            self._show_recorded_targets(sliders)
+
+    def _stale_words(self, snaps: list[ModuleTelemetry], now: float) -> list[str]:
+        wire = {"BoardSensors": "BSENSE", "MotorSensors": "MSENSE", "DynamixelSensors": "DSENSE"}
+        out = set()
+        for snap in snaps:
+            kinds = stale_kinds(snap, now, self.view.stale.get(snap.module, ()))
+            out |= {f"{snap.module}.{wire.get(k, k)}" for k in kinds}
+        return sorted(out)
+
+    def _show_recorded_targets(self, sliders: SlidersPanel) -> None:
+        # A replay's sliders show the recorded commanded positions: ReplaySession.target()
+        # answers them; a value outside the motor's range (none recorded yet) keeps the default.
+        for s in sliders.sliders():
+            value = self.session.target(*s.spec.key)
+            if s.spec.min <= value <= s.spec.max and value != s.value:
+                s.set_value(value)
 
     # ------------------------------------------------------------------ palette
     def get_system_commands(self, screen: Screen[Any]) -> Any:
@@ -335,12 +283,19 @@ class CreatureApp(ConsoleActions):
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         # False hides a binding from the footer and disables it: replay keys only in a replay.
+        if action == "estop_key":  # space types in a text field; ctrl+e is ESTOP there
+            return not self.typing
         if action.startswith("replay_"):
             return self.replay
+        if action == "power_cycle":
+            return self.demo
         return not (self.replay and action in INERT_IN_REPLAY)
+
+    def on_descendant_focus(self) -> None:
+        self.show_safety()  # the state line names the ESTOP key that works now
+
+    def on_descendant_blur(self) -> None:
+        self.call_after_refresh(self.show_safety)
 
     def action_focus_filter(self) -> None:
         self.main.query_one("#log-filter", Input).focus()
-
-    def on_connection_panel_port_chosen(self, event: ConnectionPanel.PortChosen) -> None:
-        self.switch_port(event.module, event.url)

@@ -55,7 +55,7 @@ Row = tuple[int, str, float, str]  # a LogLine's fields as a plain tuple (the lo
 def render(line: Row) -> str:
     """A LogLine, or its fields as a plain tuple, as the log pane shows it."""
     level, source, t, text = line
-    return f"{t:10.3f} {source:<4} [{'VDIWEF'[level]}] {text}"
+    return f"{t:.3f} {source:<4} [{'VDIWEF'[level]}] {text}"  # no leading blanks: they waste room
 
 
 def _relative(line: LogLine, t0: float) -> LogLine:

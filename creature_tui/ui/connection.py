@@ -1,23 +1,21 @@
-"""The connection panel: which port, connect/disconnect/flush, and each module's link health."""
+"""The connection panel: a line per module, and its controls only while a module is not READY."""
 
 from __future__ import annotations
 
 from rich.text import Text
 from textual.app import ComposeResult
+from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
+from textual.screen import ModalScreen
 from textual.widgets import Button, Input, Select, Static
 
 from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.transport.ports import list_serial_ports
+from creature_tui.ui.estop import state_style
 
-PORT_WIDTH = 22
+PORT_WIDTH = 40
 ALL = "*"
-# The port goes last: it is the longest and the picker above shows it in full.
-COLUMNS = ("mod", "state", "ver", "rtt ms", "in", "out", "bad", "port")
-WIDTHS = (3, 16, 3, 11, 7, 7, 4, PORT_WIDTH)
-_STATE_STYLE = {"READY": "bold green", "ESTOP": "bold white on red", "lost": "bold red",
-                "disconnected": "dim"}  # fmt: skip
 
 
 def state_word(snap: ModuleTelemetry) -> str:
@@ -25,32 +23,34 @@ def state_word(snap: ModuleTelemetry) -> str:
     return "lost" if snap.lost and snap.state != "disconnected" else snap.state
 
 
+def _ms(seconds: float | None) -> str:
+    return "-" if seconds is None else f"{max(0.0, seconds) * 1000:.0f}"
+
+
 def rtt_text(snap: ModuleTelemetry) -> str:
+    """`4 ms (4/6)`: the last PING round trip, then mean and worst; never a negative zero."""
     r = snap.rtt
     if r.last is None:
-        return "-"
-    mean = r.mean or 0.0
-    return f"{r.last * 1000:.0f} ({mean * 1000:.0f}/{r.worst * 1000:.0f})"
+        return "- ms"
+    return f"{_ms(r.last)} ms ({_ms(r.mean or 0.0)}/{_ms(r.worst)})"
 
 
 class ModuleTable(Static):
-    """One line per module in fixed columns (a DataTable cost ~13 ms per repaint here)."""
+    """One line per module, each cell labelled (a DataTable cost ~13 ms per repaint here)."""
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self._rows: dict[str, tuple[str, ...]] = {}
-
-    def on_mount(self) -> None:
-        self._draw()
+        self.words: dict[str, str] = {}  # module -> the state word shown (refused, ESTOP...)
 
     def get_row(self, module: str) -> tuple[str, ...]:
-        """The cells shown for a module, in COLUMNS order."""
+        """The cells shown for a module: module, state, version, rtt, in, out, bad, port."""
         return self._rows[module]
 
-    def show(self, snap: ModuleTelemetry, port: str) -> None:
-        state = state_word(snap)
+    def show(self, snap: ModuleTelemetry, port: str, word: str | None = None) -> None:
+        state = word or state_word(snap)
         if len(port) > PORT_WIDTH:  # keep state and counters in view on a narrow terminal
-            port = port[: PORT_WIDTH - 1] + "…"
+            port = "…" + port[-(PORT_WIDTH - 1) :]
         cells = (snap.module, state, str(snap.version or "-"), rtt_text(snap),
                  str(snap.lines_in), str(snap.lines_out), str(snap.bad_total), port)  # fmt: skip
         if self._rows.get(snap.module) != cells:
@@ -58,35 +58,28 @@ class ModuleTable(Static):
             self._draw()
 
     def _draw(self) -> None:
-        text = Text(no_wrap=True, overflow="ellipsis")
-        text.append(_line(COLUMNS), "bold")
-        for cells in self._rows.values():
-            text.append("\n")
-            line = _line(cells)
-            text.append(line)
-            state = cells[1]
-            at = len(_line(cells[:1])) + 1
-            text.stylize(_STATE_STYLE.get(state, "yellow"), len(text) - len(line) + at,
-                         len(text) - len(line) + at + len(state))  # fmt: skip
-        self.update(text, layout=len(self._rows) + 1 != self.size.height)
-
-
-def _line(cells: tuple[str, ...]) -> str:
-    return " ".join(c.ljust(w) for c, w in zip(cells, WIDTHS, strict=False)).rstrip()
+        lines = []
+        for module, state, ver, rtt, lin, lout, bad, port in self._rows.values():
+            lines.append(Text.assemble(
+                (module, "bold"), " ", (state, state_style(state)), " " * max(1, 16 - len(state)),
+                ("v", "dim"), ver.ljust(2), ("rtt ", "dim"), rtt.ljust(16),
+                ("in ", "dim"), lin.ljust(8), ("out ", "dim"), lout.ljust(8),
+                ("bad ", "dim"), (bad.ljust(5), "bold red" if bad != "0" else ""),
+                (port, "dim"), no_wrap=True, overflow="ellipsis",
+            ))  # fmt: skip
+        self.update(Text("\n").join(lines), layout=len(lines) != self.size.height)
 
 
 class ConnectionPanel(Vertical):
-    """Posts `PortChosen`; the connect/disconnect/flush buttons run the app's actions."""
+    """Collapsed to its table once every module is READY; `o` opens the port dialog."""
 
     DEFAULT_CSS = """
-    ConnectionPanel { border: round $primary; border-title-color: $primary; height: auto; }
-    ConnectionPanel > Horizontal { height: auto; }
-    ConnectionPanel Select { width: 1fr; }
-    ConnectionPanel #port-url { width: 1fr; }
-    ConnectionPanel #module-choice { width: 10; }
+    ConnectionPanel { height: auto; padding: 0 1; }
+    ConnectionPanel ModuleTable { height: auto; text-wrap: nowrap; text-overflow: ellipsis; }
+    ConnectionPanel #connection-hint { height: auto; color: $warning; text-style: bold; }
+    ConnectionPanel > Horizontal { height: 1; }
     ConnectionPanel Button { min-width: 8; margin: 0 1 0 0; }
-    ConnectionPanel ModuleTable { height: auto; max-height: 6; padding: 0 1;
-                                  text-wrap: nowrap; text-overflow: ellipsis; }
+    ConnectionPanel.-collapsed > Horizontal { display: none; }
     """
 
     class PortChosen(Message):
@@ -100,26 +93,71 @@ class ConnectionPanel(Vertical):
     def __init__(self, ports: dict[str, str], **kwargs: object) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.ports = dict(ports)
-        self.border_title = "Connection"
+        modules = sorted(self.ports)
+        self.chosen_module: str | None = modules[0] if len(modules) == 1 else None
+        """The module the buttons and keys act on; None means every module."""
+
+    def compose(self) -> ComposeResult:
+        yield ModuleTable(id="modules")
+        hint = Static("", id="connection-hint")
+        hint.display = False
+        yield hint
+        with Horizontal(id="connection-controls"):
+            yield Button("Ports… (o)", id="ports", action="app.ports", compact=True)
+            yield Button("Connect (c)", id="connect", action="app.connect", compact=True)
+            yield Button("Disconnect (x)", id="disconnect", action="app.disconnect", compact=True)
+            yield Button("Flush (b)", id="flush", action="app.flush", compact=True)
+
+    def show(self, snaps: list[ModuleTelemetry], ports: dict[str, str],
+             words: dict[str, str], hint: str) -> None:  # fmt: skip
+        self.ports = dict(ports)
+        table = self.query_one(ModuleTable)
+        for snap in snaps:
+            table.show(snap, ports.get(snap.module, "?"), words.get(snap.module))
+        self.set_class(bool(snaps) and all(s.state == "READY" for s in snaps), "-collapsed")
+        label = self.query_one("#connection-hint", Static)
+        if str(label.content) != hint:
+            label.update(hint)
+            label.display = bool(hint)
+
+
+class PortScreen(ModalScreen[tuple[str, str] | None]):
+    """Put a module on another port: one found on this machine, or any pyserial URL."""
+
+    DEFAULT_CSS = """
+    PortScreen { align: center middle; }
+    PortScreen > Vertical { width: 80%; max-width: 90; height: auto; border: thick $primary;
+                            background: $surface; padding: 1 2; }
+    PortScreen Horizontal { height: auto; margin: 1 0 0 0; }
+    PortScreen Select, PortScreen Input { width: 1fr; }
+    PortScreen #module-choice { width: 12; }
+    PortScreen Button { margin: 0 1 0 0; }
+    """
+    BINDINGS = [Binding("escape", "dismiss", "Close")]
+
+    def __init__(self, ports: dict[str, str], chosen: str | None) -> None:
+        super().__init__()
+        self.ports = ports
+        self.chosen = chosen
 
     def compose(self) -> ComposeResult:
         modules = sorted(self.ports)
         choices = [(m, m) for m in modules]
         if len(modules) > 1:
             choices.insert(0, ("all", ALL))  # connect/disconnect/flush every module at once
-        with Horizontal():
-            yield Select(choices, value=choices[0][1] if choices else Select.BLANK,
-                         allow_blank=not choices, id="module-choice", compact=True)  # fmt: skip
-            yield Select(self._port_options(), prompt="ports found", id="port-pick", compact=True)
-            yield Input(placeholder="or a URL: socket://host:port, sim://", id="port-url",
-                        compact=True)  # fmt: skip
-        with Horizontal():
-            yield Button("Use port", id="use-port", compact=True)
-            yield Button("Connect (c)", id="connect", action="app.connect", compact=True)
-            yield Button("Disconnect (x)", id="disconnect", action="app.disconnect", compact=True)
-            yield Button("Flush (b)", id="flush", action="app.flush", compact=True)
-            yield Button("↻ ports", id="rescan", compact=True)
-        yield ModuleTable(id="modules")
+        value = self.chosen or (choices[0][1] if choices else Select.BLANK)
+        with Vertical():
+            yield Static("[b]Ports[/b]  the module, then a port found here or a URL")
+            with Horizontal():
+                yield Select(choices, value=value, allow_blank=not choices, id="module-choice",
+                             compact=True)  # fmt: skip
+                yield Select(self._port_options(), prompt="ports found", id="port-pick",
+                             compact=True)  # fmt: skip
+            yield Input(placeholder="or a URL: socket://host:port, sim://", id="port-url")
+            with Horizontal():
+                yield Button("Use port", id="use-port", variant="primary", compact=True)
+                yield Button("↻ rescan", id="rescan", compact=True)
+                yield Button("Close (esc)", id="close", compact=True)
 
     def _port_options(self) -> list[tuple[str, str]]:
         found = [(f"{p.device}  {p.description}".strip(), p.device) for p in list_serial_ports()]
@@ -127,24 +165,24 @@ class ConnectionPanel(Vertical):
         found += [(url, url) for url in self.ports.values() if url not in known]
         return found
 
+    @property
+    def module(self) -> str | None:
+        value = self.query_one("#module-choice", Select).value
+        return value if isinstance(value, str) and value != ALL else None
+
     def on_button_pressed(self, event: Button.Pressed) -> None:
         if event.button.id == "rescan":
             self.query_one("#port-pick", Select).set_options(self._port_options())
         elif event.button.id == "use-port":
             self._choose()
+        elif event.button.id == "close":
+            self.dismiss(None)
 
     def on_input_submitted(self, event: Input.Submitted) -> None:
-        if event.input.id == "port-url":
-            self._choose()
-
-    @property
-    def chosen_module(self) -> str | None:
-        """The module the buttons and keys act on; None means every module."""
-        value = self.query_one("#module-choice", Select).value
-        return value if isinstance(value, str) and value != ALL else None
+        self._choose()
 
     def _choose(self) -> None:
-        module = self.chosen_module
+        module = self.module
         if module is None:
             self.notify("choose the module to put on that port first", severity="warning")
             return
@@ -153,10 +191,4 @@ class ConnectionPanel(Vertical):
         if not url and isinstance(picked, str):
             url = picked
         if url:
-            self.post_message(self.PortChosen(module, url))
-
-    def show(self, snaps: list[ModuleTelemetry], ports: dict[str, str]) -> None:
-        self.ports = dict(ports)
-        table = self.query_one(ModuleTable)
-        for snap in snaps:
-            table.show(snap, ports.get(snap.module, "?"))
+            self.dismiss((module, url))

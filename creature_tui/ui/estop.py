@@ -1,71 +1,109 @@
-"""The safety strip: ARMED/DISARMED, the red ESTOP button, arm and re-arm, and the banners."""
+"""The state line (ESTOP button, creature, modules, ARMED, ESTOP key, recording) and banners."""
 
 from __future__ import annotations
 
+from rich.text import Text
 from textual.app import ComposeResult
 from textual.containers import Horizontal
-from textual.reactive import reactive
 from textual.widgets import Button, Static
 
-ESTOP_TEXT = (
-    "EMERGENCY STOP: motors halted, sliders locked. Press r (Re-arm) to reconnect, then a to arm."
+ESTOP_KEY = "space"
+ESTOP_KEY_ALT = "ctrl+e"  # never types: ESTOP while a text field has focus
+HALTED_TEXT = (
+    "board halted by ESTOP — power-cycle it (unplug its power, or press the board's reset)"
 )
+BACK_TEXT = "the board is back and READY: press r to re-arm, then a to arm"
+COMING_BACK_TEXT = "the board is coming back: waiting for READY"
+POWER_CYCLE = "Power-cycle the simulated board"
+_STATE_STYLE = {"READY": "bold green", "ESTOP": "bold white on red", "lost": "bold red",
+                "refused": "bold red", "disconnected": "dim"}  # fmt: skip
 
 
-class ArmedIndicator(Static):
-    """A large, coloured word: ARMED or DISARMED."""
+def state_style(word: str) -> str:
+    return _STATE_STYLE.get(word, "bold yellow")
+
+
+def state_text(name: str, modules: list[tuple[str, str]], armed: bool, estop_key: str,
+               recording: str | None, width: int = 200) -> Text:  # fmt: skip
+    """The state line: each part one span, so no colour ever splits a word."""
+    sep = (" │ ", "dim")
+    parts: list[tuple[str, str] | Text] = [(name, "bold")]
+    for module, word in modules:
+        parts += [sep, (f"{module} ", "bold"), (word, state_style(word))]
+    parts += [sep, ("ARMED", "bold black on green") if armed else ("DISARMED", "bold yellow")]
+    if recording is not None:
+        parts += [sep, ("● REC", "bold red")]
+    parts += [sep, ("ESTOP ", "bold"), (estop_key, "bold red")]
+    out = Text.assemble(*parts, no_wrap=True, overflow="ellipsis")
+    if recording and len(out) + 3 + len(recording) <= width:  # the file's name where it fits
+        out.append_text(Text.assemble(sep, (recording, "")))
+    out.truncate(max(10, width), overflow="ellipsis")
+    return out
+
+
+class StateLine(Horizontal):
+    """One line at every size; its buttons run the app's actions (no session in here)."""
 
     DEFAULT_CSS = """
-    ArmedIndicator { width: auto; min-width: 12; height: 3; content-align: center middle;
-                     padding: 0 2; text-style: bold; border: tall $warning; color: $warning; }
-    ArmedIndicator.-armed { border: tall $success; color: $background; background: $success; }
-    """
-    armed: reactive[bool] = reactive(False)
-
-    def render(self) -> str:
-        return "ARMED" if self.armed else "DISARMED"
-
-    def watch_armed(self, armed: bool) -> None:
-        self.set_class(armed, "-armed")
-
-
-class SafetyBar(Horizontal):
-    """Buttons post intents through the app's actions; nothing here talks to a session."""
-
-    DEFAULT_CSS = """
-    SafetyBar { height: 3; }
-    SafetyBar Button { margin: 0 1 0 0; min-width: 10; }
-    SafetyBar #estop { background: $estop-background; color: $estop-foreground;
-                       text-style: bold; min-width: 18; }
-    SafetyBar #safety-title { width: 1fr; height: auto; content-align: left middle;
-                              padding: 0 1; text-style: bold; }
+    StateLine { height: 1; background: $panel; }
+    StateLine Button { margin: 0 0 0 1; min-width: 5; }
+    StateLine #estop { background: $estop-background; color: $estop-foreground;
+                       text-style: bold; margin: 0; }
+    StateLine #state-text { width: 1fr; height: 1; padding: 0 1; text-wrap: nowrap;
+                            text-overflow: ellipsis; }
+    StateLine #rearm { display: none; }
+    StateLine.-rearm #rearm { display: block; }
     """
 
     def compose(self) -> ComposeResult:
-        yield Button("ESTOP (space)", id="estop", action="app.estop")
-        yield ArmedIndicator(id="armed")
-        yield Button("Arm (a)", id="arm", action="app.arm", variant="success")
-        yield Button("Disarm (z)", id="disarm", action="app.disarm")
-        yield Button("Re-arm (r)", id="rearm", action="app.rearm", variant="warning")
-        yield Static("", id="safety-title")
+        yield Button("ESTOP", id="estop", action="app.estop", compact=True)
+        yield Static("", id="state-text")
+        yield Button("Re-arm r", id="rearm", action="app.rearm", variant="warning", compact=True)
+        yield Button("Arm a", id="arm", action="app.arm", variant="success", compact=True)
+        yield Button("Disarm z", id="disarm", action="app.disarm", compact=True)
+
+    def show(self, text: Text, rearm: bool) -> None:
+        label = self.query_one("#state-text", Static)
+        if label.content != text:
+            label.update(text, layout=False)
+        self.set_class(rearm, "-rearm")
 
 
-class Banner(Static):
-    """A full-width banner that cannot be missed; hidden while it has nothing to say."""
+class Banner(Horizontal):
+    """A full-width banner that cannot be missed; hidden while it has nothing to say.
 
-    DEFAULT_CSS = """
-    Banner { display: none; height: auto; padding: 0 1; text-style: bold;
-             content-align: center middle; }
-    Banner.-shown { display: block; }
-    Banner.-estop { background: $estop-background; color: $estop-foreground; height: 3; }
-    Banner.-warning { background: $warning; color: $background; }
-    Banner.-limit { background: $error; color: $background; }
+    The ESTOP banner carries a power-cycle button in the demo (`with_power_cycle`).
     """
 
-    def show(self, text: str, kind: str) -> None:
-        self.update(text)
+    DEFAULT_CSS = """
+    Banner { display: none; height: auto; padding: 0 1; }
+    Banner.-shown { display: block; }
+    Banner > Static { width: 1fr; height: auto; text-style: bold; }
+    Banner > Button { display: none; margin: 0 0 0 1; }
+    Banner.-cycle > Button { display: block; }
+    Banner.-estop { background: $estop-background; color: $estop-foreground; }
+    Banner.-estop > Static { color: $estop-foreground; }
+    Banner.-warning, Banner.-warning > Static { background: $warning; color: $background; }
+    Banner.-limit, Banner.-limit > Static { background: $error; color: $background; }
+    """
+
+    def __init__(self, with_power_cycle: bool = False, **kwargs: object) -> None:
+        super().__init__(**kwargs)  # type: ignore[arg-type]
+        self.with_power_cycle = with_power_cycle
+        self.text = ""
+
+    def compose(self) -> ComposeResult:
+        yield Static("", classes="banner-text")
+        if self.with_power_cycle:
+            yield Button(POWER_CYCLE, id="power-cycle", action="app.power_cycle", compact=True)
+
+    def show(self, text: str, kind: str, power_cycle: bool = False) -> None:
+        if text != self.text:
+            self.text = text
+            self.query_one(".banner-text", Static).update(text)
         for k in ("-estop", "-warning", "-limit"):
             self.set_class(k == f"-{kind}", k)
+        self.set_class(power_cycle and self.with_power_cycle, "-cycle")
         self.add_class("-shown")
 
     def hide(self) -> None:

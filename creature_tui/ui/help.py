@@ -12,20 +12,24 @@ from textual.widgets import Static
 from creature_tui.ui.replaybar import REPLAY_KEYS
 
 KEYS = [
-    ("space", "ESTOP: works whatever has focus, even in a text field"),
+    ("space", "ESTOP, whatever has focus, except while a text field has it (space types there)"),
+    ("ctrl+e", "ESTOP everywhere, text fields too (it never types); the red ESTOP button too"),
     ("a / z", "arm / disarm motion (frames flow only while armed and READY)"),
-    ("r", "re-arm after ESTOP: reconnect, handshake again, reset the watchdog"),
-    ("c / x", "connect / disconnect the module chosen in the panel (or all)"),
+    ("r", "re-arm after ESTOP, once the board is back from its power cycle and READY"),
+    ("m", "to the motors: the first slider (then tab / shift+tab between rows)"),
+    ("g", "graphs: one series plotted over the last five minutes, warning and limit lines"),
+    ("s", "the full STATS table"),
+    ("o", "ports: put a module on another port or URL"),
+    ("c / x", "connect / disconnect the chosen module (or all)"),
     ("b", "flush: send the bell, the board drops its partial input line"),
     ("p", "follow or pause the log"),
-    ("/", "jump to the log filter (a regex; type \\s for a space: space is ESTOP)"),
-    ("tab / shift+tab", "move between panels and sliders"),
+    ("/", "jump to the log filter (a regex; a bad one turns red and the log stays)"),
     ("← → ↑ ↓", "slider: 1 % steps"),
     ("page up / down", "slider: 10 % steps"),
     ("home / end", "slider: 0 % / 100 % (min / max end; swapped for an inverted motor)"),
-    ("d", "slider: its default position"),
+    ("d", "slider: its default position (the ┼ mark on its track)"),
     ("ctrl+p", "command palette: every action, the theme, a screenshot"),
-    ("ctrl+r", "start or stop recording (when available)"),
+    ("ctrl+r", "start or stop recording (the state line shows ● REC and the file)"),
     ("? or f1", "this help; escape closes it"),
     ("ctrl+q", "quit: stop frames, close the ports"),
 ]
@@ -33,17 +37,27 @@ KEYS = [
 PANELS = """\
 Mouse: click or drag a slider to set it, the wheel steps it by 1 %.
 
-[b]Connection[/b]: pick a port found on this machine or type a URL, then Use port.
-Per module: link state (waiting for INIT, configuring, READY, ESTOP, lost), board
-version, PING round trip (last, mean/worst), lines in and out, bad lines.
+[b]State line[/b] (top): the ESTOP button, the creature, each module's state, ARMED or
+DISARMED, the ESTOP key that works right now, ● REC while recording; Arm / Disarm.
 
-[b]Telemetry[/b]: board temperature and power rails with graphs, PWM motors' sensed
-position and power, Dynamixels' temperature, load, voltage and position. Yellow is over
-the creature's warning threshold, red over its limit; grey italics is a stale reading;
-an offline servo says OFFLINE.
+[b]Health strip[/b]: the board's trouble counters (CHKFAIL, F_PARSE, IN_DROP, OUT_DROP,
+DXL_ERR, DXL_TO, summed over modules; "-" where no board reports one), the host's bad
+lines and checksum failures, and stale readings. Red with ▲: it moved in the last report
+(a host counter: in the last 10 s).
 
-[b]STATS[/b]: every counter the board reports, its change since the last report; a red
-mark when a trouble counter (CHKFAIL, F_PARSE, IN_DROP, OUT_DROP, DXL_*) moves.
+[b]Connection[/b]: per module, the link state, board version, PING round trip (last,
+mean/worst), lines in and out, bad lines and port. Its buttons show until every module
+is READY; a line under it says what to do (a halted board, a refused board).
+
+[b]Motors[/b]: one row per motor, named as the creature file names it: module/pin, the
+commanded value, the sensed one (≈; "—" where the board reports none: PWM servos on
+version 3 and 4 boards), the slider (┼ marks the default), the position over the last
+60 s on the motor's own range (sensed where reported, else commanded), and a
+Dynamixel's temperature and load (yellow over the warning, red over the limit).
+
+[b]Board[/b]: temperature and each power rail. Each graph covers 60 s on the scale
+written after it: temperature up to its limit, MP_IN in watts up to the limit, a rail
+at its nominal ± 10 %. Grey italics is a stale reading.
 
 [b]Log[/b]: the board's logs and the console's own events, filtered by level and text."""
 

@@ -29,7 +29,7 @@ class LevelHighlighter(Highlighter):
 
     def highlight(self, text: Text) -> None:
         plain = text.plain
-        start = plain.find(" [", 10)
+        start = plain.find(" [", 5)
         if start < 0:
             return
         style = _STYLES.get(plain[start + 1 : start + 4])
@@ -38,13 +38,10 @@ class LevelHighlighter(Highlighter):
 
 
 def compile_filter(text: str) -> re.Pattern[str] | None:
-    """The filter as a case-insensitive regex; plain text that is not one is taken literally."""
+    """The filter as a case-insensitive regex (None for no filter). Raises re.error."""
     if not text:
         return None
-    try:
-        return re.compile(text, re.IGNORECASE)
-    except re.error:
-        return re.compile(re.escape(text), re.IGNORECASE)
+    return re.compile(text, re.IGNORECASE)
 
 
 class FollowToggle(Static):
@@ -74,8 +71,9 @@ class LogPane(Vertical):
     LogPane > #log-controls { height: 1; }
     LogPane #log-level { width: 16; }
     LogPane #log-filter { width: 1fr; border: none; height: 1; padding: 0 1; }
+    LogPane #log-filter.-invalid { background: $error 40%; }
     LogPane Select > SelectCurrent { border: none; height: 1; padding: 0 1; }
-    LogPane > Log { height: 1fr; }
+    LogPane > Log { height: 1fr; overflow-x: hidden; scrollbar-background: $surface; }
     """
 
     def __init__(self, scrollback: int = SCROLLBACK, **kwargs: object) -> None:
@@ -93,7 +91,7 @@ class LogPane(Vertical):
         with Horizontal(id="log-controls"):
             yield Select(LEVELS, value=self.min_level, allow_blank=False, id="log-level",
                          compact=True)  # fmt: skip
-            yield Input(placeholder="filter (regex; \\s for a space)", id="log-filter",
+            yield Input(placeholder="filter (a regex) /", id="log-filter",
                         compact=True)  # fmt: skip
             yield FollowToggle(id="log-follow")
         log = Log(max_lines=self.scrollback, highlight=True, id="log")
@@ -128,10 +126,21 @@ class LogPane(Vertical):
         visible = [render(line) for line in batch[-WRITE_MAX:] if self.shown(line)]
         if dropped:
             self.dropped += dropped
-            visible.append(f"{'':10} host [W] {dropped} log lines dropped in a flood")
+            visible.append(f"- host [W] {dropped} log lines dropped in a flood")
         if visible:
-            self.log_widget.write_lines(visible)
+            self.log_widget.write_lines(visible, scroll_end=False)
+            self._follow_end()
         self._title()
+
+    def _follow_end(self) -> None:
+        # Log.write_lines scrolls only if the view was at the end already; a banner or a
+        # resize that shrank the log moved the end away, and follow never caught up again.
+        log = self.log_widget
+        if log.auto_scroll and not log.is_vertical_scrollbar_grabbed:
+            log.scroll_end(animate=False, immediate=True, x_axis=False)
+
+    def on_resize(self) -> None:
+        self.call_after_refresh(self._follow_end)
 
     def clear(self) -> None:
         """Forget every line (a replay's backward seek: what was shown is not history now)."""
@@ -142,12 +151,13 @@ class LogPane(Vertical):
     def refilter(self) -> None:
         log = self.log_widget
         log.clear()
-        log.write_lines([render(row) for row in self._rows if self.shown(row)])
+        log.write_lines([render(row) for row in self._rows if self.shown(row)], scroll_end=False)
+        self._follow_end()
 
     def set_follow(self, follow: bool) -> None:
         self.log_widget.auto_scroll = follow
         if follow:
-            self.log_widget.scroll_end(animate=False)
+            self.log_widget.scroll_end(animate=False, x_axis=False)
         self.query_one(FollowToggle).show(follow)
         self._title()
 
@@ -170,6 +180,18 @@ class LogPane(Vertical):
             self._title()
 
     def on_input_changed(self, event: Input.Changed) -> None:
-        if event.input.id == "log-filter":
-            self.pattern = compile_filter(event.value)
-            self.refilter()
+        if event.input.id != "log-filter":
+            return
+        try:
+            pattern = compile_filter(event.value)
+        except re.error as err:  # keep the log as it was; say the filter is not a regex
+            event.input.add_class("-invalid")
+            event.input.tooltip = f"not a regex: {err}"
+            self.border_title = self._shown_title = f"Log  filter invalid: {err}"
+            return
+        event.input.remove_class("-invalid")
+        event.input.tooltip = None
+        self._shown_title = ""
+        self.pattern = pattern
+        self.refilter()
+        self._title()

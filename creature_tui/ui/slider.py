@@ -1,4 +1,4 @@
-"""A focusable, keyboard- and mouse-driven slider for one motor (no third-party slider)."""
+"""One motor as one row: name, pin, commanded and sensed value, a slider, its graph, its health."""
 
 from __future__ import annotations
 
@@ -13,11 +13,12 @@ from textual.widget import Widget
 
 FINE = 0.01  # arrows move 1 % of the range
 COARSE = 0.10  # page up/down move 10 %
+EXTRA_W = 10  # "140°F  95%": a Dynamixel's temperature and load
 
 
 @dataclass(frozen=True, slots=True)
 class MotorSpec:
-    """What a slider shows about its motor: identity, range and which end is "0 %"."""
+    """What a row shows about its motor: identity, range and which end is "0 %"."""
 
     module: str
     wire_pin: str
@@ -33,6 +34,10 @@ class MotorSpec:
     def key(self) -> tuple[str, str]:
         return (self.module, self.wire_pin)
 
+    @property
+    def dynamixel(self) -> bool:
+        return self.wire_pin.startswith("D")
+
     def fraction(self, value: int) -> float:
         """Where `value` sits, 0..1, with "0 %" at the max end when inverted."""
         span = self.max - self.min
@@ -44,16 +49,44 @@ class MotorSpec:
         f = 1.0 - f if self.inverted else f
         return round(self.min + f * (self.max - self.min))
 
+    def value_text(self, value: float) -> str:
+        return f"{value:.0f}" + ("µs" if self.unit == "µs" else "")
+
+
+@dataclass(frozen=True, slots=True)
+class Columns:
+    """Where each part of a motor row sits, from the row's width (the header uses the same)."""
+
+    name: int
+    where: int = 5
+    cmd: int = 7
+    sensed: int = 7
+    bar: int = 10
+    graph: int = 8
+    extra: int = EXTRA_W
+
+    @property
+    def bar_x(self) -> int:
+        return self.name + self.where + self.cmd + self.sensed + 4
+
+    @classmethod
+    def fit(cls, width: int, name: int) -> Columns:
+        fixed = name + 5 + 7 + 7 + EXTRA_W + 6
+        rest = max(12, width - fixed)
+        bar = max(8, round(rest * 0.55))
+        return cls(name, bar=bar, graph=max(0, rest - bar - 1))
+
 
 class MotorSlider(Widget, can_focus=True):
-    """One motor's target. Left is 0 %, right is 100 % (the max end unless inverted).
+    """One motor's row; its slider sets the target. Left is 0 %, right is 100 %.
 
     Posts `MotorSlider.Changed` when the operator moves it; `set_value` (from the
-    session's targets) moves it without posting.
+    session's targets) moves it without posting. The panel fills `sensed`, `graph`
+    and `extra` from telemetry.
     """
 
     DEFAULT_CSS = """
-    MotorSlider { height: 2; width: 1fr; padding: 0 1; }
+    MotorSlider { height: 1; width: 1fr; }
     MotorSlider:focus { background: $boost; }
     MotorSlider:disabled { color: $text-disabled; }
     """
@@ -82,13 +115,17 @@ class MotorSlider(Widget, can_focus=True):
         def key(self) -> tuple[str, str]:
             return self.slider.spec.key
 
-    def __init__(self, spec: MotorSpec, value: int | None = None, **kwargs: object) -> None:
+    def __init__(self, spec: MotorSpec, value: int | None = None, name_width: int = 10,
+                 **kwargs: object) -> None:  # fmt: skip
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.spec = spec
+        self.name_width = name_width
         self.set_reactive(
             MotorSlider.value, self.validate_value(spec.default if value is None else value)
         )
         self._dragging = False
+        self.graph = ""  # the position over the last minute, on the motor's range
+        self.extra: tuple[str, str] = ("", "")  # (text, style): temperature and load
 
     def validate_value(self, value: float) -> int:
         return max(self.spec.min, min(self.spec.max, round(value)))
@@ -96,6 +133,15 @@ class MotorSlider(Widget, can_focus=True):
     def set_value(self, value: int) -> None:
         """Show a target set elsewhere, without posting Changed."""
         self.value = value
+
+    def show_health(self, graph: str, extra: tuple[str, str]) -> None:
+        if (graph, extra) != (self.graph, self.extra):
+            self.graph, self.extra = graph, extra
+            self.refresh()
+
+    @property
+    def columns(self) -> Columns:
+        return Columns.fit(self.content_size.width, self.name_width)
 
     def _move_to(self, value: int) -> None:
         if self.disabled:
@@ -126,8 +172,8 @@ class MotorSlider(Widget, can_focus=True):
 
     # ------------------------------------------------------------------ mouse
     def _fraction_at(self, x: int) -> float:
-        width = max(1, self.content_size.width - 1)
-        return min(1.0, max(0.0, x / width))
+        cols = self.columns
+        return min(1.0, max(0.0, (x - cols.bar_x) / max(1, cols.bar - 1)))
 
     def on_mouse_down(self, event: events.MouseDown) -> None:
         if self.disabled:
@@ -161,24 +207,35 @@ class MotorSlider(Widget, can_focus=True):
 
     # ------------------------------------------------------------------ drawing
     def render(self) -> Text:
-        spec, width = self.spec, max(10, self.content_size.width)
-        pct = self.spec.fraction(self.value) * 100
-        head = Text.assemble(
-            (spec.name, "bold"), f" {spec.where} ",
-            (f"{self.value} {spec.unit}", "bold"), f" {pct:5.1f}%",
-        )  # fmt: skip
-        if self.sensed is not None:
-            head.append(f" ≈{self.sensed:.0f}", "dim")  # what the board senses
-        head.truncate(width, overflow="ellipsis")
-        return Text("\n").join([head, self._bar(width)])
+        spec, cols = self.spec, self.columns
+        sensed = "—" if self.sensed is None else f"≈{spec.value_text(self.sensed)}"
+        name_style = "bold reverse" if self.has_focus else "bold"
+        out = Text(no_wrap=True, overflow="crop")
+        out.append(_cell(spec.name, cols.name), name_style)
+        out.append(" " + _cell(spec.where, cols.where), "dim")
+        out.append(" " + _cell(spec.value_text(self.value), cols.cmd, right=True), "bold")
+        out.append(" " + _cell(sensed, cols.sensed, right=True), "dim")
+        out.append(" ")
+        out.append_text(self._bar(cols.bar))
+        if cols.graph:
+            out.append(" " + _cell(self.graph, cols.graph))
+        out.append(" ")
+        out.append(_cell(self.extra[0], cols.extra, right=True), self.extra[1])
+        return out
 
     def _bar(self, width: int) -> Text:
         knob = round(self.spec.fraction(self.value) * (width - 1))
         default = round(self.spec.fraction(self.spec.default) * (width - 1))
-        style = "dim" if self.disabled else ("reverse" if self.has_focus else "")
         cells = ["━" if i < knob else "─" for i in range(width)]
-        cells[default] = "┼" if default != knob else cells[default]
-        bar = Text("".join(cells[:knob]), style="bold" if not self.disabled else "dim")
-        bar.append("█", style or "bold")
+        if default != knob:
+            cells[default] = "┼"  # the motor's default position
+        bar = Text("".join(cells[:knob]), style="dim" if self.disabled else "bold")
+        bar.append("█", "dim" if self.disabled else ("bold reverse" if self.has_focus else "bold"))
         bar.append("".join(cells[knob + 1 :]), "dim")
         return bar
+
+
+def _cell(text: str, width: int, right: bool = False) -> str:
+    if len(text) > width:
+        return text[: max(0, width - 1)] + "…" if width else ""
+    return text.rjust(width) if right else text.ljust(width)

@@ -1,8 +1,13 @@
-"""The STATS table: every counter each board reports, its change, and a mark on trouble."""
+"""The STATS screen (`s`): every counter each board reports, its change, trouble marked."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from rich.text import Text
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.screen import ModalScreen
 from textual.widgets import DataTable
 
 from creature_tui.session.telemetry import ModuleTelemetry
@@ -33,7 +38,7 @@ class StatsTable(DataTable[str | Text]):
     def __init__(self, **kwargs: object) -> None:
         super().__init__(cursor_type="row", zebra_stripes=True, **kwargs)  # type: ignore[arg-type]
         self._shown: dict[str, tuple[str, str, str]] = {}
-        self.border_title = "STATS"
+        self.border_title = "STATS  (s or escape closes)"
 
     def on_mount(self) -> None:
         for name in COLUMNS:
@@ -59,10 +64,44 @@ class StatsTable(DataTable[str | Text]):
 
     def mark_stale(self, modules: list[str]) -> None:
         """Say in the title which modules' STATS are overdue (the values are then old)."""
-        title = "STATS" + (f"  (stale: {', '.join(modules)})" if modules else "")
+        title = "STATS  (s or escape closes)" + (
+            f"  (stale: {', '.join(modules)})" if modules else ""
+        )
         if title != self.border_title:
             self.border_title = title
 
     def trouble(self) -> list[str]:
         """Keys of the rows whose trouble counter moved in the last report."""
         return [k for k, cells in self._shown.items() if cells[2]]
+
+
+class StatsScreen(ModalScreen[None]):
+    """The full STATS table, one key away (`s`); refreshed once a second while it is open."""
+
+    DEFAULT_CSS = """
+    StatsScreen { align: center middle; }
+    StatsScreen > StatsTable { width: 90%; max-width: 72; height: 90%; background: $surface; }
+    """
+    BINDINGS = [Binding("escape,s,q", "dismiss", "Close")]
+
+    def __init__(self, snapshots: Callable[[], list[ModuleTelemetry]], stale: list[str]) -> None:
+        super().__init__()
+        self.snapshots = snapshots
+        self.stale = stale
+
+    def compose(self) -> ComposeResult:
+        yield StatsTable(id="stats")
+
+    def on_mount(self) -> None:
+        self.refresh_table()
+        self.set_interval(1.0, self.refresh_table)
+
+    def refresh_table(self) -> None:
+        table, snaps = self.query_one(StatsTable), self.snapshots()
+        keys = {f"{s.module}:{name}" for s in snaps for name in s.stats}
+        if not set(table._shown) <= keys:  # the store was emptied (a replay's backward seek)
+            table.clear()
+            table._shown.clear()
+        for snap in snaps:
+            table.show(snap)
+        table.mark_stale(self.stale)

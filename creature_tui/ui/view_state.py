@@ -1,4 +1,4 @@
-"""What the console knows between refreshes: link states, ESTOP, alerts, stale flags."""
+"""What the console knows between refreshes: link states, ESTOP, alerts, problems, stale flags."""
 
 from __future__ import annotations
 
@@ -9,11 +9,18 @@ from creature_tui.session.events import (
     ArmedChanged,
     EstopSent,
     Event,
+    Level,
     LinkStateChanged,
     Notice,
     SafetyAlert,
     SessionError,
     StaleChanged,
+)
+
+READY = LinkState.READY.value
+REFUSED_HINT = (
+    "use a version-4 board, or remove the Dynamixels from the creature file "
+    "(a version-3 board drives PWM servos only)"
 )
 
 
@@ -25,35 +32,76 @@ class ViewState:
     armed: bool = False
     estopped: bool = False
     estop_reason: str = ""
+    halted: set[str] = field(default_factory=set)  # modules the ESTOP reached
     alert: SafetyAlert | None = None
     stale: dict[str, set[str]] = field(default_factory=dict)
+    problems: dict[str, str] = field(default_factory=dict)  # module -> its last trouble
+    refused: dict[str, str] = field(default_factory=dict)  # module -> why the board got nothing
+    lost: dict[str, bool] = field(default_factory=dict)  # from the telemetry snapshots
     last_notice: str = ""
     errors: list[str] = field(default_factory=list)
     replay: bool = False  # a recording plays: nothing the operator does reaches a board
 
     @property
     def ready(self) -> dict[str, bool]:
-        return {m: s == LinkState.READY.value for m, s in self.states.items()}
+        return {m: s == READY for m, s in self.states.items()}
+
+    @property
+    def board_back(self) -> bool:
+        """Every module the ESTOP halted is READY again (after its power cycle)."""
+        return all(self.states.get(m) == READY for m in self.halted)
+
+    def word(self, module: str, lost: bool = False) -> str:
+        """The module's state as the state line says it (`lost`: the board went silent)."""
+        if module in self.refused:
+            return "refused"
+        state = self.states.get(module, "disconnected")
+        return "lost" if lost and state != "disconnected" else state
 
     def apply(self, event: Event) -> None:
         if isinstance(event, LinkStateChanged):
             self.states[event.module] = event.state.value
             if event.state is LinkState.ESTOPPED:
                 self.estopped = True
+                self.halted.add(event.module)
+            elif event.state is LinkState.READY:
+                self.problems.pop(event.module, None)  # what went wrong before is over
+                self.refused.pop(event.module, None)
+            elif event.state is LinkState.DISCONNECTED:
+                self.refused.pop(event.module, None)
         elif isinstance(event, ArmedChanged):
             self.armed = event.armed
         elif isinstance(event, EstopSent):
             self.estopped, self.estop_reason, self.armed = True, event.reason, False
+            self.halted |= set(event.modules)
         elif isinstance(event, SafetyAlert):
             self.alert = None if event.severity == "clear" else event
         elif isinstance(event, StaleChanged):
             kinds = self.stale.setdefault(event.module, set())
             (kinds.add if event.stale else kinds.discard)(event.kind)
-        elif isinstance(event, Notice) and event.level >= 3:
-            self.last_notice = event.text
+        elif isinstance(event, Notice):
+            self._notice(event)
         elif isinstance(event, SessionError):
             self.errors = [*self.errors[-49:], event.text]  # the last 50 are plenty
             self.last_notice = event.text
+            if event.module is not None:
+                self.problems[event.module] = event.text
+
+    def _notice(self, event: Notice) -> None:
+        if event.kind == "refused" and event.module is not None:
+            self.refused[event.module] = event.text
+        elif event.level >= Level.WARNING:
+            self.last_notice = event.text
+            if event.module is not None and event.kind not in ("arm", "board-reset"):
+                self.problems[event.module] = event.text
+
+    def hint(self, module: str) -> str:
+        """What the operator should do about this module now, or ""."""
+        if module in self.refused:
+            why = self.refused[module]
+            return f"{why} — {REFUSED_HINT}" if "Dynamixel" in why else why
+        return self.problems.get(module, "")
 
     def rearmed(self) -> None:
         self.estopped, self.estop_reason = False, ""
+        self.halted.clear()
