@@ -24,9 +24,9 @@ from creature_tui.session.events import Level
 from creature_tui.ui.logpane import LogPane
 
 
-def _logs(session: Any, n: int, t: float = T0 + 1) -> None:
+def _logs(session: Any, n: int, t: float = T0 + 1, text: str = "line") -> None:
     for i in range(n):
-        session.emit(MessageReceived("A", t, LogMsg(i, LogLevel.INFO, f"line {i}")))
+        session.emit(MessageReceived("A", t, LogMsg(i, LogLevel.INFO, f"{text} {i}")))
 
 
 def _state_text(app: Any) -> str:
@@ -37,13 +37,17 @@ async def test_bug1_log_follows_at_80x24_after_the_layout_changes(tmp_path: Path
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=(80, 24)) as pilot:
-        script(session)
-        _logs(session, 40)
+        _logs(session, 40)  # short lines: no horizontal scroll bar yet
         app.refresh_now()
         await pilot.pause()
-        # The ESTOP banner takes rows from the log: its end moved away from the view.
+        await app.workers.wait_for_complete()
+        # A line wider than the pane, then a banner: each took a row from the log's view
+        # (a scroll bar, the banner), so its end moved away, and follow stopped there.
+        _logs(session, 1, T0 + 1.5, "a long line " * 20)
         session.emit(EstopSent(T0 + 1.5, ("A",), "operator (console)"))
         app.refresh_now()
+        await pilot.pause()
+        await app.workers.wait_for_complete()
         await pilot.pause()
         _logs(session, 40, T0 + 1.6)
         app.refresh_now()

@@ -27,6 +27,7 @@ from creature_tui.ui.replaybar import (
     split_at_seek,
 )
 from creature_tui.ui.slider import MotorSlider
+from creature_tui.ui.sliders import SlidersPanel
 from creature_tui.ui.stats import StatsScreen, StatsTable
 
 SIZE = (120, 40)
@@ -241,3 +242,22 @@ def test_run_console_gives_a_replay_its_recorded_clock(
     (app,) = seen
     assert app.clock == replay.now and app.bridge.t0 == T0
     assert not replay.running  # and stopped it on the way out
+
+
+async def test_bug5_replay_sliders_show_the_recorded_targets(
+    replay: ReplaySession, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The sliders read ReplaySession.target(): the commanded position as recorded. Until
+    # the recording side answers it (InertIntents says 0), out-of-range values keep the default.
+    recorded = {("A", "0"): 1800}
+    monkeypatch.setattr(replay, "target", lambda m, p: recorded.get((m, p), 0))
+    app = _app(replay, tmp_path)
+    replay.start()
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await wait_until(lambda: app.view.states.get("A") == "READY")
+        app.refresh_now()
+        await pilot.pause()
+        panel = app.query_one(SlidersPanel)
+        assert panel.slider("A", "0").value == 1800
+        eyes = panel.slider("A", "1")
+        assert eyes.value == eyes.spec.default  # nothing recorded: the default

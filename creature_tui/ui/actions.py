@@ -5,8 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from textual import work
-from textual.app import App
 from textual.screen import Screen
 from textual.widgets import Input, TextArea
 
@@ -26,7 +24,9 @@ from creature_tui.ui.estop import (
 )
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
-from creature_tui.ui.replaybar import REPLAY_PALETTE, SEEK_SHORT, ReplayBar, faster, slower
+from creature_tui.ui.port_actions import PortActions
+from creature_tui.ui.replay_actions import ReplayActions
+from creature_tui.ui.replaybar import REPLAY_PALETTE
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import SlidersPanel
 from creature_tui.ui.stats import StatsScreen
@@ -41,7 +41,7 @@ if TYPE_CHECKING:
 OPERATOR = "operator (console)"
 
 
-class ConsoleActions(App[int]):
+class ConsoleActions(PortActions, ReplayActions):
     """CreatureApp's actions, kept apart so that app.py stays composition and refreshing."""
 
     session: Session
@@ -222,56 +222,6 @@ class ConsoleActions(App[int]):
         if (module, pin) in self.session.motors:
             event.slider.set_value(self.session.set_target(module, pin, event.value))
 
-    @work(thread=True, exclusive=True, group="port")
-    def switch_port(self, module: str, url: str) -> None:
-        """Put `module` on another port: a new session with the new port map.
-
-        A session's ports are fixed when it is built, so the old one is stopped (frames
-        stop, ports close) and a new one started on the same creature and options.
-        """
-        old = self.session
-        if getattr(old, "replay", False):
-            self.call_from_thread(
-                self.notify, "a replay has no ports to change", severity="warning"
-            )
-            return
-        ports = {p.module: p.port for p in old.plans} | {module: url}
-        old.stop()
-        new = type(old)(old.creature, ports, old.options)
-        new.subscribe(self.bridge)
-        self._carry_listeners(new)
-        try:
-            new.start(wait_open=False)  # a port that fails keeps retrying and says why in the log
-        except CreatureError as err:
-            self.call_from_thread(self.notify, str(err), severity="error")
-            return
-        self.session = new
-        self.call_from_thread(self._adopted, f"module {module} now on {url}")
-
-    def _carry_listeners(self, new: Any) -> None:
-        """What the command line hung on the old session, hung on the new one before start.
-
-        The safety listeners (watchdog, stale data) are installed afresh, since they hold
-        their session; the recording control is subscribed and pointed at the new session.
-        """
-        if self.watchdog is not None:
-            from creature_tui.session.safety import install_safety
-
-            self.watchdog = install_safety(new)
-        if self.recorder is not None and hasattr(self.recorder, "on_event"):
-            new.subscribe(self.recorder)
-            if hasattr(self.recorder, "session"):
-                self.recorder.session = new
-
-    def _adopted(self, note: str) -> None:
-        # A new session starts disarmed, with its motors at their defaults.
-        self.view.armed = self.session.armed
-        for slider in self.main.query_one(SlidersPanel).sliders():
-            if slider.spec.key in self.session.motors:
-                slider.set_value(self.session.target(*slider.spec.key))
-        self.show_safety()
-        self.notify(note)
-
     # ------------------------------------------------------------------ views
     def action_focus_motors(self) -> None:
         sliders = self.main.query(MotorSlider)
@@ -292,48 +242,6 @@ class ConsoleActions(App[int]):
             return
         names = {s.where: s.name for s in self.main.query_one(SlidersPanel).specs}
         self.push_screen(GraphScreen(self.snapshots, self.safety, names, self.clock))
-
-    # ------------------------------------------------------------------ replay
-    # Only reachable in a replay (CreatureApp.check_action): `session` is a ReplaySession.
-    def action_replay_toggle(self) -> None:
-        self.session.toggle_pause()  # type: ignore[attr-defined]
-        self.show_replay()
-
-    def action_replay_seek(self, seconds: float) -> None:
-        replay: Any = self.session
-        replay.seek(replay.position + seconds)
-        self.show_replay()
-
-    def action_replay_back(self) -> None:
-        self.action_replay_seek(-SEEK_SHORT)
-
-    def action_replay_forward(self) -> None:
-        self.action_replay_seek(SEEK_SHORT)
-
-    def action_replay_start(self) -> None:
-        self.session.seek(0.0)  # type: ignore[attr-defined]
-        self.show_replay()
-
-    def _replay_speed(self, speed: float) -> None:
-        self.session.set_speed(speed)  # type: ignore[attr-defined]
-        self.show_replay()
-
-    def action_replay_slower(self) -> None:
-        self._replay_speed(slower(self.session.speed))  # type: ignore[attr-defined]
-
-    def action_replay_faster(self) -> None:
-        self._replay_speed(faster(self.session.speed))  # type: ignore[attr-defined]
-
-    def action_replay_realtime(self) -> None:
-        self._replay_speed(1.0)
-
-    def action_replay_fastest(self) -> None:
-        self._replay_speed(0.0)
-
-    def show_replay(self) -> None:
-        """Redraw the replay bar from the replay (a live session has none: nothing to do)."""
-        if self.view.replay:
-            self.main.query_one(ReplayBar).show(self.session)  # type: ignore[arg-type]
 
     # ------------------------------------------------------------------ the rest
     def action_toggle_follow(self) -> None:

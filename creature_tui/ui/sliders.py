@@ -60,7 +60,7 @@ class MotorsHeader(Static):
         return Text(text, no_wrap=True, overflow="crop")
 
 
-class SlidersPanel(VerticalScroll):
+class SlidersPanel(VerticalScroll, can_focus=False):
     """Rows for every motor; `update_locks` enables them per module state."""
 
     DEFAULT_CSS = """
