@@ -1,9 +1,10 @@
-"""Snapshots of the main screen, from a fixed event script and a fixed clock (no live data)."""
+"""Snapshots of the main screen at the four designed sizes, from a fixed event script and clock."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from test_ui_support import T0, demo_creature, make_app, script, unstarted_session
 from textual.pilot import Pilot
 from textual.widgets import Input
@@ -11,6 +12,8 @@ from textual.widgets import Input
 from creature_tui.protocol import LinkState
 from creature_tui.session import EstopSent, LinkStateChanged
 from creature_tui.ui.app import CreatureApp
+
+SIZES = [(80, 24), (100, 30), (120, 40), (200, 55)]  # a laptop, a projector, two desks
 
 
 def _scripted(tmp_path: Path, theme: str = "creature-dark", estop: bool = False) -> CreatureApp:
@@ -29,22 +32,18 @@ async def _settle(pilot: Pilot[int]) -> None:
     assert isinstance(app, CreatureApp)
     for field in app.query(Input):
         field.cursor_blink = False
-    app.refresh_now()
-    await pilot.pause()
-    app.refresh_now()  # rows mounted by the first refresh get their graphs
-    await pilot.pause()
+    for _ in range(3):  # rows and graphs get their widths from the first layout
+        app.refresh_now()
+        await pilot.pause()
     await app.workers.wait_for_complete()  # the Log measures its lines in a worker
     await pilot.pause()
 
 
-def test_main_screen_120x40(snap_compare, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    assert snap_compare(_scripted(tmp_path), terminal_size=(120, 40), run_before=_settle)
+@pytest.mark.parametrize("size", SIZES, ids=[f"{w}x{h}" for w, h in SIZES])
+def test_main_screen_dark(snap_compare, tmp_path: Path, size: tuple[int, int]) -> None:  # type: ignore[no-untyped-def]
+    assert snap_compare(_scripted(tmp_path), terminal_size=size, run_before=_settle)
 
 
-def test_main_screen_80x24(snap_compare, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    assert snap_compare(_scripted(tmp_path), terminal_size=(80, 24), run_before=_settle)
-
-
-def test_estop_banner_high_contrast(snap_compare, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_estop_banner_high_contrast_100x30(snap_compare, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     app = _scripted(tmp_path, theme="creature-contrast", estop=True)
-    assert snap_compare(app, terminal_size=(120, 40), run_before=_settle)
+    assert snap_compare(app, terminal_size=(100, 30), run_before=_settle)

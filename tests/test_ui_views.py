@@ -1,4 +1,4 @@
-"""The console's views and its ESTOP story: keys to the motors, graphs, STATS, ports, power cycle."""
+"""The console's views and its ESTOP story: motors key, graphs, STATS, ports, power cycle."""
 
 from __future__ import annotations
 

@@ -26,6 +26,7 @@ from creature_tui.ui.health import HealthStrip
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
+from creature_tui.ui.stats import StatsTable
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
 from creature_tui.ui.view_state import ViewState
 
@@ -33,16 +34,20 @@ if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.session import Session
 
-LOG_HZ = 10  # log pane and control events
-ARMED_S = 0.25  # telemetry redraw period while armed (motion to follow)
-REST_S = 1.0  # ...and while disarmed: the console at rest stays near idle
+# One timer drains the bridge (logs, control events) and redraws telemetry when due: at
+# rest the console stays near idle (issue 17's figure 9: <= 2 % of a core, disarmed).
+LOG_HZ = 5
+ARMED_S = 0.2  # telemetry redraw period while armed (motion to follow)
+REST_S = 3.0  # ...and while disarmed (BSENSE comes once a second)
 _ESTOP = Binding.Group("ESTOP")
 
 CSS = """
 #main { height: 1fr; }
 #left { width: 62%; max-width: 124; height: 100%; }
-#left > SlidersPanel { max-height: 1fr; }
-#main > LogPane { width: 1fr; height: 100%; }
+#main > LogPane { width: 1fr; height: 100%; margin-left: 1; }
+.-narrow #main > LogPane { margin-left: 0; }
+#stats-inline { height: 1fr; min-height: 6; }
+.-narrow #stats-inline { display: none; }
 .-narrow #main { layout: vertical; }
 .-narrow #left { width: 100%; max-width: 100%; height: auto; }
 .-narrow #left > SlidersPanel { border: none; border-top: round $primary; padding: 0; }
@@ -56,7 +61,8 @@ class CreatureApp(ConsoleActions):
 
     TITLE = "creature-tui"
     CSS = CSS
-    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (110, "-wide")]
+    # Below 160 columns the log goes under the motors, full width: log lines are long.
+    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (160, "-wide")]
     BINDINGS = [
         # Priority: ESTOP wins over whatever has focus, except that space types in a text field.
         Binding("space", "estop_key", "ESTOP", priority=True, group=_ESTOP),
@@ -145,6 +151,7 @@ class CreatureApp(ConsoleActions):
             with Vertical(id="left"):
                 yield SlidersPanel(motor_specs(self.creature), self.safety, id="sliders")
                 yield BoardBlock(self.session.modules, self.safety, id="board")
+                yield StatsTable(id="stats-inline")  # where there is room; else `s`
             yield LogPane(id="logpane")
         if self.replay:
             yield ReplayBar(id="replay-bar")
@@ -168,8 +175,7 @@ class CreatureApp(ConsoleActions):
         if self.live:
             self._loop = asyncio.get_running_loop()
             self.bridge.on_link = self._wake_on_link
-            self.set_interval(1 / LOG_HZ, self.drain)
-            self.set_interval(ARMED_S, self.refresh_telemetry)
+            self.set_interval(1 / LOG_HZ, self._tick)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
@@ -201,6 +207,10 @@ class CreatureApp(ConsoleActions):
         self._link_redraw_due = False
         self.drain()
         self.refresh_telemetry(force=True)
+
+    def _tick(self) -> None:
+        self.drain()
+        self.refresh_telemetry()
 
     def drain(self) -> None:
         if not self._ready_to_draw():
@@ -256,6 +266,10 @@ class CreatureApp(ConsoleActions):
             sliders.show(snap, now, flagged)
         if self.replay:
             self._show_recorded_targets(sliders)
+        inline = main.query_one("#stats-inline", StatsTable)
+        if main.has_class("-wide"):  # shown beside the board only where there is room
+            stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
+            inline.show_all(snaps, stale)
 
     def _stale_words(self, snaps: list[ModuleTelemetry], now: float) -> list[str]:
         wire = {"BoardSensors": "BSENSE", "MotorSensors": "MSENSE", "DynamixelSensors": "DSENSE"}

@@ -35,6 +35,9 @@ def state_text(name: str, modules: list[tuple[str, str]], armed: bool, estop_key
         parts += [sep, ("● REC", "bold red")]
     parts += [sep, ("ESTOP ", "bold"), (estop_key, "bold red")]
     out = Text.assemble(*parts, no_wrap=True, overflow="ellipsis")
+    if len(out) > width and estop_key.endswith("ctrl+e"):  # shorter, never cut
+        return state_text(name, modules, armed, estop_key.replace("ctrl+e", "^e"), recording,
+                          width)  # fmt: skip
     if recording and len(out) + 3 + len(recording) <= width:  # the file's name where it fits
         out.append_text(Text.assemble(sep, (recording, "")))
     out.truncate(max(10, width), overflow="ellipsis")

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 BLOCKS = "▁▂▃▄▅▆▇█"
@@ -59,15 +60,24 @@ def bars(values: Sequence[float], width: int, low: float | None = None,
     return "".join(BLOCKS[round(min(max((v - lo) / span, 0.0), 1.0) * top)] for v in values)
 
 
-def by_time(points: Iterable[tuple[float, float]], now: float, width: int,
+def by_time(points: Sequence[tuple[float, float]], now: float, width: int,
             span: float = SPAN_S) -> list[float | None]:  # fmt: skip
-    """The last `span` seconds as `width` cells: each cell's largest value, None where empty."""
+    """The last `span` seconds as `width` cells: each cell's largest value, None where empty.
+
+    `points` are in time order; only the newest are read (a series holds ten minutes).
+    Cells sit on fixed boundaries (multiples of span / width), so a graph only changes
+    when a cell starts or its largest value grows: steady readings cost no repaint.
+    """
     cells: list[float | None] = [None] * max(width, 0)
     if width <= 0:
         return cells
-    start = now - span
-    for t, v in points:
-        if t < start or t > now:
+    cell = span / width
+    end = (math.floor(now / cell) + 1) * cell
+    start, now = end - span, end
+    for t, v in reversed(points):
+        if t < start:
+            break
+        if t > now:
             continue
         i = min(width - 1, int((t - start) / span * width))
         old = cells[i]

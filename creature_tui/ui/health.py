@@ -63,20 +63,39 @@ class HealthStrip(Widget):
         return full if "\n" not in full.plain else self._text(width, SHORT)
 
     def _text(self, width: int, short: dict[str, str]) -> Text:
+        # Three sections (board | host | stale); a section that does not fit starts a line.
+        items = list(self.values.items())
+        sections = [items[: len(BOARD_COUNTERS)], items[len(BOARD_COUNTERS) : -1], items[-1:]]
         out, used = Text(no_wrap=True, overflow="crop"), 0
-        for i, (name, (value, marked)) in enumerate(self.values.items()):
-            sep = " │ host " if i == len(BOARD_COUNTERS) else (" │ " if name == "stale" else " ")
-            label = short.get(name, name)
-            cell = f"{label} {value}{'▲' if marked and name != 'stale' else ''}"
-            if i and used + len(sep) + len(cell) > width:
+        for n, section in enumerate(sections):
+            cells = [self._cell(name, value, marked, short) for name, (value, marked) in section]
+            head = ("host " if n == 1 else "", "dim")
+            size = len(head[0]) + sum(len(c) + 1 for c in cells) - 1
+            if n and used + 3 + size > width:
                 out.append("\n")
-                sep, used = sep.lstrip(" │"), 0
-            if i:
-                out.append(sep, "dim")
-                used += len(sep)
-            out.append(cell, "bold red" if marked else ("dim" if value in ("0", "-") else ""))
-            used += len(cell)
+                used = 0
+            elif n:
+                out.append(" │ ", "dim")
+                used += 3
+            out.append(*head)
+            used += len(head[0])
+            for i, cell in enumerate(cells):
+                if used + (1 if i else 0) + len(cell) > width:
+                    out.append("\n")
+                    used = 0
+                elif i:
+                    out.append(" ")
+                    used += 1
+                out.append_text(cell)
+                used += len(cell)
         return out
+
+    @staticmethod
+    def _cell(name: str, value: str, marked: bool, short: dict[str, str]) -> Text:
+        label = short.get(name, name)
+        text = f"{label} {value}{'▲' if marked and name != 'stale' else ''}"
+        quiet = value in ("0", "-", "none")
+        return Text(text, "bold red" if marked else ("dim" if quiet else ""))
 
     def get_content_height(self, container: object, viewport: object, width: int) -> int:
         return self.text(width).plain.count("\n") + 1

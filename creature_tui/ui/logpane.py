@@ -73,7 +73,8 @@ class LogPane(Vertical):
     LogPane #log-filter { width: 1fr; border: none; height: 1; padding: 0 1; }
     LogPane #log-filter.-invalid { background: $error 40%; }
     LogPane Select > SelectCurrent { border: none; height: 1; padding: 0 1; }
-    LogPane > Log { height: 1fr; overflow-x: hidden; scrollbar-background: $surface; }
+    LogPane > Log { height: 1fr; scrollbar-background: $surface;
+                    scrollbar-size-horizontal: 0; }  /* scrolls sideways, no row lost */
     """
 
     def __init__(self, scrollback: int = SCROLLBACK, **kwargs: object) -> None:

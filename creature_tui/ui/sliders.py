@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
 from rich.text import Text
@@ -25,7 +25,7 @@ NO_CREATURE = (
     "Start with --config CREATURE.yaml (see --demo for a worked example)."
 )
 # A row's sensed value, the series its graph draws (None: the commanded values), its health.
-Health = tuple[float | None, "Iterable[tuple[float, float]] | None", tuple[str, str]]
+Health = tuple[float | None, "Sequence[tuple[float, float]] | None", tuple[str, str]]
 COMMANDED_POINTS = 240  # a minute of commanded values at the console's 4 Hz
 _EXTRA_STYLE = {"warning": "bold yellow", "limit": "bold red reverse", "stale": "dim italic",
                 "offline": "red"}  # fmt: skip
@@ -51,7 +51,8 @@ class MotorsHeader(Static):
 
     def render(self) -> Text:
         c = Columns.fit(self.content_size.width, self.name_width)
-        target = "target (┼ default)" if c.bar >= 18 else "target ┼=default"
+        target = ("target (┼ default)" if c.bar >= 18 else
+                  "target ┼=default" if c.bar >= 16 else "┼=default")  # fmt: skip
         graph = "position, 60 s" if c.graph >= 14 else "60 s"
         parts = [("motor", c.name), ("pin", c.where), ("cmd".rjust(c.cmd), c.cmd),
                  ("sensed".rjust(c.sensed), c.sensed), (target, c.bar),

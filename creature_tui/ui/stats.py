@@ -35,10 +35,10 @@ class StatsTable(DataTable[str | Text]):
     StatsTable { border: round $primary; border-title-color: $primary; height: 1fr; }
     """
 
-    def __init__(self, **kwargs: object) -> None:
+    def __init__(self, title: str = "STATS", **kwargs: object) -> None:
         super().__init__(cursor_type="row", zebra_stripes=True, **kwargs)  # type: ignore[arg-type]
         self._shown: dict[str, tuple[str, str, str]] = {}
-        self.border_title = "STATS  (s or escape closes)"
+        self._title_base = self.border_title = title
 
     def on_mount(self) -> None:
         for name in COLUMNS:
@@ -62,11 +62,19 @@ class StatsTable(DataTable[str | Text]):
             for column, cell in zip(("value", "change", "mark"), styled, strict=True):
                 self.update_cell(key, column, cell)
 
+    def show_all(self, snaps: list[ModuleTelemetry], stale: list[str]) -> None:
+        """Every module's counters; rows whose counter is gone (a replay's seek) go too."""
+        keys = {f"{s.module}:{name}" for s in snaps for name in s.stats}
+        if not set(self._shown) <= keys:
+            self.clear()
+            self._shown.clear()
+        for snap in snaps:
+            self.show(snap)
+        self.mark_stale(stale)
+
     def mark_stale(self, modules: list[str]) -> None:
         """Say in the title which modules' STATS are overdue (the values are then old)."""
-        title = "STATS  (s or escape closes)" + (
-            f"  (stale: {', '.join(modules)})" if modules else ""
-        )
+        title = self._title_base + (f"  (stale: {', '.join(modules)})" if modules else "")
         if title != self.border_title:
             self.border_title = title
 
@@ -90,18 +98,11 @@ class StatsScreen(ModalScreen[None]):
         self.stale = stale
 
     def compose(self) -> ComposeResult:
-        yield StatsTable(id="stats")
+        yield StatsTable("STATS  (s or escape closes)", id="stats")
 
     def on_mount(self) -> None:
         self.refresh_table()
         self.set_interval(1.0, self.refresh_table)
 
     def refresh_table(self) -> None:
-        table, snaps = self.query_one(StatsTable), self.snapshots()
-        keys = {f"{s.module}:{name}" for s in snaps for name in s.stats}
-        if not set(table._shown) <= keys:  # the store was emptied (a replay's backward seek)
-            table.clear()
-            table._shown.clear()
-        for snap in snaps:
-            table.show(snap)
-        table.mark_stale(self.stale)
+        self.query_one(StatsTable).show_all(self.snapshots(), self.stale)
