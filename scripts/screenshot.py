@@ -36,7 +36,13 @@ async def main(out: Path) -> None:
             app.query(MotorSlider).first().focus()
             for _ in range(4):  # open the jaw a little, so a slider shows motion
                 await pilot.press("pageup")
-            await asyncio.sleep(3.0)  # a few seconds of telemetry for the graphs
+            await asyncio.sleep(1.0)
+            for _ in range(3):  # and back a little: the row's graph shows the moves
+                await pilot.press("pagedown")
+                await asyncio.sleep(1.0)
+            await asyncio.sleep(6.0)  # some seconds of telemetry for the graphs
+            app.refresh_now()
+            await pilot.pause()
             app.save_screenshot(out.name, str(out.parent))
     session.stop()
 

@@ -81,7 +81,8 @@ async def test_bug3_space_types_in_a_text_field_and_a_second_key_stops(tmp_path:
         await pilot.press("a", "space", "b")
         assert app.query_one("#log-filter", Input).value == "a b"
         assert len(estops) == 1
-        app.set_focus(None)
+        await pilot.press("escape")  # leaves the field
+        assert not app.typing
         await pilot.press("space")  # anywhere else, space is ESTOP
         assert len(estops) == 2
 

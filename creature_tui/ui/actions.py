@@ -104,6 +104,8 @@ class ConsoleActions(PortActions, ReplayActions):
     def action_estop(self) -> None:
         # The session's estop() is a pipe write to the engine: it leaves before the redraw.
         self.session.estop(OPERATOR)
+        if self.typing and self.screen is self.main:
+            self.main.set_focus(None)  # out of the text field: the next space is ESTOP too
         self.view.estopped = True
         self.view.estop_reason = OPERATOR
         self.show_safety()

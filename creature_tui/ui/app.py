@@ -80,6 +80,7 @@ class CreatureApp(ConsoleActions):
         Binding("p", "toggle_follow", "Follow"),
         *REPLAY_BINDINGS,  # active and shown only in a replay (check_action)
         Binding("slash", "focus_filter", "Filter", show=False),
+        Binding("escape", "leave_field", "Leave the field", show=False),
         Binding("question_mark,f1", "help", "Help"),
         Binding("ctrl+r", "toggle_recording", "Record", show=False),
         Binding("ctrl+s", "screenshot", "Screenshot", show=False),
@@ -310,6 +311,10 @@ class CreatureApp(ConsoleActions):
 
     def on_descendant_blur(self) -> None:
         self.call_after_refresh(self.show_safety)
+
+    def action_leave_field(self) -> None:
+        if self.typing:  # out of the text field: space is ESTOP again, keys are keys
+            self.screen.set_focus(None)
 
     def action_focus_filter(self) -> None:
         self.main.query_one("#log-filter", Input).focus()

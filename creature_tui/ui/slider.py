@@ -230,7 +230,7 @@ class MotorSlider(Widget, can_focus=True):
         if default != knob:
             cells[default] = "┼"  # the motor's default position
         bar = Text("".join(cells[:knob]), style="dim" if self.disabled else "bold")
-        bar.append("█", "dim" if self.disabled else ("bold reverse" if self.has_focus else "bold"))
+        bar.append("█", "dim" if self.disabled else "bold")  # focus shows on the name
         bar.append("".join(cells[knob + 1 :]), "dim")
         return bar
 
