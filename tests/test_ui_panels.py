@@ -79,7 +79,7 @@ async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path
         assert neck.extra[0] == " 95°F  11%"  # the last DSENSE: 95 °F, load 110 of 1000
         assert neck.graph.strip()  # its sensed position over the last minute
         # STATS, one key away: every counter, unknown names too, the change, the trouble mark.
-        await pilot.press("s")
+        await pilot.press("t")
         await pilot.pause()
         assert isinstance(app.screen, StatsScreen)
         stats = app.screen.query_one(StatsTable)
@@ -143,14 +143,14 @@ async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> 
         assert _extra(app, "D1")[0] != "stale"
         session.emit(StaleChanged("A", T0 + 2, "STATS", True, 61.0))
         app.refresh_now()
-        await pilot.press("s")
+        await pilot.press("t")
         assert "stale" in str(app.screen.query_one(StatsTable).border_title)
         await pilot.press("escape")
         session.emit(StaleChanged("A", T0 + 2, "BSENSE", False, 0.1))
         session.emit(StaleChanged("A", T0 + 2, "STATS", False, 0.1))
         app.refresh_now()
         assert _level(app, "A", "rail-VBUS") != "stale"
-        await pilot.press("s")
+        await pilot.press("t")
         assert "stale" not in str(app.screen.query_one(StatsTable).border_title)
 
 

@@ -136,12 +136,12 @@ async def test_backward_seek_clears_the_log_and_the_views(
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
         await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
-        await pilot.press("s")
+        await pilot.press("t")
         assert isinstance(app.screen, StatsScreen)
         stats = app.screen.query_one(StatsTable)
         await wait_until(lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
         await pilot.press("escape", "k")  # the STATS screen is modal: the replay keys are not
-        await pilot.press("s")
+        await pilot.press("t")
         stats = app.screen.query_one(StatsTable)
         replay.seek(10.0)
         await wait_until(lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)

@@ -70,9 +70,10 @@ class CreatureApp(ConsoleActions):
         Binding("a", "arm", "Arm"),
         Binding("z", "disarm", "Disarm"),
         Binding("r", "rearm", "Re-arm"),
-        Binding("m", "focus_motors", "Motors"),
+        # j and t, not m and s: the workshop's keys are s (stop motion) and m (capture).
+        Binding("j", "focus_motors", "Motors"),
         Binding("g", "graphs", "Graphs"),
-        Binding("s", "stats", "STATS"),
+        Binding("t", "stats", "STATS"),
         Binding("o", "ports", "Ports"),
         Binding("c", "connect", "Connect", show=False),
         Binding("x", "disconnect", "Disconnect", show=False),
@@ -152,7 +153,7 @@ class CreatureApp(ConsoleActions):
             with Vertical(id="left"):
                 yield SlidersPanel(motor_specs(self.creature), self.safety, id="sliders")
                 yield BoardBlock(self.session.modules, self.safety, id="board")
-                yield StatsTable(id="stats-inline")  # where there is room; else `s`
+                yield StatsTable(id="stats-inline")  # where there is room; else `t`
             yield LogPane(id="logpane")
         if self.replay:
             yield ReplayBar(id="replay-bar")

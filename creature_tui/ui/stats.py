@@ -1,4 +1,4 @@
-"""The STATS screen (`s`): every counter each board reports, its change, trouble marked."""
+"""The STATS screen (`t`): every counter each board reports, its change, trouble marked."""
 
 from __future__ import annotations
 
@@ -84,13 +84,13 @@ class StatsTable(DataTable[str | Text]):
 
 
 class StatsScreen(ModalScreen[None]):
-    """The full STATS table, one key away (`s`); refreshed once a second while it is open."""
+    """The full STATS table, one key away (`t`); refreshed once a second while it is open."""
 
     DEFAULT_CSS = """
     StatsScreen { align: center middle; }
     StatsScreen > StatsTable { width: 90%; max-width: 72; height: 90%; background: $surface; }
     """
-    BINDINGS = [Binding("escape,s,q", "dismiss", "Close")]
+    BINDINGS = [Binding("escape,t,q", "dismiss", "Close")]
 
     def __init__(self, snapshots: Callable[[], list[ModuleTelemetry]], stale: list[str]) -> None:
         super().__init__()
@@ -98,7 +98,7 @@ class StatsScreen(ModalScreen[None]):
         self.stale = stale
 
     def compose(self) -> ComposeResult:
-        yield StatsTable("STATS  (s or escape closes)", id="stats")
+        yield StatsTable("STATS  (t or escape closes)", id="stats")
 
     def on_mount(self) -> None:
         self.refresh_table()
