@@ -266,7 +266,7 @@ def test_the_bridge_queues_a_log_line_relative_to_t0_and_flags_telemetry() -> No
     bridge.on_event(LineIO("A", 2.0, Direction.IN, b"x"))  # ignored, if handed one directly
     drained = bridge.drain()
     assert drained.logs == [LogLine(int(LogLevel.INFO), "A", 0.5, "hello")]
-    assert drained.logs[0].render() == "     0.500 A    [I] hello"
+    assert drained.logs[0].render() == "0.500 A    [I] hello"
     assert drained.telemetry and drained.events == [] and drained.dropped == 0
 
 
