@@ -69,9 +69,11 @@ def board_rows(snap: ModuleTelemetry, safety: Safety) -> list[RowView]:
     """Temperature, then each rail (MP_IN by its watts, the others by their volts)."""
     if snap.board is None:
         return []
-    t = snap.board.temperature
+    t: float | None = snap.board.temperature
     scale = threshold_scale(TEMP_FLOOR_F, safety.board_temp_f, "°F", 212)
-    rows = [RowView("temp", f"temp {t:6.1f} °F", scale.level(t), "temp", scale)]
+    rows = []
+    if t is not None:  # newer decoders say None when the TEMP field was bad
+        rows.append(RowView("temp", f"temp {t:6.1f} °F", scale.level(t), "temp", scale))
     for rail, (v, _a, w) in snap.board.rails.items():
         if rail == "MP_IN":
             scale = threshold_scale(0, safety.motor_power_w, "W", 30)
