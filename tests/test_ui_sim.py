@@ -136,7 +136,7 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
             await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
             assert _state(app) == "waiting for INIT"
             other = "sim://?board-version=3&seed=2"
-            await pilot.press("o")  # the port dialog
+            await pilot.press("ctrl+o")  # the port dialog
             app.screen.query_one("#port-url", Input).value = other
             await pilot.click("#use-port")
             await wait_until(lambda: app.session is not session, timeout=10)
@@ -233,7 +233,7 @@ async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> 
             await pilot.press("x")
             await wait_until(lambda: _state(app, "B") == "disconnected")
             assert _state(app, "A") == "waiting for INIT"
-            await pilot.press("o")
+            await pilot.press("ctrl+o")
             choice = app.screen.query_one("#module-choice", Select)
             assert choice.value == "B"
             choice.value = ALL

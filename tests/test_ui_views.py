@@ -18,7 +18,7 @@ from creature_tui.ui.sliders import MotorsHeader
 SIZE = (120, 40)
 
 
-async def test_bug11_j_goes_to_the_motors_and_tab_starts_there(tmp_path: Path) -> None:
+async def test_bug11_v_goes_to_the_motors_and_tab_starts_there(tmp_path: Path) -> None:
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
@@ -31,7 +31,7 @@ async def test_bug11_j_goes_to_the_motors_and_tab_starts_there(tmp_path: Path) -
         await pilot.press("tab")
         assert app.focused is list(app.query(MotorSlider))[1]
         app.set_focus(None)
-        await pilot.press("j")
+        await pilot.press("v")
         assert app.focused is first
 
 
@@ -72,7 +72,7 @@ async def test_ports_dialog_opens_and_closes(tmp_path: Path) -> None:
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        await pilot.press("o")
+        await pilot.press("ctrl+o")
         assert isinstance(app.screen, PortScreen)
         await pilot.press("escape")
         assert not isinstance(app.screen, PortScreen)

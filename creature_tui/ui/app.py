@@ -70,11 +70,12 @@ class CreatureApp(ConsoleActions):
         Binding("a", "arm", "Arm"),
         Binding("z", "disarm", "Disarm"),
         Binding("r", "rearm", "Re-arm"),
-        # j and t, not m and s: the workshop's keys are s (stop motion) and m (capture).
-        Binding("j", "focus_motors", "Motors"),
+        # Clear of the workshop's keys (s stops motion, m captures, 1-9 are poses) and of the
+        # letters creature files give their controls (the demo's: h i j k l n o).
+        Binding("v", "focus_motors", "Motors"),
         Binding("g", "graphs", "Graphs"),
         Binding("t", "stats", "STATS"),
-        Binding("o", "ports", "Ports"),
+        Binding("ctrl+o", "ports", "Ports", key_display="^o"),
         Binding("c", "connect", "Connect", show=False),
         Binding("x", "disconnect", "Disconnect", show=False),
         Binding("b", "flush", "Flush", show=False),

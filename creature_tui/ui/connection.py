@@ -71,7 +71,7 @@ class ModuleTable(Static):
 
 
 class ConnectionPanel(Vertical):
-    """Collapsed to its table once every module is READY; `o` opens the port dialog."""
+    """Collapsed to its table once every module is READY; ctrl+o opens the port dialog."""
 
     DEFAULT_CSS = """
     ConnectionPanel { height: auto; padding: 0 1; }
@@ -103,7 +103,7 @@ class ConnectionPanel(Vertical):
         hint.display = False
         yield hint
         with Horizontal(id="connection-controls"):
-            yield Button("Ports… (o)", id="ports", action="app.ports", compact=True)
+            yield Button("Ports… (^o)", id="ports", action="app.ports", compact=True)
             yield Button("Connect (c)", id="connect", action="app.connect", compact=True)
             yield Button("Disconnect (x)", id="disconnect", action="app.disconnect", compact=True)
             yield Button("Flush (b)", id="flush", action="app.flush", compact=True)

@@ -75,7 +75,7 @@ class SlidersPanel(VerticalScroll, can_focus=False):
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.specs = list(specs)
         self.safety = safety or Safety()
-        self.border_title = "Motors  (j)"
+        self.border_title = "Motors  (v)"
         self.name_width = min(14, max([len(s.name) for s in self.specs] + [5]))
         self._commanded: dict[tuple[str, str], deque[tuple[float, float]]] = {
             s.key: deque(maxlen=COMMANDED_POINTS) for s in self.specs
