@@ -27,13 +27,22 @@ def _parser() -> argparse.ArgumentParser:
         metavar="M=PATH",
         help="the port of module M (A-D); repeat for several boards",
     )
-    p.add_argument("--config", "-c", metavar="FILE", help="creature file (.yaml or .json)")
+    p.add_argument(
+        "--config",
+        "-c",
+        metavar="FILE",
+        help="creature file (.yaml or .json); demo: the bundled one",
+    )
     p.add_argument("--check", action="store_true", help="validate --config, print its CONFIG lines")
     p.add_argument("--demo", action="store_true", help="run against the built-in simulator")
     p.add_argument("--headless", action="store_true", help="no UI: one JSON object per event")
     p.add_argument("--duration", type=float, metavar="SECONDS", help="headless: stop after this")
     p.add_argument("--disarmed", action="store_true", help="headless: do not arm on READY")
     p.add_argument("--raw-lines", action="store_true", help="headless: print every raw line too")
+    p.add_argument("--pose", metavar="NAME", help="headless: go to this pose once READY, hold it")
+    p.add_argument("--play", metavar="FILE", help="headless: play this animation (file or name)")
+    p.add_argument("--loop", action="store_true", help="with --play: loop until stopped")
+    p.add_argument("--show", action="store_true", help="console: start in show mode")
     p.add_argument("--theme", help="console theme (dark, light, high-contrast, ...)")
     p.add_argument("--record", metavar="FILE", help="record every line, both ways, as JSON Lines")
     p.add_argument("--replay", metavar="FILE", help="play a recording back (never opens a port)")
@@ -55,7 +64,7 @@ def _parser() -> argparse.ArgumentParser:
         default=[],
         help="accept this board version (default 3 and 4); repeatable",
     )
-    p.add_argument("--version", action="version", version=_version())
+    p.add_argument("--version", action="version", version=f"creature-tui {__version__}")
     return p  # fmt: skip
 
 
@@ -84,6 +93,8 @@ def _ports(args: argparse.Namespace, creature: Any) -> dict[str, str]:
 def _load_creature(args: argparse.Namespace) -> Any:
     from creature_tui.config import demo_creature_path, load_creature
 
+    if args.config == "demo":  # the bundled creature, wherever the package is installed
+        return load_creature(demo_creature_path())
     if args.config:
         return load_creature(args.config)
     if args.demo:
@@ -101,6 +112,21 @@ def _session(args: argparse.Namespace, creature: Any, mode: str) -> Any:
     return Session(creature, _ports(args, creature), options)
 
 
+def _export(args: argparse.Namespace) -> int:
+    from creature_tui.record import export_csv
+    from creature_tui.record.export import motors_path
+
+    def warn(text: str) -> None:
+        print(f"creature-tui: {text}", file=sys.stderr)
+
+    creature = _load_creature(args) if args.config else None
+    rows = export_csv(args.export, args.csv, creature=creature, warn=warn)
+    motors = motors_path(args.csv)
+    table = f"; motors in {motors}" if motors.exists() else ""
+    print(f"{args.csv}: {rows} rows{table}", file=sys.stderr)
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     if args.check:
         if not args.config:
@@ -111,11 +137,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.export:
         if not args.csv:
             raise CreatureError("--export needs --csv OUT")
-        from creature_tui.record import export_csv
-
-        rows = export_csv(args.export, args.csv)
-        print(f"{args.csv}: {rows} rows", file=sys.stderr)
-        return 0
+        return _export(args)
     creature = _load_creature(args)
     if args.replay:
         from creature_tui.record import ReplaySession
@@ -127,7 +149,7 @@ def _run(args: argparse.Namespace) -> int:
     safety = None
     if not args.replay:
         from creature_tui.record import RecordingControl
-        from creature_tui.session.safety import install_safety
+        from creature_tui.safety.handle import install_safety
 
         safety = install_safety(session)
         # Subscribed once; --record starts it at once, the console's key toggles it.
@@ -142,9 +164,15 @@ def _run(args: argparse.Namespace) -> int:
             from creature_tui.headless import run_headless
 
             return run_headless(
-                session, duration=args.duration, arm=not args.disarmed, raw_lines=args.raw_lines
-            )
+                session, duration=args.duration, arm=not args.disarmed, raw_lines=args.raw_lines,
+                motion=_motion(args, creature, session),
+            )  # fmt: skip
         from creature_tui.ui import run_console
+
+        if args.show:
+            from creature_tui.ui.show import request_show
+
+            request_show()
 
         return int(
             run_console(
@@ -156,12 +184,24 @@ def _run(args: argparse.Namespace) -> int:
             recorder.close()
 
 
-def _version() -> str:
-    """The version, and which decoder hot loop this install runs (bug reports want both)."""
-    from creature_tui.protocol.speedups import IMPLEMENTATION
+def _motion(args: argparse.Namespace, creature: Any, session: Any) -> Any:
+    """--pose / --play / --loop as a headless MotionStarter (None without them).
 
-    loop = "C speed-up" if IMPLEMENTATION == "c" else "pure Python, no C speed-up built"
-    return f"creature-tui {__version__} (decoder: {loop})"
+    Raises CreatureError for an unknown pose, a bad animation file or --disarmed with them.
+    """
+    if not (args.pose or args.play):
+        if args.loop:
+            raise CreatureError("--loop needs --play FILE")
+        return None
+    from creature_tui.headless import MotionStarter
+    from creature_tui.motion.cli import resolve_motion
+
+    if args.pose and args.play:
+        raise CreatureError("--pose and --play: give one of them")
+    if args.disarmed or args.replay:
+        raise CreatureError("--pose and --play move motors: not with --disarmed or --replay")
+    pose, animation = resolve_motion(creature, session, args.pose, args.play)
+    return MotionStarter(session, pose, animation, True if args.loop else None)
 
 
 def _plan_ports(session: Any) -> dict[str, str]:

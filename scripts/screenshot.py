@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 from creature_tui.config import demo_creature_path, load_creature
+from creature_tui.safety.handle import install_safety
 from creature_tui.session import Session, SessionOptions
-from creature_tui.session.safety import install_safety
 from creature_tui.ui.app import CreatureApp
 from creature_tui.ui.slider import MotorSlider
 

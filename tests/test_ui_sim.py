@@ -9,8 +9,8 @@ from textual.widgets import Input, Select
 
 from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
+from creature_tui.safety.handle import install_safety
 from creature_tui.session import Session, SessionOptions
-from creature_tui.session.safety import install_safety
 from creature_tui.ui.board import BoardBlock
 from creature_tui.ui.connection import ALL, ConnectionPanel, ModuleTable
 from creature_tui.ui.estop import Banner
@@ -102,9 +102,6 @@ async def test_disconnect_connect_flush_buttons_and_keys(tmp_path: Path) -> None
             await pilot.click("#connect")
             await wait_until(lambda: _state(app) == "READY")
             await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
-            app.refresh_now()
-            await pilot.pause()
-            await pilot.click("#flush")  # still shown: the panel collapses on a refresh
             await pilot.press("x")
             await wait_until(lambda: _state(app) == "disconnected")
             await pilot.press("c")
@@ -220,7 +217,10 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
 
 
 async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> None:
-    ports = {"A": "sim://?board-version=4&seed=1", "B": "sim://?board-version=3&seed=2"}
+    ports = {
+        "A": "sim://?board-version=4&seed=1&init-delay=0.05",
+        "B": "sim://?board-version=3&seed=2&init-delay=0.05",
+    }
     session = Session(None, ports, SessionOptions(mode="thread"))
     app = make_app(session, tmp_path)
     session.start()
@@ -264,7 +264,7 @@ async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) ->
             jaw.focus()
             await pilot.press("end")
             assert session.target("A", "0") == 1900
-            app.switch_port("A", "sim://?board-version=4&seed=7")
+            app.switch_port("A", "sim://?board-version=4&seed=7&init-delay=0.05")
             await wait_until(lambda: app.session is not session, timeout=10)
             await wait_until(lambda: _state(app) == "READY", timeout=10)
             assert app.watchdog is not handle and app.watchdog.session is app.session

@@ -92,6 +92,15 @@ class EstopSent:
     reason: str
 
 
+@dataclass(frozen=True, slots=True)
+class TargetsReset:
+    """A module's targets went back to their defaults (after an ESTOP or a board reset)."""
+
+    module: str
+    t: float
+    targets: tuple[tuple[str, int], ...]  # (wire pin, value)
+
+
 class Level(enum.IntEnum):
     """Severity of the console's own notices (same order as the board's log levels)."""
 
@@ -111,6 +120,28 @@ class Notice:
     level: Level
     text: str
     kind: str = "info"  # a short machine-readable tag, e.g. "config-resent", "refused"
+
+
+@dataclass(frozen=True, slots=True)
+class MotionChanged:
+    """A pose or animation started, played on, looped, finished, was stopped or refused.
+
+    `at` is how far in it was at `t` (seconds), `duration` its length; `targets` (on the
+    last event of a playback) where it left each motor: (module, pin, value) triples.
+    """
+
+    module: str | None
+    t: float
+    level: Level
+    text: str
+    kind: str = "motion"
+    name: str = ""
+    what: str = ""  # "pose" | "animation"
+    state: str = ""  # "playing" | "looped" | "finished" | "stopped" | "refused"
+    at: float = 0.0
+    duration: float = 0.0
+    loop: bool = False
+    targets: tuple[tuple[str, str, int], ...] = field(default=())
 
 
 @dataclass(frozen=True, slots=True)
@@ -156,7 +187,9 @@ Event = (
     | ModuleLost
     | ArmedChanged
     | EstopSent
+    | TargetsReset
     | Notice
+    | MotionChanged
     | SafetyAlert
     | StaleChanged
     | SessionError

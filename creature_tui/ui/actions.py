@@ -49,7 +49,7 @@ class ConsoleActions(PortActions, ReplayActions):
     view: ViewState
     bridge: Bridge
     recorder: Any
-    watchdog: Any  # a session.safety.SafetyHandle (tripped, reset()), or None
+    watchdog: Any  # a safety.handle.SafetyHandle (tripped, reset()), or None
     screenshot_dir: Path
     demo: bool
     safety: Safety
@@ -136,7 +136,7 @@ class ConsoleActions(PortActions, ReplayActions):
 
     def action_power_cycle(self) -> None:
         """The demo's simulated board loses power and comes back (the session's method)."""
-        self.session.power_cycle_simulated(module=None)  # type: ignore[attr-defined]
+        self.session.power_cycle_simulated(module=None)
         self.notify("simulated board power-cycled: it handshakes again, disarmed")
 
     def _tripped(self) -> str | None:

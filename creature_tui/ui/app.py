@@ -17,7 +17,6 @@ from textual.widgets import Footer, Input
 
 from creature_tui.config.model import Safety
 from creature_tui.session.telemetry import ModuleTelemetry
-from creature_tui.ui.actions import ConsoleActions
 from creature_tui.ui.board import BoardBlock, stale_kinds
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
@@ -25,10 +24,12 @@ from creature_tui.ui.estop import ESTOP_KEY_ALT, Banner, StateLine
 from creature_tui.ui.health import HealthStrip
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
+from creature_tui.ui.show import SHOW_ALLOWED
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
 from creature_tui.ui.stats import StatsTable
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
 from creature_tui.ui.view_state import ViewState
+from creature_tui.ui.workshop import WORKSHOP_BINDINGS, WorkshopActions
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
@@ -56,7 +57,7 @@ CSS = """
 """
 
 
-class CreatureApp(ConsoleActions):
+class CreatureApp(WorkshopActions):
     """The console. It never starts the session; `run_console` does (and stops it)."""
 
     TITLE = "creature-tui"
@@ -80,6 +81,7 @@ class CreatureApp(ConsoleActions):
         Binding("x", "disconnect", "Disconnect", show=False),
         Binding("b", "flush", "Flush", show=False),
         Binding("p", "toggle_follow", "Follow"),
+        *WORKSHOP_BINDINGS,  # poses 1-9, stop, capture, show mode (ui/workshop.py)
         *REPLAY_BINDINGS,  # active and shown only in a replay (check_action)
         Binding("slash", "focus_filter", "Filter", show=False),
         Binding("escape", "leave_field", "Leave the field", show=False),
@@ -108,7 +110,7 @@ class CreatureApp(ConsoleActions):
         self.session = session
         self.creature = creature if creature is not None else session.creature
         self.recorder = recorder
-        self.watchdog = watchdog  # a session.safety.SafetyHandle: re-arm resets its latch
+        self.watchdog = watchdog  # a safety.handle.SafetyHandle: re-arm resets its latch
         self.replay = bool(getattr(session, "replay", False))
         recorded: Any = session  # a ReplaySession, when self.replay
         if clock is None:  # a replay's ages and log times are on the recorded clock
@@ -154,6 +156,8 @@ class CreatureApp(ConsoleActions):
             with Vertical(id="left"):
                 yield SlidersPanel(motor_specs(self.creature), self.safety, id="sliders")
                 yield BoardBlock(self.session.modules, self.safety, id="board")
+                if (workshop := self.workshop_panel()) is not None:
+                    yield workshop
                 yield StatsTable(id="stats-inline")  # where there is room; else `t`
             yield LogPane(id="logpane")
         if self.replay:
@@ -175,6 +179,7 @@ class CreatureApp(ConsoleActions):
         for module in self.session.modules:
             self.view.states[module] = self.session.telemetry.snapshot(module).state
         self.refresh_now()
+        self.workshop_mount()  # the creature's control keys; --show opens show mode
         if self.live:
             self._loop = asyncio.get_running_loop()
             self.bridge.on_link = self._wake_on_link
@@ -269,6 +274,7 @@ class CreatureApp(ConsoleActions):
             sliders.show(snap, now, flagged)
         if self.replay:
             self._show_recorded_targets(sliders)
+        self.workshop_refresh()
         inline = main.query_one("#stats-inline", StatsTable)
         if main.has_class("-wide"):  # shown beside the board only where there is room
             stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
@@ -292,7 +298,10 @@ class CreatureApp(ConsoleActions):
 
     # ------------------------------------------------------------------ palette
     def get_system_commands(self, screen: Screen[Any]) -> Any:
+        if self.show_mode:
+            return  # show mode: nothing but ESTOP, poses and animations
         yield from super().get_system_commands(screen)
+        yield from self.workshop_commands()
         for title, help_text, action in self.PALETTE:
             if self.check_action(action, ()) is not True:
                 continue
@@ -302,8 +311,10 @@ class CreatureApp(ConsoleActions):
         # False hides a binding from the footer and disables it: replay keys only in a replay.
         if action == "estop_key":  # space types in a text field; ctrl+e is ESTOP there
             return not self.typing
-        if action.startswith("replay_"):
-            return self.replay
+        if self.show_mode and action not in SHOW_ALLOWED:
+            return False  # show mode: everything but poses, animations and ESTOP is inert
+        if action.startswith(("replay_", "workshop_")):
+            return self.replay == action.startswith("replay_")  # no motion in a replay
         if action == "power_cycle":
             return self.demo
         return not (self.replay and action in INERT_IN_REPLAY)

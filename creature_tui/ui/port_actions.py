@@ -61,7 +61,7 @@ class PortActions(App[int]):
         their session; the recording control is subscribed and pointed at the new session.
         """
         if self.watchdog is not None:
-            from creature_tui.session.safety import install_safety
+            from creature_tui.safety.handle import install_safety
 
             self.watchdog = install_safety(new)
         if self.recorder is not None and hasattr(self.recorder, "on_event"):
