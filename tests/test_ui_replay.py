@@ -13,8 +13,8 @@ from creature_tui.protocol import LinkState
 from creature_tui.record import Recorder, ReplaySession
 from creature_tui.session.events import Direction, Level, LineIO, LinkStateChanged, Notice
 from creature_tui.ui.app import CreatureApp
+from creature_tui.ui.board import BoardBlock
 from creature_tui.ui.bridge import LogLine
-from creature_tui.ui.dashboard import ModuleDashboard
 from creature_tui.ui.estop import Banner
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
@@ -27,7 +27,8 @@ from creature_tui.ui.replaybar import (
     split_at_seek,
 )
 from creature_tui.ui.slider import MotorSlider
-from creature_tui.ui.stats import StatsTable
+from creature_tui.ui.sliders import SlidersPanel
+from creature_tui.ui.stats import StatsScreen, StatsTable
 
 SIZE = (120, 40)
 T0 = 100.0  # the recorded monotonic clock at the start of the recording
@@ -72,7 +73,7 @@ def _bar(app: CreatureApp) -> str:
 
 
 def _ticks(app: CreatureApp) -> list[str]:
-    return [line.text for line in app.query_one(LogPane).lines if line.text.startswith("tick")]
+    return [line.text for line in app.main.query_one(LogPane).lines if line.text.startswith("tick")]
 
 
 # ---------------------------------------------------------------------- pure parts
@@ -135,23 +136,27 @@ async def test_backward_seek_clears_the_log_and_the_views(
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
         await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
-        stats = app.query_one(StatsTable)
+        await pilot.press("t")
+        assert isinstance(app.screen, StatsScreen)
+        stats = app.screen.query_one(StatsTable)
         await wait_until(lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
-        await pilot.press("k")
+        await pilot.press("escape", "k")  # the STATS screen is modal: the replay keys are not
+        await pilot.press("t")
+        stats = app.screen.query_one(StatsTable)
         replay.seek(10.0)
         await wait_until(lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)
         await wait_until(lambda: _ticks(app) == [f"tick {i}" for i in range(11)])
-        pane = app.query_one(LogPane)
+        pane = app.main.query_one(LogPane)
         assert pane.lines[0].text.startswith("replay: back to the start")
         assert "tick 59" not in "\n".join(pane.log_widget.lines)
         await wait_until(lambda: stats.row_count == 0)  # STATS came at 30 s: not yet
         # Ages on the recorded clock: the reading of 10 s is fresh at 10 s, not days old.
-        dash = app.query_one("#dash-A", ModuleDashboard)
-        await wait_until(lambda: "READY" in dash.title and "temp" in dash.rows)
-        assert "STALE" not in dash.title
+        board = app.main.query_one(BoardBlock)
+        await wait_until(lambda: "temp" in board.rows["A"])
+        assert board.level("A", "temp") != "stale"
         # Log times count from the recording's start.
         tick3 = next(line for line in pane.lines if line.text == "tick 3")
-        assert tick3.render().startswith("     3.000 A    [I] tick 3")
+        assert tick3.render().startswith("3.000 A    [I] tick 3")
         assert app.view.states == {"A": "READY"}  # folded again from the rows up to 10 s
 
 
@@ -232,7 +237,27 @@ def test_run_console_gives_a_replay_its_recorded_clock(
         return 0
 
     monkeypatch.setattr(CreatureApp, "run", run)
+    monkeypatch.setattr("creature_tui.ui.has_terminal", lambda: True)
     assert run_console(replay, creature=None, theme=None, settings_dir=tmp_path) == 0  # type: ignore[arg-type]
     (app,) = seen
     assert app.clock == replay.now and app.bridge.t0 == T0
     assert not replay.running  # and stopped it on the way out
+
+
+async def test_bug5_replay_sliders_show_the_recorded_targets(
+    replay: ReplaySession, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The sliders read ReplaySession.target(): the commanded position as recorded. Until
+    # the recording side answers it (InertIntents says 0), out-of-range values keep the default.
+    recorded = {("A", "0"): 1800}
+    monkeypatch.setattr(replay, "target", lambda m, p: recorded.get((m, p), 0))
+    app = _app(replay, tmp_path)
+    replay.start()
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await wait_until(lambda: app.view.states.get("A") == "READY")
+        app.refresh_now()
+        await pilot.pause()
+        panel = app.query_one(SlidersPanel)
+        assert panel.slider("A", "0").value == 1800
+        eyes = panel.slider("A", "1")
+        assert eyes.value == eyes.spec.default  # nothing recorded: the default

@@ -5,24 +5,23 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from textual import events
 from textual.app import ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
-from textual.driver import Driver
 from textual.screen import Screen
 from textual.widgets import Footer, Input
 
 from creature_tui.config.model import Safety
+from creature_tui.session.telemetry import ModuleTelemetry
+from creature_tui.ui.board import BoardBlock, stale_kinds
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
-from creature_tui.ui.dashboard import Dashboard, ModuleDashboard
-from creature_tui.ui.estop import Banner, SafetyBar
-from creature_tui.ui.estop_driver import EstopSender, estop_first
+from creature_tui.ui.estop import ESTOP_KEY_ALT, Banner, StateLine
+from creature_tui.ui.health import HealthStrip
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
 from creature_tui.ui.show import SHOW_ALLOWED
@@ -36,32 +35,26 @@ if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.session import Session
 
-LOG_HZ = 10  # log pane and control events
-TABLE_HZ = 4  # telemetry and graphs
-STATS_EVERY = 4  # telemetry refreshes per STATS table refresh (boards report every 20 s)
+# One timer drains the bridge (logs, control events) and redraws telemetry when due: at
+# rest the console stays near idle (issue 17's figure 9: <= 2 % of a core, disarmed).
+LOG_HZ = 5
+ARMED_S = 0.2  # telemetry redraw period while armed (motion to follow)
+REST_S = 3.0  # ...and while disarmed (BSENSE comes once a second)
+_ESTOP = Binding.Group("ESTOP")
 
 CSS = """
 #main { height: 1fr; }
-#left { width: 1fr; }
-#left > Dashboard { height: 1fr; }
-SlidersPanel { width: 50; }
-#bottom { height: 12; }
-#bottom > LogPane { width: 1fr; }
-#bottom > StatsTable { width: 46; }
-.-narrow SlidersPanel { width: 38; }
-.-narrow #bottom { height: 8; }
-.-narrow SafetyBar { height: 1; }
-.-narrow SafetyBar Button { height: 1; border: none; min-width: 8; }
-.-narrow ArmedIndicator { height: 1; border: none; }
-.-narrow ConnectionPanel ModuleTable { max-height: 3; }
-.-narrow #bottom > StatsTable { width: 30; }
+#left { width: 62%; max-width: 124; height: 100%; }
+#main > LogPane { width: 1fr; height: 100%; margin-left: 1; }
+.-narrow #main > LogPane { margin-left: 0; }
+#stats-inline { height: 1fr; min-height: 6; }
+.-narrow #stats-inline { display: none; }
+.-narrow #main { layout: vertical; }
+.-narrow #left { width: 100%; max-width: 100%; height: auto; }
+.-narrow #left > SlidersPanel { border: none; border-top: round $primary; padding: 0; }
+.-narrow BoardBlock { border: none; border-top: round $primary; padding: 0; }
+.-narrow #main > LogPane { height: 1fr; min-height: 4; border: none; border-top: round $primary; }
 """
-
-
-@contextlib.contextmanager
-def console_process(app: CreatureApp) -> Iterator[None]:
-    """What the console's own process sets up while `app` runs (nothing, today)."""
-    yield
 
 
 class CreatureApp(WorkshopActions):
@@ -69,19 +62,29 @@ class CreatureApp(WorkshopActions):
 
     TITLE = "creature-tui"
     CSS = CSS
-    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (110, "-wide")]
+    # Below 160 columns the log goes under the motors, full width: log lines are long.
+    HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (160, "-wide")]
     BINDINGS = [
-        Binding("space", "estop", "ESTOP", priority=True),
+        # Priority: ESTOP wins over whatever has focus, except that space types in a text field.
+        Binding("space", "estop_key", "ESTOP", priority=True, group=_ESTOP),
+        Binding(ESTOP_KEY_ALT, "estop", "ESTOP", priority=True, group=_ESTOP, key_display="^e"),
         Binding("a", "arm", "Arm"),
         Binding("z", "disarm", "Disarm"),
         Binding("r", "rearm", "Re-arm"),
-        Binding("c", "connect", "Connect"),
-        Binding("x", "disconnect", "Disconnect"),
-        Binding("b", "flush", "Flush"),
+        # Clear of the workshop's keys (s stops motion, m captures, 1-9 are poses) and of the
+        # letters creature files give their controls (the demo's: h i j k l n o).
+        Binding("v", "focus_motors", "Motors"),
+        Binding("g", "graphs", "Graphs"),
+        Binding("t", "stats", "STATS"),
+        Binding("ctrl+o", "ports", "Ports", key_display="^o"),
+        Binding("c", "connect", "Connect", show=False),
+        Binding("x", "disconnect", "Disconnect", show=False),
+        Binding("b", "flush", "Flush", show=False),
         Binding("p", "toggle_follow", "Follow"),
         *WORKSHOP_BINDINGS,  # poses 1-9, stop, capture, show mode (ui/workshop.py)
         *REPLAY_BINDINGS,  # active and shown only in a replay (check_action)
         Binding("slash", "focus_filter", "Filter", show=False),
+        Binding("escape", "leave_field", "Leave the field", show=False),
         Binding("question_mark,f1", "help", "Help"),
         Binding("ctrl+r", "toggle_recording", "Record", show=False),
         Binding("ctrl+s", "screenshot", "Screenshot", show=False),
@@ -101,9 +104,8 @@ class CreatureApp(WorkshopActions):
         live: bool = True,
         t0: float | None = None,
         bridge: Bridge | None = None,
+        demo: bool | None = None,
     ) -> None:
-        # Before App.__init__, which asks get_driver_class() for the ESTOP-first driver.
-        self.estop_sender = EstopSender(lambda: self.session)
         super().__init__()
         self.session = session
         self.creature = creature if creature is not None else session.creature
@@ -121,14 +123,18 @@ class CreatureApp(WorkshopActions):
             bridge = Bridge(t0=t0)  # log times count from here
             session.subscribe(bridge)
         self.bridge = bridge
+        if demo is None:  # the simulated board: the console can power-cycle it
+            demo = not self.replay and all(p.startswith("sim://") for p in self.ports().values())
+        self.demo = demo
         self.view = ViewState(armed=session.armed, replay=self.replay)
         self.safety = self.creature.safety if self.creature is not None else Safety()
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
         self._preselect_theme()
         self.screenshot_dir = Path.cwd()
-        self._refreshes = 0
         self._link_redraw_due = False  # one redraw queued for any number of link changes
+        self._telemetry_due = True
+        self._drawn_at = float("-inf")
         self._loop: asyncio.AbstractEventLoop | None = None
 
     def _preselect_theme(self) -> None:
@@ -140,21 +146,22 @@ class CreatureApp(WorkshopActions):
 
     # ------------------------------------------------------------------ composition
     def compose(self) -> ComposeResult:
-        yield SafetyBar(id="safety")
-        yield Banner(id="estop-banner")
+        yield StateLine(id="safety")
+        yield HealthStrip(id="health")
+        yield Banner(with_power_cycle=self.demo, id="estop-banner")
         yield Banner(id="alert-banner")
+        yield ConnectionPanel(self.ports(), id="connection")
         with Horizontal(id="main"):
+            # The left column: motors, then the board; a workshop panel may follow them.
             with Vertical(id="left"):
-                yield ConnectionPanel(self.ports(), id="connection")
-                yield Dashboard(self.session.modules, self.safety, id="dashboard")
+                yield SlidersPanel(motor_specs(self.creature), self.safety, id="sliders")
+                yield BoardBlock(self.session.modules, self.safety, id="board")
                 if (workshop := self.workshop_panel()) is not None:
                     yield workshop
-            yield SlidersPanel(motor_specs(self.creature), id="sliders")
+                yield StatsTable(id="stats-inline")  # where there is room; else `t`
+            yield LogPane(id="logpane")
         if self.replay:
             yield ReplayBar(id="replay-bar")
-        with Horizontal(id="bottom"):
-            yield LogPane(id="logpane")
-            yield StatsTable(id="stats")
         yield Footer()
 
     def get_theme_variable_defaults(self) -> dict[str, str]:
@@ -167,19 +174,16 @@ class CreatureApp(WorkshopActions):
         self.settings.save_theme(self.theme)  # --theme is remembered (unchanged: no write)
         self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
         self.sub_title = self.creature.name if self.creature else "no creature file"
-        self.view.last_notice = self.sub_title
-        if self.replay:
-            self.view.last_notice = self._replay_title()
+        for button in self.query("StateLine Button, ConnectionPanel Button"):
+            button.can_focus = False  # Tab goes to the motors; these have keys
         for module in self.session.modules:
             self.view.states[module] = self.session.telemetry.snapshot(module).state
         self.refresh_now()
-        self.show_safety()
         self.workshop_mount()  # the creature's control keys; --show opens show mode
         if self.live:
             self._loop = asyncio.get_running_loop()
             self.bridge.on_link = self._wake_on_link
-            self.set_interval(1 / LOG_HZ, self.drain)
-            self.set_interval(1 / TABLE_HZ, self.refresh_telemetry)
+            self.set_interval(1 / LOG_HZ, self._tick)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
@@ -193,14 +197,11 @@ class CreatureApp(WorkshopActions):
         # A timer can fire while the app is closing and its widgets are going away.
         return self.is_running and bool(self.screen_stack) and self.main.is_mounted
 
-    def ports(self) -> dict[str, str]:
-        return {p.module: p.port for p in self.session.plans}
-
     # ------------------------------------------------------------------ refreshing
     def refresh_now(self) -> None:
         """Drain the bridge and redraw everything once (tests and snapshots call this)."""
         self.drain()
-        self.refresh_telemetry(with_stats=True)
+        self.refresh_telemetry(force=True)
 
     def _wake_on_link(self) -> None:
         # On the dispatch thread: READY (or a lost link) shows now, not a table tick later.
@@ -213,6 +214,10 @@ class CreatureApp(WorkshopActions):
     def _redraw_links(self) -> None:
         self._link_redraw_due = False
         self.drain()
+        self.refresh_telemetry(force=True)
+
+    def _tick(self) -> None:
+        self.drain()
         self.refresh_telemetry()
 
     def drain(self) -> None:
@@ -220,6 +225,7 @@ class CreatureApp(WorkshopActions):
             return
         batch = self.bridge.drain()
         logs, events = batch.logs, batch.events
+        self._telemetry_due |= batch.telemetry or bool(events)
         if self.replay:
             seeked, logs, events = split_at_seek(logs, events)
             if seeked:
@@ -232,54 +238,63 @@ class CreatureApp(WorkshopActions):
         if batch.events:
             self.show_safety()
 
-    def _replay_title(self) -> str:
-        return f"REPLAY  {getattr(self.session, 'path', '')}"
-
     def _forget_before_seek(self) -> None:
         """A backward seek replays from the start: drop what the console kept from before it."""
         self.view = ViewState(replay=True, last_notice=self._replay_title())
         self.main.query_one(LogPane).clear()
-        for dash in self.main.query(ModuleDashboard):
-            # Rows stay once seen (a missing one turns stale); these are pre-seek readings.
-            dash.rows, dash.graphs = {}, {}
-            dash.refresh(layout=True)
-        stats = self.main.query_one(StatsTable)
-        stats.clear()
-        stats._shown.clear()  # its cell cache: without this it would update the removed rows
+        self.main.query_one(BoardBlock).forget()
 
-    def refresh_telemetry(self, with_stats: bool = False) -> None:
-        """Redraw from telemetry snapshots; the STATS table only every STATS_EVERY calls."""
+    def refresh_telemetry(self, force: bool = False) -> None:
+        """Redraw from telemetry snapshots when something new came (and ages once a second)."""
         if not self._ready_to_draw():
             return
-        now = self.clock()
-        dashboard, stats = self.main.query_one(Dashboard), self.main.query_one(StatsTable)
-        snaps = [self.session.telemetry.snapshot(m) for m in self.session.modules]
-        self.main.query_one(ConnectionPanel).show(snaps, self.ports())
-        sliders = self.main.query_one(SlidersPanel)
-        self._refreshes += 1
-        for snap in snaps:
-            dashboard.show(snap, now, self.view.stale.get(snap.module, ()))
-            if with_stats or self._refreshes % STATS_EVERY == 1:
-                stats.show(snap)
-            if snap.motors or snap.dynamixels:
-                sliders.show_sensed(snap)
-        stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
-        stats.mark_stale(stale)
-        self.workshop_refresh()
-
-    def get_driver_class(self) -> type[Driver]:
-        return estop_first(super().get_driver_class(), self.estop_sender)
-
-    async def on_event(self, event: events.Event) -> None:
-        # ESTOP must win over whatever has focus. A priority binding is not enough:
-        # Textual drops even those for keys a focused Input consumes (it types spaces),
-        # so the space bar is taken here, before any screen or widget sees it.
-        if isinstance(event, events.Key) and event.key == "space" and not event.is_forwarded:
-            event.stop()
-            event.prevent_default()
-            self.action_estop()
+        now = time.monotonic()
+        since = now - self._drawn_at
+        if not force and since < (ARMED_S if self.view.armed else REST_S) * 0.9:
             return
-        await super().on_event(event)
+        if not (force or self._telemetry_due or since >= REST_S * 0.9):
+            return
+        self._drawn_at, self._telemetry_due = now, False
+        self._draw_telemetry(self.clock())
+
+    def _draw_telemetry(self, now: float) -> None:
+        snaps = self.snapshots()
+        main = self.main
+        lost = {s.module: s.lost for s in snaps}
+        if lost != self.view.lost:
+            self.view.lost = lost
+            self.show_safety()
+        words = {s.module: self.view.word(s.module, s.lost) for s in snaps}
+        main.query_one(ConnectionPanel).show(snaps, self.ports(), words, self.connection_hint())
+        main.query_one(HealthStrip).show(snaps, now, self._stale_words(snaps, now))
+        board, sliders = main.query_one(BoardBlock), main.query_one(SlidersPanel)
+        for snap in snaps:
+            flagged = self.view.stale.get(snap.module, ())
+            board.show(snap, now, flagged)
+            sliders.show(snap, now, flagged)
+        if self.replay:
+            self._show_recorded_targets(sliders)
+        self.workshop_refresh()
+        inline = main.query_one("#stats-inline", StatsTable)
+        if main.has_class("-wide"):  # shown beside the board only where there is room
+            stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
+            inline.show_all(snaps, stale)
+
+    def _stale_words(self, snaps: list[ModuleTelemetry], now: float) -> list[str]:
+        wire = {"BoardSensors": "BSENSE", "MotorSensors": "MSENSE", "DynamixelSensors": "DSENSE"}
+        out = set()
+        for snap in snaps:
+            kinds = stale_kinds(snap, now, self.view.stale.get(snap.module, ()))
+            out |= {f"{snap.module}.{wire.get(k, k)}" for k in kinds}
+        return sorted(out)
+
+    def _show_recorded_targets(self, sliders: SlidersPanel) -> None:
+        # A replay's sliders show the recorded commanded positions: ReplaySession.target()
+        # answers them; a value outside the motor's range (none recorded yet) keeps the default.
+        for s in sliders.sliders():
+            value = self.session.target(*s.spec.key)
+            if s.spec.min <= value <= s.spec.max and value != s.value:
+                s.set_value(value)
 
     # ------------------------------------------------------------------ palette
     def get_system_commands(self, screen: Screen[Any]) -> Any:
@@ -294,14 +309,25 @@ class CreatureApp(WorkshopActions):
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         # False hides a binding from the footer and disables it: replay keys only in a replay.
+        if action == "estop_key":  # space types in a text field; ctrl+e is ESTOP there
+            return not self.typing
         if self.show_mode and action not in SHOW_ALLOWED:
             return False  # show mode: everything but poses, animations and ESTOP is inert
         if action.startswith(("replay_", "workshop_")):
             return self.replay == action.startswith("replay_")  # no motion in a replay
+        if action == "power_cycle":
+            return self.demo
         return not (self.replay and action in INERT_IN_REPLAY)
+
+    def on_descendant_focus(self) -> None:
+        self.show_safety()  # the state line names the ESTOP key that works now
+
+    def on_descendant_blur(self) -> None:
+        self.call_after_refresh(self.show_safety)
+
+    def action_leave_field(self) -> None:
+        if self.typing:  # out of the text field: space is ESTOP again, keys are keys
+            self.screen.set_focus(None)
 
     def action_focus_filter(self) -> None:
         self.main.query_one("#log-filter", Input).focus()
-
-    def on_connection_panel_port_chosen(self, event: ConnectionPanel.PortChosen) -> None:
-        self.switch_port(event.module, event.url)

@@ -20,7 +20,7 @@ from creature_tui.ui.workshop import motion_line
 SHOW_ALLOWED = frozenset(
     {"estop", "arm", "disarm", "workshop_pose", "workshop_play", "workshop_stop", "workshop_key"}
 )
-LEAVE_KEY = "ctrl+e"
+LEAVE_KEY = "ctrl+l"  # not ctrl+e: that is ESTOP, everywhere
 _start_in_show = [False]
 
 
