@@ -18,7 +18,7 @@ ALLOWED = {
     "motion": {"config"},
     "session": {"protocol", "transport", "config", "motion"},
     "safety": {"protocol", "session", "config"},
-    "record": {"protocol", "session", "config"},
+    "record": {"protocol", "session", "config", "motion"},
 }
 # `--check` is a command: it validates the animations a creature file names, too.
 EXCEPTIONS = {"config/check.py": {"motion"}}

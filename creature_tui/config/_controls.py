@@ -12,9 +12,9 @@ from creature_tui.config.workshop import AxisControl, ButtonControl, KeyControl,
 
 ACTIONS = ("pose", "play", "stop", "estop")
 # ESTOP, the console's own keys (docs/console.md) and the workshop's (1-9 are poses)
-RESERVED_KEYS = ("space", "a", "z", "r", "c", "x", "b", "p", "d", "s", "m", "slash", "tab",
-                 "question_mark", "f1", "escape", "enter", "ctrl+q", "ctrl+p", "ctrl+c",
-                 "ctrl+r", "ctrl+s", "ctrl+g")  # fmt: skip
+RESERVED_KEYS = ("space", "a", "z", "r", "c", "x", "b", "p", "d", "s", "m", "g", "t", "v",
+                 "slash", "tab", "question_mark", "f1", "escape", "enter", "ctrl+q", "ctrl+p",
+                 "ctrl+c", "ctrl+r", "ctrl+s", "ctrl+g", "ctrl+o", "ctrl+e", "ctrl+l")  # fmt: skip
 MAX_RATE_PCT = 1000.0  # % of travel per second: the whole range in a tenth of a second
 
 

@@ -5,6 +5,11 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from creature_tui.motion.animation import Animation
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.record.commanded import Commanded
 
@@ -39,14 +44,38 @@ class InertIntents:
         motors = self.creature.motors if self.creature is not None else ()
         return next((m.default_value for m in motors if m.key == (module, wire_pin)), 0)
 
-    def arm(self, reason: str = "operator") -> None:
+    def arm(self, reason: str = "operator") -> str | None:
         """Arming state in a replay follows the recording, never the user."""
+        return None
 
     def disarm(self, reason: str = "operator") -> None:
         """See arm()."""
 
-    def rearm(self, module: str | None = None) -> None:
-        """A replay has no link to reopen."""
+    def rearm(self, module: str | None = None) -> str | None:
+        """A replay has no board to wait for."""
+        return None
+
+    def halted(self) -> list[str]:
+        """A replay halts no board."""
+        return []
+
+    def power_cycle_simulated(self, module: str | None = None) -> None:
+        """A replay has no board to power-cycle."""
+
+    motion = None  # a replay plays no pose or animation of its own
+
+    @property
+    def animations(self) -> dict[str, Animation]:
+        return {}
+
+    def go_pose(self, name: str) -> None:
+        """A replay moves no motor."""
+
+    def play(self, animation: Animation | str, loop: bool | None = None) -> None:
+        """A replay moves no motor."""
+
+    def stop_motion(self) -> None:
+        """Nothing plays."""
 
     def connect(self, module: str | None = None) -> None:
         """A replay never opens a port."""

@@ -23,7 +23,7 @@ from creature_tui.session.events import (
     SessionError,
 )
 from creature_tui.session.ingest import Ingest
-from creature_tui.session.plan import ModulePlan
+from creature_tui.session.plan import ModulePlan, MotorPlan
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
@@ -68,7 +68,7 @@ class ReplaySession(Dispatcher, InertIntents):
         self.creature_name = self.header.creature or (creature.name if creature else None)
         self.commanded = Commanded()  # what the host sent, as far as playback has reached
         self.ports = dict(self.header.ports)
-        self.motors: dict[tuple[str, str], object] = {}
+        self.motors: dict[tuple[str, str], MotorPlan] = {}
         # Ports as they were live (what the console shows per module); no plan is ever opened.
         self.plans = [ModulePlan(m, port) for m, port in sorted(self.ports.items())]
         self.telemetry = ReplayTelemetryStore()
@@ -306,3 +306,13 @@ class ReplaySession(Dispatcher, InertIntents):
         text = f"replay: back to the start of {self.path.name}, then on to the position"
         self.emit(Notice(None, self._t0, Level.INFO, text, "replay-seek"))
         return iter_rows(self.path, self._t0)
+
+
+if TYPE_CHECKING:
+    from creature_tui.session.api import ReplayControls, SessionLike
+
+    def _conforms(replay: ReplaySession) -> SessionLike:
+        return replay  # mypy checks a replay is what the console is typed against
+
+    def _controls(replay: ReplaySession) -> ReplayControls:
+        return replay

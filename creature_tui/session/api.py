@@ -2,34 +2,43 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from creature_tui.session.events import Listener
+from creature_tui.session.events import Listener, MotionChanged
 from creature_tui.session.plan import ModulePlan, MotorPlan
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
+    from creature_tui.motion.animation import Animation
 
 
 class SessionLike(Protocol):
     """The session seen by its drivers. A replay implements every intent as a no-op: it
     drives no motor and opens no port."""
 
-    telemetry: TelemetryStore
-    plans: list[ModulePlan]
-    motors: dict[tuple[str, str], MotorPlan]
-    creature: Creature | None
-    armed: bool
-    running: bool
+    @property
+    def telemetry(self) -> TelemetryStore: ...
+
+    @property
+    def plans(self) -> list[ModulePlan]: ...
+
+    @property
+    def motors(self) -> dict[tuple[str, str], MotorPlan]: ...
+
+    @property
+    def creature(self) -> Creature | None: ...
+
+    @property
+    def armed(self) -> bool: ...
+
+    @property
+    def running(self) -> bool: ...
 
     @property
     def modules(self) -> list[str]: ...
 
     def subscribe(self, listener: Listener) -> None: ...
-
-    def every(self, period: float, callback: Callable[[float], None]) -> None: ...
 
     def start(self, wait_open: bool = True) -> None: ...
 
@@ -60,6 +69,18 @@ class SessionLike(Protocol):
     def flush(self, module: str | None = None) -> None: ...
 
     def power_cycle_simulated(self, module: str | None = None) -> None: ...
+
+    @property
+    def motion(self) -> MotionChanged | None: ...
+
+    @property
+    def animations(self) -> dict[str, Animation]: ...
+
+    def go_pose(self, name: str) -> None: ...
+
+    def play(self, animation: Animation | str, loop: bool | None = None) -> None: ...
+
+    def stop_motion(self) -> None: ...
 
 
 @runtime_checkable

@@ -33,7 +33,7 @@ from creature_tui.ui.stats import StatsScreen
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
-    from creature_tui.session import Session
+    from creature_tui.session.api import SessionLike
     from creature_tui.session.telemetry import ModuleTelemetry
     from creature_tui.ui.bridge import Bridge
     from creature_tui.ui.view_state import ViewState
@@ -44,7 +44,7 @@ OPERATOR = "operator (console)"
 class ConsoleActions(PortActions, ReplayActions):
     """CreatureApp's actions, kept apart so that app.py stays composition and refreshing."""
 
-    session: Session
+    session: SessionLike
     creature: Creature | None
     view: ViewState
     bridge: Bridge

@@ -2,18 +2,28 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from textual.app import App
 
+from creature_tui.session.api import ReplayControls
 from creature_tui.ui.replaybar import SEEK_SHORT, ReplayBar, faster, slower
+
+if TYPE_CHECKING:
+    from creature_tui.session.api import SessionLike
 
 
 class ReplayActions(App[int]):
     """Reachable only in a replay (CreatureApp.check_action): `session` is a ReplaySession."""
 
-    session: Any
+    session: SessionLike
     view: Any
+
+    @property
+    def replay_session(self) -> ReplayControls:
+        """The session as a replay; the replay keys exist only then (check_action)."""
+        assert isinstance(self.session, ReplayControls)
+        return self.session
 
     @property
     def main(self) -> Any:
@@ -21,12 +31,11 @@ class ReplayActions(App[int]):
         return self.screen_stack[0]
 
     def action_replay_toggle(self) -> None:
-        self.session.toggle_pause()
+        self.replay_session.toggle_pause()
         self.show_replay()
 
     def action_replay_seek(self, seconds: float) -> None:
-        replay: Any = self.session
-        replay.seek(replay.position + seconds)
+        self.replay_session.seek(self.replay_session.position + seconds)
         self.show_replay()
 
     def action_replay_back(self) -> None:
@@ -36,18 +45,18 @@ class ReplayActions(App[int]):
         self.action_replay_seek(SEEK_SHORT)
 
     def action_replay_start(self) -> None:
-        self.session.seek(0.0)
+        self.replay_session.seek(0.0)
         self.show_replay()
 
     def _replay_speed(self, speed: float) -> None:
-        self.session.set_speed(speed)
+        self.replay_session.set_speed(speed)
         self.show_replay()
 
     def action_replay_slower(self) -> None:
-        self._replay_speed(slower(self.session.speed))
+        self._replay_speed(slower(self.replay_session.speed))
 
     def action_replay_faster(self) -> None:
-        self._replay_speed(faster(self.session.speed))
+        self._replay_speed(faster(self.replay_session.speed))
 
     def action_replay_realtime(self) -> None:
         self._replay_speed(1.0)
