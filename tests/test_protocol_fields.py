@@ -219,7 +219,7 @@ def test_mutated_lines_are_decoded_field_by_field(raw: bytes) -> None:
     out = decode_line(raw)
     assert repr(Decoder().feed(raw + b"\n")) == repr([] if out is None else [out])
     if isinstance(out, BoardSensors | MotorSensors | DynamixelSensors | Stats):
-        fields = raw.decode("ascii").rstrip("\r").split("\t")[1:]
+        fields = raw.decode("ascii").removesuffix("\r").split("\t")[1:]  # as the decoder: one CR
         assert all(b.text in fields and b.reason for b in out.bad_fields)
         readings = (
             {"TEMP"} if isinstance(out, BoardSensors) and out.temperature is not None else set()

@@ -25,16 +25,6 @@ def _state(app, module: str = "A") -> str:  # type: ignore[no-untyped-def]
     return app.session.telemetry.snapshot(module).state
 
 
-def _power_cycle_like_a_board(session: Session) -> None:
-    """Give the session the demo's power cycle if it has none yet (the lead adds it).
-
-    Reopening the port gives the simulator a fresh handshake, which is what the console
-    sees of a board back from a power cycle: the link goes through INIT to READY.
-    """
-    if not hasattr(session, "power_cycle_simulated"):
-        session.power_cycle_simulated = lambda module=None: session.rearm(module)  # type: ignore[attr-defined]
-
-
 async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path, clock=__import__("time").monotonic)
@@ -65,7 +55,6 @@ async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
             await pilot.press("a", "r")  # both refused: the board is halted
             await pilot.pause()
             assert not session.armed and _state(app) == "ESTOP" and banner.shown
-            _power_cycle_like_a_board(session)
             await pilot.click("#power-cycle")  # the demo's banner button
             await wait_until(lambda: _state(app) == "READY")
             app.refresh_now()
@@ -108,7 +97,6 @@ async def test_disconnect_connect_flush_buttons_and_keys(tmp_path: Path) -> None
             await wait_until(lambda: _state(app) == "READY")
             await pilot.click("#estop")
             await wait_until(lambda: _state(app) == "ESTOP")
-            _power_cycle_like_a_board(session)
             app.action_power_cycle()
             await wait_until(lambda: _state(app) == "READY")
             app.refresh_now()

@@ -44,8 +44,10 @@ def unstarted_session(creature: Creature | None = None) -> Session:
 
 
 def sim_session(creature: Creature | None = None, url: str = SIM_URL) -> Session:
-    """A real session on the simulator, in thread mode; the caller stops it."""
-    return Session(creature, {"A": url}, SessionOptions(mode="thread"))
+    """A real session on the simulator, its engine (and the sim:// board) in a child process
+    as the console has it; the caller stops it. In the test's own process the board would
+    keep Pilot from ever seeing the app idle: each key press would wait out its 1 s limit."""
+    return Session(creature, {"A": url}, SessionOptions(mode="process"))
 
 
 def make_app(session: Session, tmp_path: Path, **kwargs: object) -> CreatureApp:
