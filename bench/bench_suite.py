@@ -23,7 +23,8 @@ _SUMMARY = re.compile(r"=+ (.* in [\d.]+s.*) =+$")
 
 
 def run_suite(quick: bool) -> tuple[float, str, dict[str, float], int]:
-    """Wall seconds, pytest's summary line, seconds per test id, and the exit status."""
+    """Wall seconds, pytest's summary line (with the failed tests named), seconds per test
+    id, and the exit status."""
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", "--durations=0",
            "--durations-min=0.05"]  # fmt: skip
     if quick:
@@ -33,12 +34,16 @@ def run_suite(quick: bool) -> tuple[float, str, dict[str, float], int]:
     wall = time.monotonic() - start
     per_test: dict[str, float] = defaultdict(float)
     summary = ""
+    failed = [t.split(" ")[1] for t in proc.stdout.splitlines() if t.startswith("FAILED ")]
     for text in proc.stdout.splitlines():
         if m := _DURATION.match(text):
             per_test[m.group(3)] += float(m.group(1))
         elif m := _SUMMARY.search(text):
             summary = m.group(1)
-    return wall, summary or proc.stdout.strip().splitlines()[-1:][0], per_test, proc.returncode
+    summary = summary or proc.stdout.strip().splitlines()[-1:][0]
+    if failed:
+        summary += f"; failed: {', '.join(failed)}"
+    return wall, summary, per_test, proc.returncode
 
 
 def run(quick: bool = False) -> list[dict[str, Any]]:

@@ -15,6 +15,7 @@ from creature_tui.protocol import (
     DynamixelSensors,
     LinkState,
     LogLevel,
+    Stats,
 )
 from creature_tui.protocol import Log as LogMsg
 from creature_tui.safety.handle import install_safety
@@ -94,6 +95,22 @@ async def test_one_scripted_second_fills_connection_dashboard_and_stats(tmp_path
         session.emit(ModuleLost("A", T0 + 3, True, 3.0))
         app.refresh_now()
         assert table.get_row("A")[1] == "lost"
+
+
+async def test_stats_after_a_board_reset_say_reset_not_a_negative_change(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        session.emit(MessageReceived("A", T0, Stats({"USB_CRECV": 20125, "CHKFAIL": 3})))
+        session.emit(MessageReceived("A", T0 + 20, Stats({"USB_CRECV": 100, "CHKFAIL": 0})))
+        app.refresh_now()
+        await pilot.press("t")
+        await pilot.pause()
+        stats = app.screen.query_one(StatsTable)
+        cells = {str(stats.get_row(k)[1]): [str(c) for c in stats.get_row(k)]
+                 for k in stats.rows}  # fmt: skip
+        assert cells["USB_CRECV"][2:4] == ["100", "reset"], "not -20025"
+        assert cells["CHKFAIL"][3] == "reset"
 
 
 async def test_thresholds_colour_and_offline_servos(tmp_path: Path) -> None:

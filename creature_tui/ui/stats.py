@@ -49,7 +49,9 @@ class StatsTable(DataTable[str | Text]):
         for name, value in snap.stats.items():
             delta = snap.stats_delta.get(name)
             moved = name in TROUBLE and bool(delta)
-            cells = (_number(value), _delta(delta), "⚠ moved" if moved else "")
+            # After a board reset the counters start again: no change is known, say so.
+            change = "reset" if snap.stats_reset else _delta(delta)
+            cells = (_number(value), change, "⚠ moved" if moved else "")
             key = f"{snap.module}:{name}"
             old = self._shown.get(key)
             if old == cells:
