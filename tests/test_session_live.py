@@ -186,6 +186,7 @@ def test_estop_halts_until_the_board_is_power_cycled(
     session.arm("try")  # refused: the board is halted, no module is READY
     assert session.rearm() is not None, "re-arm says why not: the board needs a power cycle"
     session.disconnect()
+    wait_until(lambda: not peer.board.connected)  # the board sees the port close
     session.connect()  # a reopen does not clear a halted board: one CONFIG asks, no more
     wait_until(lambda: len(peer.lines(b"CONFIG")) == 2)
     time.sleep(0.6)  # proving absence needs a window: no POS, no PING, no CONFIG loop
