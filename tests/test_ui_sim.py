@@ -51,6 +51,10 @@ async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
             app.refresh_now()
             assert all(s.disabled for s in app.query(MotorSlider))
             assert "power-cycle it" in banner.text
+            # after an ESTOP every target is back at its default, and the sliders show it
+            await wait_until(lambda: session.target("A", "0") == 1100)
+            app.refresh_now()
+            assert jaw.value == 1100
             app.set_focus(None)
             await pilot.press("a", "r")  # both refused: the board is halted
             await pilot.pause()

@@ -272,8 +272,7 @@ class CreatureApp(WorkshopActions):
             flagged = self.view.stale.get(snap.module, ())
             board.show(snap, now, flagged)
             sliders.show(snap, now, flagged)
-        if self.replay:
-            self._show_recorded_targets(sliders)
+        self._sync_sliders(sliders)
         self.workshop_refresh()
         inline = main.query_one("#stats-inline", StatsTable)
         if main.has_class("-wide"):  # shown beside the board only where there is room
@@ -288,9 +287,10 @@ class CreatureApp(WorkshopActions):
             out |= {f"{snap.module}.{wire.get(k, k)}" for k in kinds}
         return sorted(out)
 
-    def _show_recorded_targets(self, sliders: SlidersPanel) -> None:
-        # A replay's sliders show the recorded commanded positions: ReplaySession.target()
-        # answers them; a value outside the motor's range (none recorded yet) keeps the default.
+    def _sync_sliders(self, sliders: SlidersPanel) -> None:
+        # The sliders show the session's targets: after an ESTOP or a board reset they are
+        # back at the defaults (TargetsReset); in a replay, the recorded commanded positions
+        # (a value outside the motor's range, none recorded yet, keeps the default).
         for s in sliders.sliders():
             value = self.session.target(*s.spec.key)
             if s.spec.min <= value <= s.spec.max and value != s.value:
