@@ -131,7 +131,9 @@ def test_a_pose_is_reached_within_pose_time_plus_smoothing(
     assert reached - playing.t <= 0.4 + settle + 0.3  # 0.3: frame jitter on a shared machine
     ramp = [p["0"] for t, p in sent if playing.t <= t <= reached]
     steps = [b - a for a, b in itertools.pairwise(ramp)]
-    assert all(0 <= s <= 1000 * FRAME / 0.4 + 1 for s in steps), steps  # a ramp, no snap
+    # A ramp, no snap: 50 µs a frame, up to twice that where the machine made a tick late
+    # (the ramp follows the engine's clock); a snap would be the whole 1000 at once.
+    assert all(0 <= s <= 2 * 1000 * FRAME / 0.4 + 1 for s in steps), steps
     assert session.target("A", "0") == 2000  # the session's copy follows the pose
     assert peer.board.targets()["0"] == 2000
 

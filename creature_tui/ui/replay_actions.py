@@ -67,4 +67,4 @@ class ReplayActions(App[int]):
     def show_replay(self) -> None:
         """Redraw the replay bar from the replay (a live session has none: nothing to do)."""
         if self.view.replay:
-            self.main.query_one(ReplayBar).show(self.session)
+            self.main.query_one(ReplayBar).show(self.replay_session)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Protocol
-
 from textual.binding import Binding
 from textual.widgets import Static
 
+from creature_tui.session.api import ReplayControls
 from creature_tui.session.events import Event, Notice
 from creature_tui.ui.bridge import LogLine
 
@@ -58,21 +57,6 @@ REPLAY_KEYS = [
 ]
 
 
-class Replay(Protocol):
-    """What the bar reads from a ReplaySession."""
-
-    @property
-    def position(self) -> float: ...
-    @property
-    def duration(self) -> float: ...
-    @property
-    def speed(self) -> float: ...
-    @property
-    def paused(self) -> bool: ...
-
-    finished: bool
-
-
 def clock_text(seconds: float) -> str:
     """`mm:ss.s`; minutes grow past 99 rather than wrap."""
     tenths = int(max(seconds, 0.0) * 10 + 1e-6)  # floor: never show a moment not reached
@@ -93,13 +77,13 @@ def progress(fraction: float, width: int = PROGRESS_WIDTH) -> str:
     return "█" * filled + "░" * (width - filled)
 
 
-def state_word(replay: Replay) -> str:
+def state_word(replay: ReplayControls) -> str:
     if replay.finished:
         return "FINISHED"
     return "PAUSED" if replay.paused else "PLAYING"
 
 
-def bar_text(replay: Replay) -> str:
+def bar_text(replay: ReplayControls) -> str:
     """The bar's one line, e.g. `PLAYING  00:12.3 / 01:00.0  ███░░…  speed 1x`."""
     position, duration = replay.position, replay.duration
     fraction = position / duration if duration > 0 else 1.0
@@ -126,7 +110,7 @@ class ReplayBar(Static):
     ReplayBar.-finished { color: $text-muted; }
     """
 
-    def show(self, replay: Replay) -> None:
+    def show(self, replay: ReplayControls) -> None:
         text = bar_text(replay)
         if str(self.content) != text:  # 10 times a second: repaint only on a change
             self.update(text, layout=False)
