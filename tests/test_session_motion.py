@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 from conftest import BoardPeer, wait_until
+from test_session_live import Events as LiveEvents
 
 from creature_tui.config import demo_creature_path, load_creature
 from creature_tui.motion.animation import curve
@@ -22,7 +23,6 @@ from creature_tui.protocol import LinkState, Pos, parse_host_line
 from creature_tui.session import (
     Direction,
     EngineOptions,
-    Event,
     LineIO,
     LinkStateChanged,
     Session,
@@ -51,18 +51,8 @@ keyframes:
 """
 
 
-class Events:
-    def __init__(self) -> None:
-        self.items: list[Event] = []
-        self._lock = threading.Lock()
-
-    def on_event(self, event: Event) -> None:
-        with self._lock:
-            self.items.append(event)
-
-    def of(self, kind: type) -> list[Any]:
-        with self._lock:
-            return [e for e in self.items if isinstance(e, kind)]
+class Events(LiveEvents):
+    """test_session_live's listener, with the motion events and the POS frames sent."""
 
     def motion(self, state: str) -> list[MotionChanged]:
         return [e for e in self.of(MotionChanged) if e.state == state]
