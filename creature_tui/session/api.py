@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from creature_tui.session.events import Listener, MotionChanged
 from creature_tui.session.plan import ModulePlan, MotorPlan
@@ -107,8 +107,3 @@ class ReplayControls(Protocol):
     def set_speed(self, speed: float) -> None: ...
 
     def seek(self, position: float) -> None: ...
-
-
-def is_replay(session: Any) -> bool:
-    """Whether `session` is a replay (it has the replay controls)."""
-    return isinstance(session, ReplayControls)
