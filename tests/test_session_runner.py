@@ -9,20 +9,26 @@ from collections.abc import Callable
 import pytest
 from conftest import BoardPeer, wait_until
 
-from creature_tui.session import EngineOptions, ModulePlan
+from creature_tui.protocol.state import LinkState
+from creature_tui.session import EngineOptions, LinkStateChanged, ModulePlan
 from creature_tui.session.commands import Arm, PortOpened, Stop
 from creature_tui.session.runner import EngineHandle
 from creature_tui.sim import SimOptions
 
 
-def _events_until(handle: EngineHandle, kind: type, timeout: float = 5.0) -> list[object]:
+def _events_until(
+    handle: EngineHandle,
+    kind: type,
+    timeout: float = 5.0,
+    where: Callable[[object], bool] = lambda item: True,
+) -> list[object]:
     """Read the engine's event batches until an item of `kind` (PortOpened, ...) arrives."""
     seen: list[object] = []
 
     def arrived() -> bool:
         with contextlib.suppress(queue.Empty):
             seen.extend(handle.events.get(timeout=0.01) or [])
-        return any(isinstance(i, kind) for i in seen)
+        return any(isinstance(i, kind) and where(i) for i in seen)
 
     wait_until(arrived, timeout=timeout)
     return seen
@@ -55,8 +61,13 @@ def test_a_session_that_stops_reading_never_holds_a_frame_or_an_estop(
     plans = build_plans(load_creature(demo_creature_path()), {"A": peer.url}, (3, 4))
     handle = EngineHandle(plans, EngineOptions(), "thread")
     try:
-        seen = _events_until(handle, PortOpened)
-        wait_until(lambda: peer.lines(b"CONFIG"))
+        # Arming is refused until a module is READY, so wait for the engine to see READY
+        # (not just for the board to see CONFIG: under load the board's READY is still in flight).
+        seen = _events_until(
+            handle,
+            LinkStateChanged,
+            where=lambda i: i.state is LinkState.READY,  # type: ignore[attr-defined]
+        )
         handle.send(Arm(True, "test"))
         wait_until(lambda: peer.lines(b"POS"))
         del seen
