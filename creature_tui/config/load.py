@@ -27,6 +27,13 @@ class _StrictLoader(yaml.SafeLoader):
     """SafeLoader that refuses a key given twice (PyYAML would keep the last silently)."""
 
 
+# libyaml's parser where PyYAML has it (its wheels do): a seventh of the time of a load, which
+# every console start and test pays. Its syntax errors say less, so a file that fails is
+# parsed again by the pure-Python loader for the message.
+class _FastStrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """The same loader over libyaml."""
+
+
 def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode) -> object:
     loader.flatten_mapping(node)
     seen: dict[object, int] = {}
@@ -44,10 +51,11 @@ def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode) -
     return loader.construct_mapping(node, deep=True)
 
 
-_StrictLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
-    _mapping_without_duplicates,
-)
+for _loader in (_StrictLoader, _FastStrictLoader):
+    _loader.add_constructor(
+        yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+        _mapping_without_duplicates,
+    )
 
 
 def _read_text(path: Path, source: str) -> str:
@@ -85,7 +93,7 @@ def _check_yaml_depth(text: str, source: str) -> None:
     # PyYAML's parser keeps its own stack; only building the objects recurses.
     depth = 0
     try:
-        for event in yaml.parse(text, Loader=_StrictLoader):
+        for event in yaml.parse(text, Loader=_FastStrictLoader):
             if isinstance(event, yaml.CollectionStartEvent):
                 depth += 1
                 if depth > MAX_DEPTH:
@@ -127,9 +135,11 @@ def _depth(data: object) -> int:
 def _parse_yaml(text: str, source: str) -> object:
     _check_yaml_depth(text, source)
     try:
-        return yaml.load(
-            text, Loader=_StrictLoader
-        )  # a SafeLoader subclass: builds no Python objects
+        return yaml.load(text, Loader=_FastStrictLoader)  # safe: builds no Python objects
+    except yaml.YAMLError:
+        pass
+    try:
+        return yaml.load(text, Loader=_StrictLoader)  # for its clearer message
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
