@@ -42,6 +42,7 @@ from creature_tui.transport.opener import Opened, PortOpener
 _READ, _WRITE = selectors.EVENT_READ, selectors.EVENT_WRITE
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
 _HALTED = (*_HANDSHAKE, b"LOG")  # a halted module: board times tell of a power cycle
+WAKE_EARLY = 0.0015  # at most this much of a frame's wait is slept, not selected (_wait)
 POLL_NO_FD = 0.002  # how often a port without a descriptor (loop://) is read
 # Batches the session has not taken yet, at most (~20 s): past it the engine drops them
 # rather than grow without bound; frames stay on time either way.
@@ -328,7 +329,12 @@ class Engine:
         timeout = max(0.0, deadline - time.monotonic())
         if any(m.port is not None and m.port.fd is None for m in self.modules.values()):
             timeout = min(timeout, POLL_NO_FD)
-        ready = [key.data for key, _ in self.selector.select(timeout)]
+        # epoll counts whole milliseconds and rounds a timeout up, so a frame would be up to
+        # 1 ms late: wait a millisecond less, then sleep what is left (a precise timer).
+        ready = [key.data for key, _ in self.selector.select(max(0.0, timeout - 0.001))]
+        rest = deadline - time.monotonic()
+        if not ready and 0 < rest < WAKE_EARLY:
+            time.sleep(rest)
         ready.sort(key=lambda source: source != "estop")  # ESTOP first, whatever woke with it
         return ready
 
