@@ -9,7 +9,10 @@ from typing import Any
 import pytest
 from test_headless import Program, sim  # noqa: F401  (the `sim` fixture)
 
-NOD = "creature_tui/examples/demo-creature.nod.anim.yaml"
+QUICK_NOD = "tests/creatures/quick-nod.anim.yaml"  # 0.6 s
+# The demo's board, without the firmware's 1 s before its first INIT (tests/test_sim_firmware.py
+# holds that rule): these tests are about the motion.
+FAST_DEMO = ("--demo", "sim://?board-version=4&seed=1&init-delay=0.05")
 
 
 def events(text: str) -> list[dict[str, Any]]:
@@ -17,12 +20,12 @@ def events(text: str) -> list[dict[str, Any]]:
 
 
 def test_play_once_ends_the_run_when_the_animation_ends() -> None:
-    prog = Program("creature-tui", "--headless", "--demo", "--play", NOD)
+    prog = Program("creature-tui", "--headless", *FAST_DEMO, "--play", QUICK_NOD)
     code, out, err = prog.finish(timeout=30)
     assert (code, err) == (0, "")
     motion = [e for e in events(out) if e["event"] == "motion"]
     assert next(e["state"] for e in motion) == "playing" and motion[-1]["state"] == "finished"
-    assert motion[-1]["name"] == "Nod" and motion[-1]["duration"] == 2.4
+    assert motion[-1]["name"] == "Quick nod" and motion[-1]["duration"] == 0.6
     armed = next(e for e in events(out) if e["event"] == "armed")
     assert armed["t"] <= motion[0]["t"], "it plays once armed, not before"
 
@@ -36,8 +39,8 @@ def test_play_by_name_with_loop_runs_until_a_signal(sim: str) -> None:  # noqa: 
 
 
 def test_pose_goes_there_and_holds() -> None:
-    prog = Program("creature-tui", "--headless", "--demo", "--pose", "mouth_open",
-                   "--duration", "2.5", "--raw-lines")  # fmt: skip
+    prog = Program("creature-tui", "--headless", *FAST_DEMO, "--pose", "mouth_open",
+                   "--duration", "2.0", "--raw-lines")  # fmt: skip
     code, out, err = prog.finish(timeout=30)
     assert (code, err) == (0, "")
     found = events(out)
