@@ -327,12 +327,15 @@ def test_after_an_estop_it_says_power_cycle_and_does_not_arm_again() -> None:
         wait_until(lambda: server.board.state is BoardState.ESTOP)
         time.sleep(0.3)
         server.board.power_cycle()  # the operator unplugs the board's power
+        wait_until(lambda: session.telemetry.snapshot("A").state == "READY")
+        time.sleep(0.3)  # long enough to see that nothing arms again
+        os.kill(os.getpid(), signal.SIGINT)  # the operator ends the run (its handler stops it)
 
     thread = threading.Thread(target=operator)
     thread.start()
     out = io.StringIO()
     try:
-        assert run_headless(session, duration=3.5, out=out) == 0
+        assert run_headless(session, duration=20, out=out) == 0
     finally:
         thread.join()
         server.stop()
