@@ -159,20 +159,31 @@ def test_power_cycle_is_safe_while_the_host_streams_frames(connect: Connect) -> 
 
 
 # ---------------------------------------------------------------- 2.1: INIT timing
-def test_first_init_one_second_after_open_then_every_second(connect: Connect) -> None:
+def test_first_init_one_second_after_open(connect: Connect) -> None:
     opened = time.monotonic()
     reader = connect(init_delay=None)  # the firmware's delay: one 1000 ms timer period
     reader.wait_for(lambda ms: Init(4) in ms)
     first = time.monotonic() - opened
     assert 1.0 <= first < 1.5, first  # 1.0-1.1 s on the board; the slack is for a busy CI
+    assert b"[D]\tsent init request" in bytes(reader.raw)
+
+
+def test_init_every_period_and_a_rejected_config_restarts_the_timer(connect: Connect) -> None:
+    # The same timer as above at a third of its period (the real 1 s is timed just above).
+    period = 0.3
+    opened = time.monotonic()
+    reader = connect(init_delay=None, init_period=period)
+    reader.wait_for(lambda ms: Init(4) in ms)
+    first = time.monotonic() - opened
+    assert period <= first < period + 0.4, first
     reader.wait_for(lambda ms: ms.count(Init(4)) >= 2)
     second = time.monotonic() - opened
-    assert 0.9 <= second - first < 1.5
+    assert 0.9 * period <= second - first < period + 0.4
+    time.sleep(period / 2)  # half way to the next INIT...
     rejected = time.monotonic()
-    reader.port.write(frame("CONFIG\tSTEPPER 1"))  # a rejected CONFIG restarts the timer
+    reader.port.write(frame("CONFIG\tSTEPPER 1"))  # ...a rejected CONFIG restarts the timer
     reader.wait_for(lambda ms: ms.count(Init(4)) >= 3)
-    assert time.monotonic() - rejected >= 0.95
-    assert b"[D]\tsent init request" in bytes(reader.raw)
+    assert time.monotonic() - rejected >= 0.95 * period, "the timer was not restarted"
 
 
 # ---------------------------------------------------------------- 2.2: close and open
