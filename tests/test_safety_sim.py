@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import os
+import signal
 import threading
 import time
 from collections.abc import Iterator
@@ -232,6 +234,16 @@ def test_the_latch_stops_a_power_cycled_board_until_reset(make_rig: Any) -> None
     assert third.t - reset_at >= HOLD_S  # the hold ran again, from the reset
 
 
+class _EndAfterEstop:
+    """Ends a headless run (as Ctrl+C would) a moment after the session's ESTOP."""
+
+    accepts = frozenset({EstopSent})
+
+    def on_event(self, event: object) -> None:
+        threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
+        self.accepts = frozenset()  # once
+
+
 def test_headless_arms_on_ready_and_prints_the_watchdogs_events(no_leaks: None) -> None:
     sim = SimOptions(seed=1, init_delay=0.05, bsense_period=0.1, overpower_after=0.5)
     server = PtyBoardServer(sim).start()
@@ -239,8 +251,9 @@ def test_headless_arms_on_ready_and_prints_the_watchdogs_events(no_leaks: None) 
         c = creature(motor_power_w={"warning": 25, "limit": 30, "hold_s": HOLD_S})
         session = Session(c, {"A": server.path}, SessionOptions(mode="thread"))
         install_safety(session)
+        session.subscribe(_EndAfterEstop())
         out = io.StringIO()
-        run_headless(session, duration=3.0, out=out)
+        run_headless(session, duration=10.0, out=out)
     finally:
         server.stop()
     rows = [json.loads(line) for line in out.getvalue().splitlines()]
