@@ -78,6 +78,9 @@ def test_field_over_39_chars_refused() -> None:
         (Config(()), ("CONFIG", "at least one")),
         (Pos((("8", 1500),)), ("'8'", "0-7")),
         (Pos((("-1", 1500),)), ("'-1'", "0-7")),
+        (Pos((("07", 1500),)), ("'07'", "0-7")),  # the board reads a pin's first digit only
+        (Pos((("²", 1500),)), ("'²'", "0-7")),
+        (Pos((("D05", 100),)), ("D1-D253",)),
         (Pos((("0", 0),)), ("pulse", "1-20000")),
         (Pos((("0", 20001),)), ("pulse", "1-20000")),
         (Pos((("D0", 100),)), ("D1-D253",)),
@@ -98,7 +101,7 @@ def test_field_over_39_chars_refused() -> None:
         (Config((DynamixelConfig(1, 0, 10, 268),)), ("profile_velocity", "0-267")),
         (Config((DynamixelConfig(1, 0, 10, -1),)), ("profile_velocity", "0-267")),
         (Ping(-1), ("PING", "0-")),
-        (Pos((("٣", 1500),)), ("ASCII",)),
+        (Pos((("٣", 1500),)), ("0-7",)),  # a digit, but not one the board reads
     ],
     ids=repr,
 )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from creature_tui.protocol import limits
 from creature_tui.protocol.board_parsers import parse_free_log, parse_text
+from creature_tui.protocol.encoder import checksum
 from creature_tui.protocol.messages import BadLine, BadLineReason, Decoded
 
 Lines = list[tuple[bytes, Decoded | None]]
@@ -26,7 +27,7 @@ def _decode_odd(line: str) -> Decoded | None:
         text = "\t".join(f for f in text.split("\t") if f)  # a LOG's message keeps its tabs
     body, _, last = text.rpartition("\t")
     if last[:3] == "CS " and last[3:].isdigit() and body:
-        expected, actual = int(last[3:]), sum(body.encode("ascii")) % limits.CHECKSUM_MODULUS
+        expected, actual = int(last[3:]), checksum(body)
         if expected == actual:
             text = body
         elif text[:4] != "LOG\t":

@@ -31,51 +31,49 @@ def checksum(body: str | bytes) -> int:
     return sum(data) % limits.CHECKSUM_MODULUS
 
 
-def _check_int(name: str, value: int, lo: int, hi: int) -> None:
+_PULSES = range(limits.PWM_US_RANGE[0], limits.PWM_US_RANGE[1] + 1)
+_VELOCITIES = range(limits.DYNAMIXEL_MAX_PROFILE_VELOCITY + 1)
+_EPOCH_SECONDS = range(10**12 + 1)
+# The board reads a PWM pin from its first character only ("07" would move pin 0), so a POS
+# pin must be spelt exactly as the motor's wire pin is.
+_PWM_PINS = {str(p) for p in limits.PWM_PINS}
+_DYNAMIXEL_PINS = {f"D{i}" for i in limits.DYNAMIXEL_IDS}
+
+
+def _check_int(name: str, value: int, allowed: range) -> None:
     if isinstance(value, bool) or not isinstance(value, int):
         raise LocalProtocolError(f"{name} must be a whole number, not {value!r}")
-    if not lo <= value <= hi:
-        raise LocalProtocolError(f"{name} {value} is outside {lo}-{hi}")
+    if value not in allowed:
+        raise LocalProtocolError(f"{name} {value} is outside {allowed.start}-{allowed.stop - 1}")
 
 
 def _servo_field(m: ServoConfig) -> str:
-    lo, hi = limits.PWM_US_RANGE
-    _check_int("servo pin", m.pin, limits.PWM_PINS.start, limits.PWM_PINS.stop - 1)
-    _check_int(f"servo {m.pin} min_us", m.min_us, lo, hi)
-    _check_int(f"servo {m.pin} max_us", m.max_us, lo, hi)
+    _check_int("servo pin", m.pin, limits.PWM_PINS)
+    _check_int(f"servo {m.pin} min_us", m.min_us, _PULSES)
+    _check_int(f"servo {m.pin} max_us", m.max_us, _PULSES)
     if m.min_us > m.max_us:  # the board would then refuse every POS for this pin
         raise LocalProtocolError(f"servo {m.pin}: min_us {m.min_us} > max_us {m.max_us}")
     return f"SERVO {m.pin} {m.min_us} {m.max_us}"
 
 
 def _dynamixel_field(m: DynamixelConfig) -> str:
-    pos = limits.DYNAMIXEL_POSITIONS
-    _check_int("dynamixel id", m.id, limits.DYNAMIXEL_IDS.start, limits.DYNAMIXEL_IDS.stop - 1)
-    _check_int(f"dynamixel {m.id} min_pos", m.min_pos, pos.start, pos.stop - 1)
-    _check_int(f"dynamixel {m.id} max_pos", m.max_pos, pos.start, pos.stop - 1)
+    _check_int("dynamixel id", m.id, limits.DYNAMIXEL_IDS)
+    _check_int(f"dynamixel {m.id} min_pos", m.min_pos, limits.DYNAMIXEL_POSITIONS)
+    _check_int(f"dynamixel {m.id} max_pos", m.max_pos, limits.DYNAMIXEL_POSITIONS)
     if m.min_pos > m.max_pos:
         raise LocalProtocolError(f"dynamixel {m.id}: min_pos {m.min_pos} > max_pos {m.max_pos}")
-    _check_int(
-        f"dynamixel {m.id} profile_velocity",
-        m.profile_velocity,
-        0,
-        limits.DYNAMIXEL_MAX_PROFILE_VELOCITY,
-    )
+    _check_int(f"dynamixel {m.id} profile_velocity", m.profile_velocity, _VELOCITIES)
     return f"DYNAMIXEL {m.id} {m.min_pos} {m.max_pos} {m.profile_velocity}"
 
 
 def _pos_field(pin: str, value: int) -> str:
-    if pin[:1] == "D":
-        digits = pin[1:]
-        if not digits.isdigit() or int(digits) not in limits.DYNAMIXEL_IDS:
-            raise LocalProtocolError(f"POS: {pin!r} is not a Dynamixel id D1-D253")
-        pos = limits.DYNAMIXEL_POSITIONS
-        _check_int(f"POS {pin} position", value, pos.start, pos.stop - 1)
+    if pin in _PWM_PINS:
+        _check_int(f"POS {pin} pulse", value, _PULSES)
+    elif pin in _DYNAMIXEL_PINS:
+        _check_int(f"POS {pin} position", value, limits.DYNAMIXEL_POSITIONS)
     else:
-        if not pin.isdigit() or int(pin) not in limits.PWM_PINS:
-            raise LocalProtocolError(f"POS: {pin!r} is not a PWM pin 0-7")
-        lo, hi = limits.PWM_US_RANGE
-        _check_int(f"POS {pin} pulse", value, lo, hi)
+        wanted = "a Dynamixel id D1-D253" if pin[:1] == "D" else "a PWM pin 0-7"
+        raise LocalProtocolError(f"POS: {pin!r} is not {wanted}")
     return f"{pin} {value}"
 
 
@@ -94,7 +92,7 @@ def body_of(msg: HostMessage) -> str:
         ]
         return "CONFIG\t" + "\t".join(fields)
     if isinstance(msg, Ping):
-        _check_int("PING epoch seconds", msg.epoch_seconds, 0, 10**12)
+        _check_int("PING epoch seconds", msg.epoch_seconds, _EPOCH_SECONDS)
         return f"PING\t{msg.epoch_seconds}"
     if isinstance(msg, Estop):
         return "ESTOP\t1"
@@ -127,7 +125,7 @@ def frame(body: str) -> bytes:
     if any(b < 0x20 or b == 0x7F for b in raw.replace(b"\t", b"")):
         # newline/CR end the line early, bell resets the parser, NUL ends the C string
         raise LocalProtocolError(f"{kind}: control character inside the line")
-    line = raw + b"\tCS " + str(sum(raw) % limits.CHECKSUM_MODULUS).encode("ascii")
+    line = raw + b"\tCS " + str(checksum(raw)).encode("ascii")
     if len(line) > limits.LINE_MAX_CHARS:
         raise LocalProtocolError(
             f"{kind}: line is {len(line)} chars, the board discards lines over "
