@@ -70,12 +70,11 @@ def test_crlf_and_lf_agree() -> None:
 def test_partial_line_waits_for_its_newline() -> None:
     dec = Decoder()
     assert dec.feed(b"INIT\t") == []
-    assert dec.pending == b"INIT\t"
     assert dec.feed(b"4") == []
     assert dec.feed(b"\r") == []
     assert dec.feed(b"\nREA") == [Init(4)]
     assert dec.feed(b"DY\t1\n") == [Ready()]
-    assert dec.pending == b""
+    assert dec.feed(b"\n") == []  # nothing was left over
 
 
 def test_garbage_after_the_stream_is_counted_not_fatal() -> None:
@@ -237,5 +236,6 @@ def test_stream_equals_line_by_line_model(data: bytes, cuts: list[int]) -> None:
 def test_bytearray_and_memoryview_chunks() -> None:
     dec = Decoder()
     assert dec.feed(bytearray(b"INIT\t3\nPON")) == [Init(3)]
-    assert type(dec.pending) is bytes
     assert dec.feed(memoryview(b"G\t1\n")) == [Pong(1)]
+    ((raw, _),) = dec.feed_lines(bytearray(b"PON")) + dec.feed_lines(memoryview(b"G\t1\n"))
+    assert type(raw) is bytes  # a recorder keeps bytes, whatever the chunks were

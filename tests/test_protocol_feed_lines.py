@@ -44,7 +44,7 @@ def test_each_line_with_its_result() -> None:
     dec = Decoder()
     assert dec.feed_lines(b"INIT\t3\r\n\nPONG\t") == [(b"INIT\t3\r", Init(3)), (b"", None)]
     assert dec.feed_lines(b"5\nREADY\t1\n") == [(b"PONG\t5", Pong(5)), (b"READY\t1", Ready())]
-    assert dec.feed_lines(b"") == [] and dec.pending == b""
+    assert dec.feed_lines(b"") == [] and dec.feed_lines(b"\n") == [(b"", None)]
 
 
 def test_over_long_lines_come_whole_then_not_at_all() -> None:
@@ -75,7 +75,9 @@ def test_feed_lines_is_feed_with_the_raw_lines(
         fed += plain.feed(chunk)
         pairs += paired.feed_lines(chunk)
     assert repr([d for _, d in pairs if d is not None]) == repr(fed)
-    assert paired.pending == plain.pending
+    # both keep the same unfinished rest: a newline completes it alike
+    rest = paired.feed_lines(b"\n")
+    assert repr([d for _, d in rest if d is not None]) == repr(plain.feed(b"\n"))
     # every raw line is a line of the stream, in order (the rest of a long one excepted)
     lines = data.split(b"\n")
     at = 0

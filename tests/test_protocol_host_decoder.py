@@ -63,9 +63,12 @@ def _line(body: str) -> bytes:
         (_line("PING\tsoon"), "is not a whole number"),
         (_line("POS\t0 1500\x07"), "control character"),
         (_line("POS\t0 1500\xe9"), "not ASCII"),
-        (_line("POSITION\t0 1500"), "message type 'POSITION' is over 7"),
-        (_line("POS\t" + "\t".join("0 1500" for _ in range(28))), "fields, the board finds"),
-        (_line("POS\t0 " + "1" * 40), "the board cuts at 39"),
+        (_line("POSITION\t0 1500"), "message type 'POSITION' must be 1-7 chars"),
+        (
+            _line("POS\t" + "\t".join("0 1500" for _ in range(28))),
+            "POS: 28 data fields, the board reads at most 27",
+        ),
+        (_line("POS\t0 " + "1" * 40), "the board cuts fields at 39"),
         (_line("PING" + ("\t" + "x" * 35) * 7), "the board discards lines over 255"),
     ],
 )

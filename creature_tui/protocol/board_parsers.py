@@ -39,10 +39,8 @@ _VALUES: dict[str, _Spec] = {
 """Each value of a field, in order, as the reason for a bad one names it: (words, parser)."""
 
 
-# The two objects built most (a DSENSE line holds up to 16 readings, and LOG is ~40% of the
-# traffic) are built through their slots' own descriptors, not the frozen __init__ and its
-# object.__setattr__ per field: the same object at half the cost, which figure 1 (>= 1.3x a
-# naive decoder, bench/bench_decoder.py) needs. Every other message is built plainly.
+# The objects built most (LOG lines, DSENSE readings) are filled through their slots'
+# descriptors, not the frozen __init__: the same object at half the cost (figure 1).
 _new = object.__new__
 _LOG_MS, _LOG_LEVEL, _LOG_TEXT = (getattr(Log, n).__set__ for n in ("board_ms", "level", "message"))
 _DX_T, _DX_LOAD, _DX_MV, _DX_POS, _DX_ON = (

@@ -125,8 +125,3 @@ class Decoder:
         if len(head) <= limit:
             return list(map(decode_text, lines))
         return [too_long(s.encode("ascii")) if len(s) > limit else decode_text(s) for s in lines]
-
-    @property
-    def pending(self) -> bytes:
-        """The bytes of the line not finished yet."""
-        return self._partial

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from creature_tui.errors import LocalProtocolError, RemoteProtocolError
 from creature_tui.protocol import limits
-from creature_tui.protocol.encoder import body_of, checksum
+from creature_tui.protocol.encoder import body_of, checksum, frame
 from creature_tui.protocol.messages import (
     Bell,
     Config,
@@ -75,7 +75,7 @@ def _message(kind: str, data: list[str]) -> HostMessage:
 
 
 def _split_checked(line: bytes) -> list[str]:
-    """The fields of a line, checksum verified and removed, after the board's own limits."""
+    """The fields of a line no longer than the board takes, checksum verified and removed."""
     if len(line) > limits.LINE_MAX_CHARS:
         raise RemoteProtocolError(
             f"line is {len(line)} chars, the board discards lines over {limits.LINE_MAX_CHARS}"
@@ -84,20 +84,9 @@ def _split_checked(line: bytes) -> list[str]:
         text = line.decode("ascii")
     except UnicodeDecodeError:
         raise RemoteProtocolError("bytes that are not ASCII") from None
-    if not text.isprintable() and any(c < " " and c != "\t" for c in text):
-        raise RemoteProtocolError("control character inside the line")
     fields = [f for f in text.split("\t") if f]  # strtok: runs of tabs are one separator
     if not fields:
         raise RemoteProtocolError("blank line")
-    if len(fields) > limits.MAX_FIELDS:
-        raise RemoteProtocolError(
-            f"{len(fields)} fields, the board finds the checksum only within {limits.MAX_FIELDS}"
-        )
-    for f in fields:
-        if len(f) > limits.FIELD_MAX_CHARS:
-            raise RemoteProtocolError(
-                f"field {f[:20]!r}... is {len(f)} chars, the board cuts at {limits.FIELD_MAX_CHARS}"
-            )
     last = fields[-1]
     if len(fields) < 2 or last[:3] != "CS " or not last[3:].isdigit():
         raise RemoteProtocolError(f"no trailing 'CS <n>' checksum field in {fields[0]} line")
@@ -120,12 +109,10 @@ def parse_host_line(line: bytes) -> HostMessage:
     if line[-1:] == b"\r":
         line = line[:-1]
     fields = _split_checked(line)
-    kind, data = fields[0], fields[1:]
-    if len(kind) > limits.TYPE_MAX_CHARS:
-        raise RemoteProtocolError(f"message type {kind[:20]!r} is over {limits.TYPE_MAX_CHARS}")
-    msg = _message(kind, data)
-    try:
-        body_of(msg)  # the board's limits on every value, as the encoder checks them
+    try:  # the board's limits, as the encoder checks them: on the fields, then on the values
+        frame("\t".join(fields))
+        msg = _message(fields[0], fields[1:])
+        body_of(msg)
     except LocalProtocolError as err:
         raise RemoteProtocolError(str(err)) from None
     return msg
