@@ -45,8 +45,8 @@ def _line(body: str) -> bytes:
         (b"PING\t1734200000", "no trailing 'CS <n>'"),
         (_line("WIBBLE\t1"), "unknown host message type"),
         (_line("CONFIG\tSTEPPER 1 2 3"), "unknown motor type: STEPPER"),
-        (_line("CONFIG"), "CONFIG without any motor"),
-        (_line("POS"), "POS without any motor"),
+        (_line("CONFIG"), "CONFIG needs at least one motor"),
+        (_line("POS"), "POS needs at least one motor"),
         (_line("POS\t8 1500"), "POS: '8' is not a PWM pin 0-7"),
         (_line("POS\t07 1500"), "POS: '07' is not a PWM pin 0-7"),  # the board would read 0
         (_line("POS\tD254 100"), "POS: 'D254' is not a Dynamixel id D1-D253"),

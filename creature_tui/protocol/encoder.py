@@ -144,15 +144,8 @@ def encode(msg: HostMessage) -> bytes:
     return frame(body_of(msg))
 
 
-def _num(value: float) -> str:
-    return repr(value) if isinstance(value, float) else str(value)
-
-
 def encode_board(msg: BoardMessage) -> bytes:
-    """Wire bytes for a board message, as the current firmware sends it (no checksum).
-
-    Used by the simulator and by round-trip tests.
-    """
+    """Wire bytes for a board message, as the current firmware sends it (no checksum)."""
     if isinstance(msg, Init):
         return f"INIT\t{msg.version}\n".encode("ascii")
     if isinstance(msg, Ready):
@@ -162,11 +155,11 @@ def encode_board(msg: BoardMessage) -> bytes:
     if isinstance(msg, Log):
         return f"LOG\t{msg.board_ms}\t[{msg.level.letter}]\t{msg.message}\n".encode("ascii")
     if isinstance(msg, BoardSensors):
-        parts = [] if msg.temperature is None else [f"TEMP {_num(msg.temperature)}"]
-        parts += [f"{name} {' '.join(map(_num, vals))}" for name, vals in msg.rails.items()]
+        parts = [] if msg.temperature is None else [f"TEMP {msg.temperature}"]
+        parts += [f"{name} {' '.join(map(str, vals))}" for name, vals in msg.rails.items()]
         return ("BSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
     if isinstance(msg, MotorSensors):
-        parts = [f"{name} {' '.join(map(_num, vals))}" for name, vals in msg.motors.items()]
+        parts = [f"{name} {' '.join(map(str, vals))}" for name, vals in msg.motors.items()]
         return ("MSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
     if isinstance(msg, DynamixelSensors):
         parts = []
@@ -174,10 +167,10 @@ def encode_board(msg: BoardMessage) -> bytes:
             if r.online is not None and r.position is None:
                 raise LocalProtocolError(f"DSENSE {name}: an online flag needs a position")
             extra = [v for v in (r.position, r.online) if v is not None]
-            vals = [_num(r.temperature_f), r.load, r.voltage_mv, *map(int, extra)]
+            vals = [r.temperature_f, r.load, r.voltage_mv, *map(int, extra)]
             parts.append(" ".join([name, *map(str, vals)]))
         return ("DSENSE\t" + "\t".join(parts) + "\n").encode("ascii")
     if isinstance(msg, Stats):
-        parts = [f"{name} {_num(v)}" for name, v in msg.values.items()]
+        parts = [f"{name} {v}" for name, v in msg.values.items()]
         return ("STATS\t" + "\t".join(parts) + "\n").encode("ascii")
     return ("\t".join((msg.name, *msg.fields)) + "\n").encode("ascii")

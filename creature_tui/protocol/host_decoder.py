@@ -32,8 +32,6 @@ def _uint(what: str, text: str) -> int:
 
 
 def _config(data: list[str]) -> Config:
-    if not data:
-        raise RemoteProtocolError("CONFIG without any motor")
     motors: list[MotorConfig] = []
     for f in data:
         kind, *vals = f.split(" ")
@@ -47,8 +45,6 @@ def _config(data: list[str]) -> Config:
 
 
 def _pos(data: list[str]) -> Pos:
-    if not data:
-        raise RemoteProtocolError("POS without any motor")
     positions: list[tuple[str, int]] = []
     for f in data:
         pin, sep, value = f.partition(" ")
