@@ -67,11 +67,7 @@ class Decoder:
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[Decoded]:
         """Decode every line completed by `data`; keep the unfinished rest for next time."""
-        head, long_tail = self._take(data)
-        out = [] if head is None else [d for d in self._decode_block(head) if d is not None]
-        if long_tail is not None:
-            out.append(self._too_long(long_tail))
-        return out
+        return [d for _, d in self.feed_lines(data) if d is not None]
 
     def feed_lines(self, data: bytes | bytearray | memoryview) -> Lines:
         """Like `feed`, but every line completed by `data` as (raw bytes, its result).
@@ -89,9 +85,8 @@ class Decoder:
         return pairs
 
     def _take(self, data: bytes | bytearray | memoryview) -> tuple[bytes | None, bytes | None]:
-        """The splitting, for both feeds: (the complete lines joined by `\\n`, or None when
-        `data` completes none; the start of an over-long line that `data` leaves unfinished
-        and that is now being discarded, or None)."""
+        """(The complete lines joined by `\\n`, or None when `data` completes none; the start
+        of an over-long line that `data` leaves unfinished and is now discarding, or None)."""
         data = self._partial + bytes(data)
         end = data.rfind(b"\n")
         head: bytes | None = None
