@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from creature_tui.protocol import limits
 from creature_tui.protocol.board_parsers import parse_free_log, parse_text
+from creature_tui.protocol.encoder import checksum
 from creature_tui.protocol.messages import BadLine, BadLineReason, Decoded
 
 Lines = list[tuple[bytes, Decoded | None]]
@@ -26,7 +27,7 @@ def _decode_odd(line: str) -> Decoded | None:
         text = "\t".join(f for f in text.split("\t") if f)  # a LOG's message keeps its tabs
     body, _, last = text.rpartition("\t")
     if last[:3] == "CS " and last[3:].isdigit() and body:
-        expected, actual = int(last[3:]), sum(body.encode("ascii")) % limits.CHECKSUM_MODULUS
+        expected, actual = int(last[3:]), checksum(body)
         if expected == actual:
             text = body
         elif text[:4] != "LOG\t":
@@ -66,11 +67,7 @@ class Decoder:
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[Decoded]:
         """Decode every line completed by `data`; keep the unfinished rest for next time."""
-        head, long_tail = self._take(data)
-        out = [] if head is None else [d for d in self._decode_block(head) if d is not None]
-        if long_tail is not None:
-            out.append(self._too_long(long_tail))
-        return out
+        return [d for _, d in self.feed_lines(data) if d is not None]
 
     def feed_lines(self, data: bytes | bytearray | memoryview) -> Lines:
         """Like `feed`, but every line completed by `data` as (raw bytes, its result).
@@ -88,9 +85,8 @@ class Decoder:
         return pairs
 
     def _take(self, data: bytes | bytearray | memoryview) -> tuple[bytes | None, bytes | None]:
-        """The splitting, for both feeds: (the complete lines joined by `\\n`, or None when
-        `data` completes none; the start of an over-long line that `data` leaves unfinished
-        and that is now being discarded, or None)."""
+        """(The complete lines joined by `\\n`, or None when `data` completes none; the start
+        of an over-long line that `data` leaves unfinished and is now discarding, or None)."""
         data = self._partial + bytes(data)
         end = data.rfind(b"\n")
         head: bytes | None = None
@@ -124,8 +120,3 @@ class Decoder:
         if len(head) <= limit:
             return list(map(decode_text, lines))
         return [too_long(s.encode("ascii")) if len(s) > limit else decode_text(s) for s in lines]
-
-    @property
-    def pending(self) -> bytes:
-        """The bytes of the line not finished yet."""
-        return self._partial
