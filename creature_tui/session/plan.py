@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from creature_tui.protocol import limits
+
 
 @dataclass(frozen=True, slots=True)
 class MotorPlan:
@@ -56,7 +58,7 @@ class ModulePlan:
 class EngineOptions:
     """Timings of the handshake, heartbeat and frames (seconds), and the engine's priority."""
 
-    frame_period: float = 0.02
+    frame_period: float = 1.0 / limits.FRAME_HZ
     ping_period: float = 1.0
     lost_after: float = 3.0
     ready_timeout: float = 2.0  # resend CONFIG if READY does not follow

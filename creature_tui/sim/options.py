@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import parse_qsl, urlsplit
 
+from creature_tui.protocol import limits
+
 
 def _opt(default: Any, parse: Callable[[str], Any], help_text: str) -> Any:
     # One place per option for its default, its parser and its help, so that the CLI,
@@ -31,15 +33,21 @@ class SimOptions:
         4, int, "hardware version the board reports (2, 3 or 4; the console takes 3-4)"
     )
     seed: int = _opt(0, int, "random seed: the same seed gives the same telemetry and faults")
-    init_period: float = _opt(1.0, float, "seconds between INIT lines until a valid CONFIG")
+    init_period: float = _opt(
+        limits.INIT_RESEND_S, float, "seconds between INIT lines until a valid CONFIG"
+    )
     init_delay: float | None = _opt(
         None, _maybe_float, "seconds from the port opening to the first INIT (default: one "
         "init-period, as the firmware's timer: 1.0 s)"
     )  # fmt: skip
-    bsense_period: float = _opt(1.0, float, "seconds between BSENSE (board sensor) lines")
+    bsense_period: float = _opt(
+        limits.BSENSE_PERIOD_S, float, "seconds between BSENSE (board sensor) lines"
+    )
     msense_period: float = _opt(0.2, float, "seconds between MSENSE (PWM motor) lines")
-    dsense_period: float = _opt(0.2, float, "seconds between DSENSE (Dynamixel) lines")
-    stats_period: float = _opt(20.0, float, "seconds between STATS lines")
+    dsense_period: float = _opt(
+        limits.DSENSE_PERIOD_S, float, "seconds between DSENSE (Dynamixel) lines"
+    )
+    stats_period: float = _opt(limits.STATS_PERIOD_S, float, "seconds between STATS lines")
     estop_warn_period: float = _opt(5.0, float, "seconds between emergency-stop reminders")
     garble_rate: float = _opt(0.0, float, "fraction (0-1) of sent lines garbled with junk bytes")
     drop_rate: float = _opt(0.0, float, "fraction (0-1) of sent characters dropped")
