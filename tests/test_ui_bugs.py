@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 from test_ui_support import T0, demo_creature, make_app, script, unstarted_session
 from textual.command import CommandPalette
-from textual.widgets import Input, Log
+from textual.widgets import Input
 
 from creature_tui.protocol import LinkState, LogLevel
 from creature_tui.protocol import Log as LogMsg
@@ -22,6 +22,7 @@ from creature_tui.session import (
 )
 from creature_tui.session.events import Level
 from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.logview import LogView
 
 
 def _logs(session: Any, n: int, t: float = T0 + 1, text: str = "line") -> None:
@@ -54,7 +55,7 @@ async def test_bug1_log_follows_at_80x24_after_the_layout_changes(tmp_path: Path
         await pilot.pause()
         await app.workers.wait_for_complete()
         await pilot.pause()
-        log = app.query_one("#log", Log)
+        log = app.query_one("#log", LogView)
         assert app.query_one(LogPane).follow
         assert log.max_scroll_y > 0 and log.scroll_y == log.max_scroll_y
 
@@ -110,7 +111,7 @@ async def test_bug7_an_invalid_filter_is_marked_and_keeps_the_log(tmp_path: Path
         script(session)
         app.refresh_now()
         await pilot.pause()
-        log = app.query_one("#log", Log)
+        log = app.query_one("#log", LogView)
         before = list(log.lines)
         field = app.query_one("#log-filter", Input)
         field.value = "bell("

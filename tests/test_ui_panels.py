@@ -7,7 +7,7 @@ from pathlib import Path
 
 from test_ui_support import T0, demo_creature, dsense, make_app, script, unstarted_session
 from textual.command import CommandPalette
-from textual.widgets import Input, Log, Select
+from textual.widgets import Input, Select
 
 from creature_tui.protocol import (
     BoardSensors,
@@ -34,6 +34,7 @@ from creature_tui.ui.estop import Banner
 from creature_tui.ui.graph import bars
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
+from creature_tui.ui.logview import LogView
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import NO_CREATURE, SlidersPanel
 from creature_tui.ui.stats import StatsScreen, StatsTable
@@ -178,7 +179,7 @@ async def test_log_pane_levels_text_filter_and_follow(tmp_path: Path) -> None:
         script(session)
         app.refresh_now()
         await pilot.pause()
-        log = app.query_one("#log", Log)
+        log = app.query_one("#log", LogView)
         text = "\n".join(log.lines)
         assert "[I] We heard the bell!" in text and "[W] voltage sagging" in text
         assert "tick" not in text  # verbose is below the default minimum (D)
@@ -219,7 +220,7 @@ async def test_log_scrollback_is_bounded_and_drops_are_reported(tmp_path: Path) 
             await pilot.pause()
         assert len(pane.lines) == pane.scrollback == 20_000
         assert pane.dropped == 2 * 1_000  # the bridge keeps 20,000 between two drains
-        assert len(app.query_one("#log", Log).lines) <= pane.scrollback + 3
+        assert len(app.query_one("#log", LogView).lines) <= pane.scrollback + 3
         # Kept as plain tuples, which the collector stops tracking: no full collection
         # (the GIL held, ESTOP's input thread waiting) walks the 20,000 lines again.
         gc.collect()
@@ -253,7 +254,7 @@ async def test_no_creature_still_shows_telemetry_and_explains(tmp_path: Path) ->
         note = app.query_one("#no-creature")
         assert str(note.render()) == NO_CREATURE
         assert _level(app, "A", "rail-VBUS") == "ok"
-        assert any("bell" in line for line in app.query_one("#log", Log).lines)
+        assert any("bell" in line for line in app.query_one("#log", LogView).lines)
 
 
 async def test_estop_event_banner_locks_and_alert_banner(tmp_path: Path) -> None:

@@ -11,13 +11,14 @@ from rich.highlighter import Highlighter
 from rich.text import Text
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
-from textual.widgets import Input, Log, Select, Static
+from textual.widgets import Input, Select, Static
 
 from creature_tui.ui.bridge import LogLine, Row, render
+from creature_tui.ui.logview import LogView
 
 _plain = cast("Callable[[LogLine], Row]", tuple)  # a named tuple's fields, as a plain tuple
 WRITE_MAX = 1_000  # lines rendered per batch at most
-SCROLLBACK = 20_000  # lines kept for re-filtering; the Log widget holds as many
+SCROLLBACK = 20_000  # lines kept for re-filtering; the log view holds as many
 LEVELS = [("V verbose", 0), ("D debug", 1), ("I info", 2), ("W warning", 3), ("E error", 4),
           ("F fatal", 5)]  # fmt: skip
 _STYLES = {"[V]": "dim", "[D]": "cyan", "[I]": "", "[W]": "yellow", "[E]": "bold red",
@@ -25,7 +26,7 @@ _STYLES = {"[V]": "dim", "[D]": "cyan", "[I]": "", "[W]": "yellow", "[E]": "bold
 
 
 class LevelHighlighter(Highlighter):
-    """Colours a rendered line by its `[L]` level field (the Log widget stores plain text)."""
+    """Colours a rendered line by its `[L]` level field (the log view stores plain text)."""
 
     def highlight(self, text: Text) -> None:
         plain = text.plain
@@ -73,7 +74,7 @@ class LogPane(Vertical):
     LogPane #log-filter { width: 1fr; border: none; height: 1; padding: 0 1; }
     LogPane #log-filter.-invalid { background: $error 40%; }
     LogPane Select > SelectCurrent { border: none; height: 1; padding: 0 1; }
-    LogPane > Log { height: 1fr; scrollbar-background: $surface;
+    LogPane > LogView { height: 1fr; scrollbar-background: $surface;
                     scrollbar-size-horizontal: 0; }  /* scrolls sideways, no row lost */
     """
 
@@ -95,9 +96,7 @@ class LogPane(Vertical):
             yield Input(placeholder="filter (a regex) /", id="log-filter",
                         compact=True)  # fmt: skip
             yield FollowToggle(id="log-follow")
-        log = Log(max_lines=self.scrollback, highlight=True, id="log")
-        log.highlighter = LevelHighlighter()
-        yield log
+        yield LogView(self.scrollback, LevelHighlighter(), id="log")
 
     @property
     def lines(self) -> list[LogLine]:
@@ -110,8 +109,8 @@ class LogPane(Vertical):
         return self._rows.maxlen or 0
 
     @property
-    def log_widget(self) -> Log:
-        return self.query_one("#log", Log)
+    def log_widget(self) -> LogView:
+        return self.query_one("#log", LogView)
 
     def shown(self, line: Row) -> bool:
         if line[0] < self.min_level:
@@ -129,13 +128,13 @@ class LogPane(Vertical):
             self.dropped += dropped
             visible.append(f"- host [W] {dropped} log lines dropped in a flood")
         if visible:
-            self.log_widget.write_lines(visible, scroll_end=False)
+            self.log_widget.write_lines(visible)
             self._follow_end()
         self._title()
 
     def _follow_end(self) -> None:
-        # Log.write_lines scrolls only if the view was at the end already; a banner or a
-        # resize that shrank the log moved the end away, and follow never caught up again.
+        # Follow scrolls to the end after every batch, not only when the view was at the end:
+        # a banner or a resize that shrank the log moves the end away from the view.
         log = self.log_widget
         if log.auto_scroll and not log.is_vertical_scrollbar_grabbed:
             log.scroll_end(animate=False, immediate=True, x_axis=False)
@@ -152,7 +151,7 @@ class LogPane(Vertical):
     def refilter(self) -> None:
         log = self.log_widget
         log.clear()
-        log.write_lines([render(row) for row in self._rows if self.shown(row)], scroll_end=False)
+        log.write_lines([render(row) for row in self._rows if self.shown(row)])
         self._follow_end()
 
     def set_follow(self, follow: bool) -> None:

@@ -1,0 +1,115 @@
+"""The log's lines on screen: a line-API scroll view whose appends cost no screen layout."""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+from collections.abc import Iterable, Sequence
+
+from rich.cells import cell_len
+from rich.highlighter import Highlighter
+from rich.style import Style
+from rich.text import Text
+from textual.cache import LRUCache
+from textual.geometry import Size
+from textual.scroll_view import ScrollView
+from textual.selection import Selection
+from textual.strip import Strip
+
+_control = re.compile("[\u0000-\u0014]").sub  # as Textual's Log: control codes show as �
+
+
+class LogView(ScrollView, can_focus=True):
+    """A bounded list of text lines, newest last, drawn a line at a time.
+
+    Textual's `Log` sets its virtual size on every write, which lays out the whole screen
+    (a reflow of every widget) once per batch, and it re-renders each visible line on each
+    repaint. Here an append only tells the scroll bars (the view's own size never depends
+    on its lines) and a line is rendered once, then kept.
+    """
+
+    ALLOW_SELECT = True
+    DEFAULT_CSS = """
+    LogView { background: $surface; color: $text; overflow: scroll; }
+    LogView:focus { background-tint: $foreground 5%; }
+    """
+
+    def __init__(self, max_lines: int, highlighter: Highlighter | None = None,
+                 **kwargs: object) -> None:  # fmt: skip
+        super().__init__(**kwargs)  # type: ignore[arg-type]
+        self._lines: deque[str] = deque(maxlen=max_lines)
+        self._gone = 0  # lines pushed off the front: strips are kept by absolute line number
+        self._width = 0
+        self._strips: LRUCache[int, Strip] = LRUCache(1024)
+        self.highlighter = highlighter
+        self.auto_scroll = True
+
+    @property
+    def lines(self) -> Sequence[str]:
+        """The lines held, oldest first."""
+        return self._lines
+
+    @property
+    def max_lines(self) -> int:
+        return self._lines.maxlen or 0
+
+    def write_lines(self, lines: Iterable[str]) -> None:
+        """Append lines (a line holding newlines becomes several); no scrolling here."""
+        new = [_control("�", part.expandtabs()) for line in lines for part in line.splitlines()]
+        if not new:
+            return
+        self._gone += max(0, len(self._lines) + len(new) - self.max_lines)
+        self._lines.extend(new)
+        self._width = max(self._width, max(map(cell_len, new)))
+        size = Size(self._width, len(self._lines))
+        # Set without the reactive's layout (a reflow of the screen): only the bars change.
+        self.set_reactive(LogView.virtual_size, size)
+        self.vertical_scrollbar.window_virtual_size = size.height
+        self.horizontal_scrollbar.window_virtual_size = size.width
+        self.refresh()
+
+    def clear(self) -> None:
+        """Forget every line."""
+        self._lines.clear()
+        self._gone = self._width = 0
+        self._strips.clear()
+        self.virtual_size = Size(0, 0)
+        self.refresh()
+
+    def render_line(self, y: int) -> Strip:
+        scroll_x, scroll_y = self.scroll_offset
+        index, width, style = scroll_y + y, self.size.width, self.rich_style
+        if index >= len(self._lines):
+            return Strip.blank(width, style)
+        strip = self._strip(index, style)
+        return strip.crop_extend(scroll_x, scroll_x + width, style).apply_offsets(scroll_x, index)
+
+    def _strip(self, index: int, style: Style) -> Strip:
+        selection = self.text_selection
+        key = self._gone + index
+        if selection is None and (kept := self._strips.get(key)) is not None:
+            return kept
+        line = self._lines[index]
+        text = Text(line, no_wrap=True)
+        text.stylize(style)
+        if self.highlighter is not None:
+            text = self.highlighter(text)
+        if selection is not None and (span := selection.get_span(index)) is not None:
+            start, end = span
+            selected = self.screen.get_component_rich_style("screen--selection")
+            text.stylize(selected, start, len(text) if end == -1 else end)
+        strip = Strip(text.render(self.app.console), cell_len(line))
+        if selection is None:
+            self._strips[key] = strip
+        return strip
+
+    def notify_style_update(self) -> None:
+        super().notify_style_update()
+        self._strips.clear()  # a theme or focus change restyles every line
+
+    def get_selection(self, selection: Selection) -> tuple[str, str] | None:
+        return selection.extract("\n".join(self._lines)), "\n"
+
+    def selection_updated(self, selection: Selection | None) -> None:
+        self._strips.clear()
+        self.refresh()
