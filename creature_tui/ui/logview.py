@@ -41,6 +41,7 @@ class LogView(ScrollView, can_focus=True):
         self._gone = 0  # lines pushed off the front: strips are kept by absolute line number
         self._width = 0
         self._strips: LRUCache[int, Strip] = LRUCache(1024)
+        self._style: Style | None = None  # rich_style walks every ancestor: once, not per line
         self.highlighter = highlighter
         self.auto_scroll = True
 
@@ -78,7 +79,9 @@ class LogView(ScrollView, can_focus=True):
 
     def render_line(self, y: int) -> Strip:
         scroll_x, scroll_y = self.scroll_offset
-        index, width, style = scroll_y + y, self.size.width, self.rich_style
+        if self._style is None:
+            self._style = self.rich_style
+        index, width, style = scroll_y + y, self.size.width, self._style
         if index >= len(self._lines):
             return Strip.blank(width, style)
         strip = self._strip(index, style)
@@ -106,6 +109,7 @@ class LogView(ScrollView, can_focus=True):
     def notify_style_update(self) -> None:
         super().notify_style_update()
         self._strips.clear()  # a theme or focus change restyles every line
+        self._style = None
 
     def get_selection(self, selection: Selection) -> tuple[str, str] | None:
         return selection.extract("\n".join(self._lines)), "\n"
