@@ -68,6 +68,26 @@ async def test_control_keys_play_and_hold_to_move(tmp_path: Path) -> None:
         assert spy.calls[-1][0] == "set_target" and spy.calls[-1][1][:2] == ("A", "D1")
 
 
+def _hold_timer_runs(app: CreatureApp) -> bool:
+    timer = app._hold_timer
+    assert timer is not None
+    return timer._active.is_set()  # Textual's Timer says "paused" only through this event
+
+
+async def test_the_hold_timer_runs_only_while_a_control_key_is_held(tmp_path: Path) -> None:
+    app, spy = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        assert not _hold_timer_runs(app), "at rest nothing is held: no 25 Hz wake-ups"
+        await pilot.pause()
+        app.action_workshop_key("l")  # as the key does, with no wait in which a hold could end
+        assert _hold_timer_runs(app)
+        app._step_held()
+        assert spy.calls[-1][0] == "set_target"
+        app._held = {key: 0.0 for key in app._held}  # the hold ran out: the key was let go
+        app._step_held()
+        assert not _hold_timer_runs(app)
+
+
 async def test_every_pose_and_animation_is_in_the_palette(tmp_path: Path) -> None:
     app, _spy = armed_app(tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:

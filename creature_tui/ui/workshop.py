@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from textual.app import SystemCommand
 from textual.binding import Binding
@@ -12,6 +12,9 @@ from textual.widgets import Static
 from creature_tui.errors import CreatureError
 from creature_tui.ui.actions import ConsoleActions
 from creature_tui.ui.sliders import SlidersPanel
+
+if TYPE_CHECKING:
+    from textual.timer import Timer
 
 HOLD_S = 0.3  # a held key repeats faster than this in every terminal: it moves until released
 STEP_HZ = 25  # how often held keys step their motors' targets
@@ -71,6 +74,7 @@ class WorkshopActions(ConsoleActions):
     replay: bool
     creature: Any
     _held: dict[str, float]
+    _hold_timer: Timer | None = None
     _capture: Any = None
     _gamepad: Any = None
     _synced: Any = None  # the motion event whose end the sliders show
@@ -98,7 +102,8 @@ class WorkshopActions(ConsoleActions):
             return
         for control in self.creature.workshop.keys:
             self.bind(control.key, f"workshop_key('{control.key}')", show=False)
-        self.set_interval(1 / STEP_HZ, self._step_held)
+        # Paused until a control key is held: a 25 Hz timer at rest costs a loop wake-up each.
+        self._hold_timer = self.set_interval(1 / STEP_HZ, self._step_held, pause=True)
         self._start_gamepad()
         from creature_tui.ui.show import wants_show
 
@@ -171,6 +176,8 @@ class WorkshopActions(ConsoleActions):
         if control.motor is not None:
             if self.session.armed and not self.replay:
                 self._held[key] = time.monotonic() + HOLD_S
+                if self._hold_timer is not None:
+                    self._hold_timer.resume()
         elif control.action == "pose":
             self.action_workshop_pose(self.creature.workshop.pose_names.index(control.target))
         elif control.action == "play":
@@ -192,6 +199,8 @@ class WorkshopActions(ConsoleActions):
             fraction = motor.to_fraction(self.session.target(module, pin))
             self.session.set_fraction(module, pin, fraction + control.rate / STEP_HZ)
             self._show_targets((motor.key,))
+        if not self._held and self._hold_timer is not None:
+            self._hold_timer.pause()
 
     def action_workshop_capture(self) -> None:
         from creature_tui.motion.capture import Capture, save_animation
