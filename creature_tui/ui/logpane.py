@@ -128,16 +128,18 @@ class LogPane(Vertical):
             self.dropped += dropped
             visible.append(f"- host [W] {dropped} log lines dropped in a flood")
         if visible:
-            self.log_widget.write_lines(visible)
-            self._follow_end()
+            self.log_widget.write_lines(visible, follow=self._following())
         self._title()
+
+    def _following(self) -> bool:
+        log = self.log_widget
+        return log.auto_scroll and not log.is_vertical_scrollbar_grabbed
 
     def _follow_end(self) -> None:
         # Follow scrolls to the end after every batch, not only when the view was at the end:
         # a banner or a resize that shrank the log moves the end away from the view.
-        log = self.log_widget
-        if log.auto_scroll and not log.is_vertical_scrollbar_grabbed:
-            log.scroll_end(animate=False, immediate=True, x_axis=False)
+        if self._following():
+            self.log_widget.scroll_end(animate=False, immediate=True, x_axis=False)
 
     def on_resize(self) -> None:
         self.call_after_refresh(self._follow_end)

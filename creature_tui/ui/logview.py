@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from collections import deque
 from collections.abc import Iterable, Sequence
+from math import ceil
 
 from rich.cells import cell_len
 from rich.highlighter import Highlighter
@@ -13,10 +14,27 @@ from rich.text import Text
 from textual.cache import LRUCache
 from textual.geometry import Size
 from textual.scroll_view import ScrollView
+from textual.scrollbar import ScrollBar
 from textual.selection import Selection
 from textual.strip import Strip
 
 _control = re.compile("[\u0000-\u0014]").sub  # as Textual's Log: control codes show as �
+EIGHTHS = 8  # a vertical scroll bar draws its thumb's ends in eighths of a cell
+
+
+def thumb(size: int, virtual: int, window: int, position: float) -> tuple[int, int]:
+    """Where a vertical scroll bar of `size` cells draws its thumb, in eighths of a cell.
+
+    The arithmetic of Textual's ScrollBarRender (tests/test_ui_logview.py holds it to
+    that): while the log follows, most appended lines move the thumb by less than an
+    eighth, so the bar need not be drawn again.
+    """
+    window = window if window < virtual else 0
+    if not (window and size and virtual and size != virtual):
+        return (0, 0)
+    length = max(1, window / (virtual / size))
+    start = int((size - length) * position / (virtual - window) * EIGHTHS)
+    return start, start + ceil(length * EIGHTHS)
 
 
 class LogView(ScrollView, can_focus=True):
@@ -25,7 +43,8 @@ class LogView(ScrollView, can_focus=True):
     Textual's `Log` sets its virtual size on every write, which lays out the whole screen
     (a reflow of every widget) once per batch, and it re-renders each visible line on each
     repaint. Here an append only tells the scroll bars (the view's own size never depends
-    on its lines) and a line is rendered once, then kept.
+    on its lines), the scroll bar is drawn again only when its thumb moves, and a line is
+    rendered once, then kept.
     """
 
     ALLOW_SELECT = True
@@ -42,6 +61,7 @@ class LogView(ScrollView, can_focus=True):
         self._width = 0
         self._strips: LRUCache[int, Strip] = LRUCache(1024)
         self._style: Style | None = None  # rich_style walks every ancestor: once, not per line
+        self._bar_drawn: tuple[int, int, tuple[int, int]] | None = None
         self.highlighter = highlighter
         self.auto_scroll = True
 
@@ -54,8 +74,8 @@ class LogView(ScrollView, can_focus=True):
     def max_lines(self) -> int:
         return self._lines.maxlen or 0
 
-    def write_lines(self, lines: Iterable[str]) -> None:
-        """Append lines (a line holding newlines becomes several); no scrolling here."""
+    def write_lines(self, lines: Iterable[str], follow: bool = False) -> None:
+        """Append lines (a line holding newlines becomes several); `follow` scrolls to the end."""
         new = [_control("�", part.expandtabs()) for line in lines for part in line.splitlines()]
         if not new:
             return
@@ -65,9 +85,27 @@ class LogView(ScrollView, can_focus=True):
         size = Size(self._width, len(self._lines))
         # Set without the reactive's layout (a reflow of the screen): only the bars change.
         self.set_reactive(LogView.virtual_size, size)
-        self.vertical_scrollbar.window_virtual_size = size.height
         self.horizontal_scrollbar.window_virtual_size = size.width
+        if follow:  # before the bar is told: it is drawn once, at its new place
+            self.scroll_end(animate=False, immediate=True, x_axis=False)
+        self._tell_bar()
         self.refresh()
+
+    def watch_scroll_y(self, old_value: float, new_value: float) -> None:
+        self._tell_bar()  # ScrollView's own watcher repaints the bar on every line scrolled
+        if round(old_value) != round(new_value):
+            self.refresh(self.size.region)
+
+    def _tell_bar(self) -> None:
+        bar = self.vertical_scrollbar
+        virtual, position = self.virtual_size.height, self.scroll_y
+        bar.set_reactive(ScrollBar.window_virtual_size, virtual)
+        bar.set_reactive(ScrollBar.position, position)
+        height, window = bar.size.height, bar.window_size
+        drawn = (height, window, thumb(height, virtual, window, position))
+        if drawn != self._bar_drawn:
+            self._bar_drawn = drawn
+            bar.refresh()
 
     def clear(self) -> None:
         """Forget every line."""
