@@ -35,8 +35,9 @@ if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.session import Session
 
-# One timer drains the bridge (logs, control events) and redraws telemetry when due: at
-# rest the console stays near idle (issue 17's figure 9: <= 2 % of a core, disarmed).
+# One timer drains the bridge (logs, control events), a second, half a period later,
+# redraws telemetry when due: each is a callback and a frame of its own, so a key waits
+# for one at most. At rest the console stays near idle (issue 17's figure 9: <= 2 %).
 LOG_HZ = 5
 ARMED_S = 0.2  # telemetry redraw period while armed (motion to follow)
 REST_S = 3.0  # ...and while disarmed (BSENSE comes once a second)
@@ -183,7 +184,8 @@ class CreatureApp(WorkshopActions):
         if self.live:
             self._loop = asyncio.get_running_loop()
             self.bridge.on_link = self._wake_on_link
-            self.set_interval(1 / LOG_HZ, self._tick)
+            self.set_interval(1 / LOG_HZ, self.drain)
+            self.set_timer(0.5 / LOG_HZ, self._start_telemetry_timer)
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
@@ -216,9 +218,8 @@ class CreatureApp(WorkshopActions):
         self.drain()
         self.refresh_telemetry(force=True)
 
-    def _tick(self) -> None:
-        self.drain()
-        self.refresh_telemetry()
+    def _start_telemetry_timer(self) -> None:
+        self.set_interval(1 / LOG_HZ, self.refresh_telemetry)
 
     def drain(self) -> None:
         if not self._ready_to_draw():

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import itemgetter
 
 BLOCKS = "▁▂▃▄▅▆▇█"
 DASH = "\u2013"
@@ -64,25 +66,39 @@ def by_time(points: Sequence[tuple[float, float]], now: float, width: int,
             span: float = SPAN_S) -> list[float | None]:  # fmt: skip
     """The last `span` seconds as `width` cells: each cell's largest value, None where empty.
 
-    `points` are in time order; only the newest are read (a series holds ten minutes).
-    Cells sit on fixed boundaries (multiples of span / width), so a graph only changes
-    when a cell starts or its largest value grows: steady readings cost no repaint.
+    `points` are in time order. Cells sit on fixed boundaries (multiples of span / width),
+    so a graph only changes when a cell starts or its largest value grows: steady readings
+    cost no repaint. Each cell's points are found by bisection and taken by one max() (a
+    loop over every point cost half a millisecond a series, thirteen series a redraw).
     """
     cells: list[float | None] = [None] * max(width, 0)
-    if width <= 0:
+    if width <= 0 or not points:
         return cells
     cell = span / width
     end = (math.floor(now / cell) + 1) * cell
-    start, now = end - span, end
-    for t, v in reversed(points):
-        if t < start:
+    start = end - span
+
+    def index(point: tuple[float, float]) -> int:
+        return min(width - 1, int((point[0] - start) / span * width))
+
+    pts = list(points)
+    lo, hi = bisect_left(pts, start, key=_time), bisect_right(pts, end, key=_time)
+    for i in range(width):
+        if lo >= hi:
             break
-        if t > now:
-            continue
-        i = min(width - 1, int((t - start) / span * width))
-        old = cells[i]
-        cells[i] = v if old is None or v > old else old
+        # The first point of a later cell: found by time, settled by index() (float rounding).
+        j = bisect_left(pts, start + (i + 1) * cell, lo, hi, key=_time)
+        while j < hi and index(pts[j]) <= i:
+            j += 1
+        while j > lo and index(pts[j - 1]) > i:
+            j -= 1
+        if j > lo:
+            cells[i] = max(map(_value, pts[lo:j]))
+            lo = j
     return cells
+
+
+_time, _value = itemgetter(0), itemgetter(1)
 
 
 def cells_text(cells: Sequence[float | None], scale: Scale) -> str:

@@ -20,6 +20,12 @@ from textual.strip import Strip
 
 _control = re.compile("[\u0000-\u0014]").sub  # as Textual's Log: control codes show as �
 EIGHTHS = 8  # a vertical scroll bar draws its thumb's ends in eighths of a cell
+STRIPS_KEPT = 256  # rendered lines kept (a 200x55 log shows about 50)
+
+
+def _cells(line: str) -> int:
+    # rich's cell_len looks each character up for a line it has not seen: most are ASCII.
+    return len(line) if line.isascii() else cell_len(line)
 
 
 def thumb(size: int, virtual: int, window: int, position: float) -> tuple[int, int]:
@@ -59,7 +65,8 @@ class LogView(ScrollView, can_focus=True):
         self._lines: deque[str] = deque(maxlen=max_lines)
         self._gone = 0  # lines pushed off the front: strips are kept by absolute line number
         self._width = 0
-        self._strips: LRUCache[int, Strip] = LRUCache(1024)
+        # The rows on screen and a few screens more: each Strip is a dozen objects for the GC.
+        self._strips: LRUCache[int, Strip] = LRUCache(STRIPS_KEPT)
         self._style: Style | None = None  # rich_style walks every ancestor: once, not per line
         self._bar_drawn: tuple[int, int, tuple[int, int]] | None = None
         self.highlighter = highlighter
@@ -81,7 +88,7 @@ class LogView(ScrollView, can_focus=True):
             return
         self._gone += max(0, len(self._lines) + len(new) - self.max_lines)
         self._lines.extend(new)
-        self._width = max(self._width, max(map(cell_len, new)))
+        self._width = max(self._width, max(map(_cells, new)))
         size = Size(self._width, len(self._lines))
         # Set without the reactive's layout (a reflow of the screen): only the bars change.
         self.set_reactive(LogView.virtual_size, size)

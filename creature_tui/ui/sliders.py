@@ -80,6 +80,7 @@ class SlidersPanel(VerticalScroll, can_focus=False):
         self._commanded: dict[tuple[str, str], deque[tuple[float, float]]] = {
             s.key: deque(maxlen=COMMANDED_POINTS) for s in self.specs
         }
+        self._rows: list[MotorSlider] = []
 
     def compose(self) -> ComposeResult:
         if not self.specs:
@@ -89,14 +90,15 @@ class SlidersPanel(VerticalScroll, can_focus=False):
         lock.display = False
         yield lock
         yield MotorsHeader(self.name_width, id="motors-header")
-        for spec in self.specs:
-            yield MotorSlider(spec, disabled=True, id=_slider_id(spec), name_width=self.name_width)
+        self._rows = [MotorSlider(spec, disabled=True, id=_slider_id(spec),
+                                  name_width=self.name_width) for spec in self.specs]  # fmt: skip
+        yield from self._rows
 
     def slider(self, module: str, wire_pin: str) -> MotorSlider:
         return self.query_one(f"#{_slider_id_for(module, wire_pin)}", MotorSlider)
 
     def sliders(self) -> list[MotorSlider]:
-        return list(self.query(MotorSlider))
+        return list(self._rows)  # kept from compose: a DOM query each redraw cost more
 
     def show(self, snap: ModuleTelemetry, now: float, flagged: Iterable[str] = ()) -> None:
         """Sensed values, graphs and Dynamixel health for one module's rows."""

@@ -75,6 +75,7 @@ class WorkshopActions(ConsoleActions):
     creature: Any
     _held: dict[str, float]
     _hold_timer: Timer | None = None
+    _workshop: WorkshopPanel | None = None  # kept: a DOM query each redraw cost more than the panel
     _capture: Any = None
     _gamepad: Any = None
     _synced: Any = None  # the motion event whose end the sliders show
@@ -83,7 +84,8 @@ class WorkshopActions(ConsoleActions):
     def workshop_panel(self) -> WorkshopPanel | None:
         """The panel to mount, or None for a creature without poses or animations."""
         poses, anims = self.workshop_names()
-        return WorkshopPanel(poses, anims, id="workshop") if poses or anims else None
+        self._workshop = WorkshopPanel(poses, anims, id="workshop") if poses or anims else None
+        return self._workshop
 
     def workshop_names(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         if self.creature is None or self.replay:
@@ -115,8 +117,8 @@ class WorkshopActions(ConsoleActions):
         playback ends, the sliders show where it left the motors."""
         motion = getattr(self.session, "motion", None)
         text = motion_line(motion, time.monotonic())
-        for panel in self.screen_stack[0].query(WorkshopPanel):
-            panel.show_motion(text)
+        if self._workshop is not None and self._workshop.is_mounted:
+            self._workshop.show_motion(text)
         if motion is not None and motion.targets and motion is not self._synced:
             self._synced = motion
             self._show_targets(tuple((m, p) for m, p, _ in motion.targets))
