@@ -9,6 +9,7 @@ from textual import events
 from textual.binding import Binding
 from textual.message import Message
 from textual.reactive import reactive
+from textual.strip import Strip
 from textual.widget import Widget
 
 FINE = 0.01  # arrows move 1 % of the range
@@ -206,6 +207,16 @@ class MotorSlider(Widget, can_focus=True):
         event.prevent_default()
 
     # ------------------------------------------------------------------ drawing
+    def render_line(self, y: int) -> Strip:
+        # The row as rich segments: Textual's own pipeline (Text to Content to strips) took
+        # over a millisecond a row, nine rows at every telemetry redraw.
+        width, base = self.size.width, self.visual_style.rich_style
+        if y:
+            return Strip.blank(width, base)
+        text = self.render()
+        text.style = base
+        return Strip(text.render(self.app.console), text.cell_len).crop_extend(0, width, base)
+
     def render(self) -> Text:
         spec, cols = self.spec, self.columns
         sensed = "—" if self.sensed is None else f"≈{spec.value_text(self.sensed)}"
