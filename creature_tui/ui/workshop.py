@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from textual.app import SystemCommand
 from textual.binding import Binding
@@ -12,6 +12,9 @@ from textual.widgets import Static
 from creature_tui.errors import CreatureError
 from creature_tui.ui.actions import ConsoleActions
 from creature_tui.ui.sliders import SlidersPanel
+
+if TYPE_CHECKING:
+    from textual.timer import Timer
 
 HOLD_S = 0.3  # a held key repeats faster than this in every terminal: it moves until released
 STEP_HZ = 25  # how often held keys step their motors' targets
@@ -71,6 +74,8 @@ class WorkshopActions(ConsoleActions):
     replay: bool
     creature: Any
     _held: dict[str, float]
+    _hold_timer: Timer | None = None
+    _workshop: WorkshopPanel | None = None  # kept: a DOM query each redraw cost more than the panel
     _capture: Any = None
     _gamepad: Any = None
     _synced: Any = None  # the motion event whose end the sliders show
@@ -79,7 +84,8 @@ class WorkshopActions(ConsoleActions):
     def workshop_panel(self) -> WorkshopPanel | None:
         """The panel to mount, or None for a creature without poses or animations."""
         poses, anims = self.workshop_names()
-        return WorkshopPanel(poses, anims, id="workshop") if poses or anims else None
+        self._workshop = WorkshopPanel(poses, anims, id="workshop") if poses or anims else None
+        return self._workshop
 
     def workshop_names(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         if self.creature is None or self.replay:
@@ -98,7 +104,8 @@ class WorkshopActions(ConsoleActions):
             return
         for control in self.creature.workshop.keys:
             self.bind(control.key, f"workshop_key('{control.key}')", show=False)
-        self.set_interval(1 / STEP_HZ, self._step_held)
+        # Paused until a control key is held: a 25 Hz timer at rest costs a loop wake-up each.
+        self._hold_timer = self.set_interval(1 / STEP_HZ, self._step_held, pause=True)
         self._start_gamepad()
         from creature_tui.ui.show import wants_show
 
@@ -110,8 +117,8 @@ class WorkshopActions(ConsoleActions):
         playback ends, the sliders show where it left the motors."""
         motion = getattr(self.session, "motion", None)
         text = motion_line(motion, time.monotonic())
-        for panel in self.screen_stack[0].query(WorkshopPanel):
-            panel.show_motion(text)
+        if self._workshop is not None and self._workshop.is_mounted:
+            self._workshop.show_motion(text)
         if motion is not None and motion.targets and motion is not self._synced:
             self._synced = motion
             self._show_targets(tuple((m, p) for m, p, _ in motion.targets))
@@ -171,6 +178,8 @@ class WorkshopActions(ConsoleActions):
         if control.motor is not None:
             if self.session.armed and not self.replay:
                 self._held[key] = time.monotonic() + HOLD_S
+                if self._hold_timer is not None:
+                    self._hold_timer.resume()
         elif control.action == "pose":
             self.action_workshop_pose(self.creature.workshop.pose_names.index(control.target))
         elif control.action == "play":
@@ -192,6 +201,8 @@ class WorkshopActions(ConsoleActions):
             fraction = motor.to_fraction(self.session.target(module, pin))
             self.session.set_fraction(module, pin, fraction + control.rate / STEP_HZ)
             self._show_targets((motor.key,))
+        if not self._held and self._hold_timer is not None:
+            self._hold_timer.pause()
 
     def action_workshop_capture(self) -> None:
         from creature_tui.motion.capture import Capture, save_animation
