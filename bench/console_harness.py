@@ -47,8 +47,9 @@ def build_app(session: Any, creature: Any, record: dict[str, list[int]], home: P
 
     safety = install_safety(session)
     recorder = RecordingControl(session, creature_name=creature.name, directory=home)
+    # The flood's lines are DEBUG: shown, as with --log-level debug, so the console draws them.
     return BenchApp(session, creature=creature, theme=None, recorder=recorder,
-                    watchdog=safety, settings_dir=home)  # fmt: skip
+                    watchdog=safety, settings_dir=home, log_level=1)  # fmt: skip
 
 
 def main() -> int:

@@ -9,7 +9,9 @@ from typing import Any
 
 from creature_tui import __version__
 from creature_tui.errors import CreatureError
+from creature_tui.protocol import LogLevel
 
+LOG_LEVELS = tuple(level.name.lower() for level in LogLevel)  # verbose ... fatal, by value
 DEMO_PORT = "sim://?board-version=4&seed=1"
 
 
@@ -44,6 +46,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--loop", action="store_true", help="with --play: loop until stopped")
     p.add_argument("--show", action="store_true", help="console: start in show mode")
     p.add_argument("--theme", help="console theme (dark, light, high-contrast, ...)")
+    p.add_argument(
+        "--log-level",
+        choices=LOG_LEVELS,
+        default="info",
+        help="console: the lowest log level shown at start (default info)",
+    )
     p.add_argument("--record", metavar="FILE", help="record every line, both ways, as JSON Lines")
     p.add_argument("--replay", metavar="FILE", help="play a recording back (never opens a port)")
     p.add_argument("--speed", type=float, default=1.0, help="replay speed: 1 real time, 0 fastest")
@@ -176,7 +184,12 @@ def _run(args: argparse.Namespace) -> int:
 
         return int(
             run_console(
-                session, creature=creature, theme=args.theme, recorder=recorder, safety=safety
+                session,
+                creature=creature,
+                theme=args.theme,
+                recorder=recorder,
+                safety=safety,
+                log_level=LOG_LEVELS.index(args.log_level),
             )
         )
     finally:

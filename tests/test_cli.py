@@ -11,6 +11,7 @@ from serial.tools import list_ports, list_ports_common
 from creature_tui import cli
 from creature_tui.config import demo_creature_path, example_path, load_creature
 from creature_tui.errors import CreatureError
+from creature_tui.protocol import LogLevel
 
 HERON = example_path("heron.yaml")
 ONLY_B = """
@@ -124,3 +125,11 @@ def test_version_is_the_version_alone(capsys: pytest.CaptureFixture[str]) -> Non
         cli.main(["--version"])
     assert done.value.code == 0
     assert capsys.readouterr().out == "creature-tui 0.1.0\n"
+
+
+def test_log_level_names_the_console_log_s_lowest_level() -> None:
+    assert cli._parser().parse_args([]).log_level == "info"
+    args = cli._parser().parse_args(["--log-level", "debug", "--demo"])
+    assert cli.LOG_LEVELS.index(args.log_level) == LogLevel.DEBUG
+    with pytest.raises(SystemExit):
+        cli._parser().parse_args(["--log-level", "loud"])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import gc
 from pathlib import Path
 
+import pytest
 from test_ui_support import T0, demo_creature, dsense, make_app, script, unstarted_session
 from textual.command import CommandPalette
 from textual.widgets import Input, Select
@@ -170,6 +171,32 @@ async def test_stale_reading_shows_stale_by_age_and_by_event(tmp_path: Path) -> 
         assert _level(app, "A", "rail-VBUS") != "stale"
         await pilot.press("t")
         assert "stale" not in str(app.screen.query_one(StatsTable).border_title)
+
+
+@pytest.mark.parametrize("log_level", [None, 1])
+async def test_debug_lines_are_kept_and_shown_from_info_by_default(
+    tmp_path: Path, log_level: int | None
+) -> None:
+    # The demo board logs a DEBUG line per PING: at rest the log stays still by default,
+    # and `--log-level debug` (or the level menu, history included) shows it.
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path, log_level=log_level)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        session.emit(MessageReceived("A", T0 + 0.1, LogMsg(100, LogLevel.DEBUG, "received ping")))
+        session.emit(
+            MessageReceived("A", T0 + 0.2, LogMsg(200, LogLevel.INFO, "We heard the bell!"))
+        )
+        app.refresh_now()
+        await pilot.pause()
+        log = app.query_one("#log", LogView)
+        assert any("bell" in line for line in log.lines)
+        shown = any("received ping" in line for line in log.lines)
+        assert shown is (log_level == 1)
+        if log_level is None:
+            assert "≥I" in str(app.query_one(LogPane).border_title)
+            app.query_one("#log-level", Select).value = 1
+            await pilot.pause()
+            assert any("received ping" in line for line in log.lines), "kept, shown on demand"
 
 
 async def test_log_pane_levels_text_filter_and_follow(tmp_path: Path) -> None:

@@ -56,6 +56,7 @@ def run_console(
     recorder: Any = None,
     safety: Any = None,
     settings_dir: Path | None = None,
+    log_level: int | None = None,
 ) -> int:
     """Run the console over `session` until the operator quits; returns the exit status.
 
@@ -83,7 +84,8 @@ def run_console(
         starter.start()  # the engine child spawns and opens its ports meanwhile
     try:
         app = _make_app(session, bridge, creature=creature, theme=theme, recorder=recorder,
-                        watchdog=safety, settings_dir=settings_dir, **clocks)  # fmt: skip
+                        watchdog=safety, settings_dir=settings_dir, log_level=log_level,
+                        **clocks)  # fmt: skip
     except BaseException:
         if starter is not None:
             starter.join()

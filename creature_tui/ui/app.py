@@ -106,6 +106,7 @@ class CreatureApp(WorkshopActions):
         t0: float | None = None,
         bridge: Bridge | None = None,
         demo: bool | None = None,
+        log_level: int | None = None,
     ) -> None:
         super().__init__()
         self.session = session
@@ -120,6 +121,7 @@ class CreatureApp(WorkshopActions):
             t0 = recorded.t0 if self.replay else clock()
         self.clock = clock
         self.live = live
+        self._log_level = {} if log_level is None else {"min_level": log_level}
         if bridge is None:  # run_console passes one it subscribed before the start
             bridge = Bridge(t0=t0)  # log times count from here
             session.subscribe(bridge)
@@ -160,7 +162,7 @@ class CreatureApp(WorkshopActions):
                 if (workshop := self.workshop_panel()) is not None:
                     yield workshop
                 yield StatsTable(id="stats-inline")  # where there is room; else `t`
-            yield LogPane(id="logpane")
+            yield LogPane(id="logpane", **self._log_level)
         if self.replay:
             yield ReplayBar(id="replay-bar")
         yield Footer()

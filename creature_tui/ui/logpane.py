@@ -64,6 +64,11 @@ class FollowToggle(Static):
         pane.set_follow(not pane.follow)
 
 
+# Info and up: the board's debug chatter (a line per PING) is one switch away, in the level
+# menu or with --log-level debug; every line is kept whatever is shown.
+DEFAULT_LEVEL = 2
+
+
 class LogPane(Vertical):
     """Keeps its own bounded scrollback so that a filter change is one clear and one write."""
 
@@ -78,13 +83,15 @@ class LogPane(Vertical):
                     scrollbar-size-horizontal: 0; }  /* scrolls sideways, no row lost */
     """
 
-    def __init__(self, scrollback: int = SCROLLBACK, **kwargs: object) -> None:
+    def __init__(
+        self, scrollback: int = SCROLLBACK, min_level: int = DEFAULT_LEVEL, **kwargs: object
+    ) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
         # Plain tuples, not LogLines: Python's collector stops tracking a tuple of numbers
         # and strings, never a named tuple's. Under a flood the scrollback is 20,000 lines
         # that every full collection (the GIL held) would otherwise walk again.
         self._rows: deque[Row] = deque(maxlen=scrollback)
-        self.min_level = 1  # debug and up; verbose is opt-in
+        self.min_level = min_level
         self.pattern: re.Pattern[str] | None = None
         self.dropped = 0
         self.border_title = self._shown_title = "Log"
