@@ -67,6 +67,9 @@ HostMessage = Config | Pos | Ping | Estop | Bell
 # --------------------------------------------------------------------------- board -> host
 
 
+_LETTERS = "VDIWEF"  # the firmware's level letters, in LogLevel order
+
+
 class LogLevel(enum.IntEnum):
     """The firmware's log levels, ordered so that filters can compare them."""
 
@@ -79,12 +82,12 @@ class LogLevel(enum.IntEnum):
 
     @property
     def letter(self) -> str:
-        return "VDIWEF"[self.value]
+        return _LETTERS[self.value]
 
     @classmethod
     def from_letter(cls, letter: str) -> LogLevel:
         """Raises ValueError for a letter that is not one of V D I W E F."""
-        index = "VDIWEF".find(letter.upper()) if len(letter) == 1 else -1
+        index = _LETTERS.find(letter.upper()) if len(letter) == 1 else -1
         if index < 0:
             raise ValueError(f"unknown log level {letter!r}")
         return cls(index)

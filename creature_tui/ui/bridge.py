@@ -25,6 +25,8 @@ from creature_tui.session.events import (
     all_but,
 )
 
+LETTERS = "".join(level.letter for level in LogLevel)  # "VDIWEF", by level
+
 LOG_BACKLOG = 20_000  # log lines held between two drains; a flood drops the oldest
 _new = tuple.__new__
 
@@ -43,7 +45,7 @@ class LogLine(NamedTuple):
 
     @property
     def letter(self) -> str:
-        return "VDIWEF"[self.level]
+        return LETTERS[self.level]
 
     def render(self) -> str:
         return render(self)
@@ -55,7 +57,7 @@ Row = tuple[int, str, float, str]  # a LogLine's fields as a plain tuple (the lo
 def render(line: Row) -> str:
     """A LogLine, or its fields as a plain tuple, as the log pane shows it."""
     level, source, t, text = line
-    return f"{t:.3f} {source:<4} [{'VDIWEF'[level]}] {text}"  # no leading blanks: they waste room
+    return f"{t:.3f} {source:<4} [{LETTERS[level]}] {text}"  # no leading blanks: they waste room
 
 
 def _relative(line: LogLine, t0: float) -> LogLine:

@@ -13,7 +13,7 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.widgets import Input, Select, Static
 
-from creature_tui.ui.bridge import LogLine, Row, render
+from creature_tui.ui.bridge import LETTERS, LogLine, Row, render
 from creature_tui.ui.logview import LogView
 
 _plain = cast("Callable[[LogLine], Row]", tuple)  # a named tuple's fields, as a plain tuple
@@ -175,7 +175,7 @@ class LogPane(Vertical):
         return self.log_widget.auto_scroll
 
     def _title(self) -> None:
-        level = "VDIWEF"[self.min_level]
+        level = LETTERS[self.min_level]
         state = "" if self.follow else "  PAUSED"
         title = f"Log  ≥{level}{state}"
         if title != self._shown_title:
