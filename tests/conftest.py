@@ -8,7 +8,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterator
-from multiprocessing import forkserver, resource_tracker
+from multiprocessing import resource_tracker
 
 import pytest
 
@@ -51,11 +51,9 @@ def _leaks(threads: set[threading.Thread], fds: dict[int, str]) -> list[str]:
         f"child process {p.name!r} (pid {p.pid})" for p in multiprocessing.active_children()
     ]
     now = _fds()
-    # one resource tracker and one fork server per process, each keeping its pipe for good
+    # spawn starts one resource tracker per process and keeps its pipe open for good
     tracker_fd = getattr(resource_tracker._resource_tracker, "_fd", None)
     now.pop(tracker_fd, None)  # type: ignore[arg-type]
-    server_fd = getattr(forkserver._forkserver, "_forkserver_alive_fd", None)
-    now.pop(server_fd, None)  # type: ignore[arg-type]
     problems += [
         f"fd {fd} -> {target}" for fd, target in sorted(now.items()) if fds.get(fd) != target
     ]

@@ -36,16 +36,6 @@ def _serve(
     engine.run()
 
 
-def _context() -> Any:
-    """A fork server where there is one (Linux): its engines start in milliseconds, forked
-    from a process that imported the engine once and runs no thread; else a fresh spawn."""
-    if "forkserver" not in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("spawn")
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["creature_tui.session.runner", "creature_tui.sim"])
-    return ctx
-
-
 class EngineHandle:
     """The session's side of a running engine: commands in, ESTOP first, events out.
 
@@ -56,7 +46,7 @@ class EngineHandle:
 
     def __init__(self, plans: list[ModulePlan], options: EngineOptions, mode: Mode) -> None:
         self.mode = mode
-        ctx = _context()
+        ctx = multiprocessing.get_context("spawn")
         commands, self._commands = ctx.Pipe(duplex=False)
         estop, self._estop = ctx.Pipe(duplex=False)
         self._lock = threading.Lock()
