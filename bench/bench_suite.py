@@ -1,7 +1,8 @@
 """Figure 10: the test suite: wall time, and its slowest test (setup + call + teardown).
 
-Runs `python -m pytest -q -p no:randomly --durations=0` from the repository root, as the
-README's test command, and reads pytest's durations. `--quick` runs only the creature-file
+Runs `python -m pytest -n 4 -q -p no:randomly --durations=0` from the repository root, as
+the README's test command (four workers), and reads pytest's durations: a test's time is
+taken with the other three running beside it. `--quick` runs only the creature-file
 tests (a few seconds), to show the wiring works; the figure is the full run's.
 """
 
@@ -17,6 +18,7 @@ from typing import Any
 from common import ROOT, row, standalone
 
 WALL_S, SLOWEST_S = 90.0, 3.0
+WORKERS = 4  # as the README's test command
 QUICK_FILES = "tests/test_config_*.py"
 _DURATION = re.compile(r"^\s*([\d.]+)s\s+(setup|call|teardown)\s+(\S+)")
 _SUMMARY = re.compile(r"=+ (.* in [\d.]+s.*) =+$")
@@ -25,8 +27,8 @@ _SUMMARY = re.compile(r"=+ (.* in [\d.]+s.*) =+$")
 def run_suite(quick: bool) -> tuple[float, str, dict[str, float], int]:
     """Wall seconds, pytest's summary line (with the failed tests named), seconds per test
     id, and the exit status."""
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", "--durations=0",
-           "--durations-min=0.05"]  # fmt: skip
+    cmd = [sys.executable, "-m", "pytest", "-n", str(WORKERS), "-q", "-p", "no:randomly",
+           "--durations=0", "--durations-min=0.05"]  # fmt: skip
     if quick:
         cmd += sorted(str(p.relative_to(ROOT)) for p in ROOT.glob(QUICK_FILES))
     start = time.monotonic()
@@ -54,7 +56,7 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
     q = f"; QUICK run: only {QUICK_FILES}, not the suite" if quick else ""
     passed = status == 0
     return [
-        row("10 test suite, wall time (pytest -q -p no:randomly)", wall, "s",
+        row(f"10 test suite, wall time (pytest -n {WORKERS} -q -p no:randomly)", wall, "s",
             f"<= {WALL_S:.0f} s, every test passing", wall <= WALL_S and passed,
             note=f"pytest: {summary} (exit {status}){q}"),
         row("10 test suite, slowest test (setup + call + teardown)", slowest, "s",

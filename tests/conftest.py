@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import gc
 import multiprocessing
 import os
 import threading
@@ -11,6 +13,36 @@ from collections.abc import Callable, Iterator
 from multiprocessing import resource_tracker
 
 import pytest
+import textual.app
+import textual.pilot
+
+# Pilot waits for the app to go idle (under 5 % CPU over a 20 ms window) twice per key
+# press. Our console is never quite idle (live telemetry), so those windows add up to a
+# quarter of a UI test. The same rule over 2 ms windows waits for the same quiet.
+IDLE_WINDOW_S = 0.002
+
+
+async def _wait_for_idle(min_sleep: float = 0.02, max_sleep: float = 1.0) -> None:
+    start = time.monotonic()
+    while True:
+        cpu = time.process_time()
+        await asyncio.sleep(IDLE_WINDOW_S)
+        busy = time.process_time() - cpu
+        elapsed = time.monotonic() - start
+        if elapsed >= max_sleep or (elapsed > min_sleep and busy < IDLE_WINDOW_S / 20):
+            return
+
+
+textual.app.wait_for_idle = _wait_for_idle  # type: ignore[attr-defined]
+textual.pilot.wait_for_idle = _wait_for_idle  # type: ignore[attr-defined]
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    # The test process holds every module and app the suite made (~200,000 objects): a full
+    # collection takes 0.15 s here. Collecting young objects less often makes those rarer;
+    # it changes nothing in the program under test (its processes keep Python's defaults).
+    gc.set_threshold(20_000, 10, 10)
+
 
 # Modules whose every test must leave no thread, descriptor or child process behind.
 # Other modules may opt in by asking for the `no_leaks` fixture.

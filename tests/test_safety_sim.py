@@ -221,6 +221,8 @@ def test_the_latch_stops_a_power_cycled_board_until_reset(make_rig: Any) -> None
     tripped = rig.safety.tripped
     assert tripped is not None
     assert rig.session.halted() == ["A"]
+    # the ESTOP must have reached the board: a power cycle before it would meet it at boot
+    wait_until(lambda: rig.server.board.state is BoardState.ESTOP)
     rig.server.board.power_cycle()  # back and READY, but the watchdog has not been reset
     wait_until(lambda: len(rig.of(EstopSent)) == 2, 10.0)
     assert rig.of(EstopSent)[1].reason == f"watchdog tripped ({tripped}); reset it to run again"
