@@ -63,6 +63,7 @@ def main() -> int:
 
     from creature_tui.config import load_creature
     from creature_tui.session import Session, SessionOptions
+    from creature_tui.ui import tune_collector
 
     creature = load_creature(demo_config())
     session = Session(creature, {"A": args.port}, SessionOptions(mode="process"))
@@ -74,6 +75,7 @@ def main() -> int:
     sender = SleepLoopSender(args.baseline_port).start() if args.baseline_port else None
     session.start()
     app.call_later(lambda: app.set_timer(args.duration, lambda: app.exit(0)))
+    tune_collector()  # as run_console
     try:
         app.run()
     finally:

@@ -54,3 +54,32 @@ def test_the_bridge_wakes_the_console_on_a_link_change_only() -> None:
     assert woken == []
     bridge.on_event(LinkStateChanged("A", 2.0, LinkState.READY, ""))
     assert woken == [2]  # queued before the call: the drain it triggers sees it
+
+
+def test_the_console_runs_with_its_collector_thresholds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Full collections under a flood are what a key press (ESTOP) waits for: the console's
+    # process collects its middle generation less often (creature_tui.ui.GC_THRESHOLDS).
+    import gc
+
+    from creature_tui import ui
+
+    seen: list[tuple[int, int, int]] = []
+
+    class App:
+        session = Session(None, {"A": str(tmp_path / "none")}, SessionOptions(mode="thread"))
+
+        def run(self) -> int:
+            seen.append(gc.get_threshold())
+            return 0
+
+    monkeypatch.setattr(ui, "_make_app", lambda *a, **k: App())
+    before = gc.get_threshold()
+    try:
+        session = App.session
+        session.running = True  # as if started: no engine here
+        assert run_console(session, creature=None, theme=None, settings_dir=tmp_path) == 0
+    finally:
+        gc.set_threshold(*before)
+    assert seen == [ui.GC_THRESHOLDS]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import sys
 import threading
 import time
@@ -29,6 +30,20 @@ class _Starter(threading.Thread):
             self.session.start()
         except TransportError as err:  # start() has stopped the session again
             self.error = err
+
+
+# Under a flood of board lines the console's young objects (rendered log lines, events in
+# flight) live a second or two. With Python's default thresholds (700, 10, 10) they reach
+# the oldest generation, and every few seconds a full collection walks the ~100,000 objects
+# Textual holds: 80-120 ms on the bench machine, and a key pressed meanwhile (ESTOP) waits.
+# Collecting the middle generation ten times less often lets them die young (figure 4 in
+# BENCHMARKS.md: in 30 s of flood, full collections 6 -> 1, longest pause 119 -> 19 ms).
+GC_THRESHOLDS = (700, 100, 10)
+
+
+def tune_collector() -> None:
+    """The console process's garbage-collector thresholds (see GC_THRESHOLDS)."""
+    gc.set_threshold(*GC_THRESHOLDS)
 
 
 NO_TERMINAL = (
@@ -97,6 +112,7 @@ def run_console(
             print(f"creature-tui: {starter.error}", file=sys.stderr)
             session.stop()
             return 1
+    tune_collector()
     try:
         result = app.run()
     finally:
