@@ -85,6 +85,7 @@ def one_run(flood: float, plan: dict[str, Any], memory: bool) -> dict[str, Any]:
     return {
         "frames": frame_figures(board.timing, since, until),
         "baseline": frame_figures(base.timing, since, until),
+        "engine": frame_figures([(ns, "POS") for ns in report["engine_pos"]], since, until),
         "keys": lags_ms(probes, report["probe"]),
         "estop": arrival_ms(presses, board.timing, "ESTOP"),
         "estop_handler": lags_ms(presses, report["estop_handler"]),
@@ -108,15 +109,20 @@ def rss_near(rss: dict[float, int], at: float, span: float = 3.0) -> float:
     return near[len(near) // 2] / 1024
 
 
-def frame_row(label: str, ours: dict[str, float], base: dict[str, float], p99: float,
-              top: float | None, note: str) -> dict[str, Any]:  # fmt: skip
+def frame_row(label: str, run: dict[str, Any], p99: float, top: float | None,
+              note: str) -> dict[str, Any]:  # fmt: skip
+    ours, base, engine = run["frames"], run["baseline"], run["engine"]
     met = ours["p99_ms"] <= p99 and ours["missed"] == 0 and ours["frames"] > 10
     met = met and (top is None or ours["max_ms"] <= top)
     target = f"p99 <= {p99:g} ms" + (f", max <= {top:g} ms" if top else "") + ", 0 missed"
     return row(f"3 frame interval error at the board, 50 Hz, {label}", ours["p99_ms"], "ms p99",
                target, met, "a sleep(0.02) sender thread in the console's process",
                base["p99_ms"], f"ours {describe_frames(ours)}; baseline {describe_frames(base)}"
-               + note)  # fmt: skip
+               f"; the engine's own send times {_jitter(engine)}" + note)  # fmt: skip
+
+
+def _jitter(f: dict[str, float]) -> str:
+    return f"p50 {f['p50_ms']:.3f} / p99 {f['p99_ms']:.3f} / max {f['max_ms']:.3f} ms"
 
 
 def rows_for(idle: dict[str, Any], load: dict[str, Any], q: str) -> list[dict[str, Any]]:
@@ -127,9 +133,8 @@ def rows_for(idle: dict[str, Any], load: dict[str, Any], q: str) -> list[dict[st
     stuck = sum(r["stuck"] for r in (idle, load))
     stuck_note = f"; {stuck} rounds never came back READY" if stuck else ""
     return [
-        frame_row("idle console", idle["frames"], idle["baseline"], 1.0, None, q),
-        frame_row(f"console, board at {LOAD:,} lines/s", load["frames"], load["baseline"], 2.0,
-                  5.0, q),
+        frame_row("idle console", idle, 1.0, None, q),
+        frame_row(f"console, board at {LOAD:,} lines/s", load, 2.0, 5.0, q),
         row(f"4 ESTOP key (space) in the console -> board, board at {LOAD:,} lines/s", est_p99,
             "ms p99", "p99 <= 50 ms", est_p99 <= 50.0 and len(load["estop"]) > 0,
             "the idle console", idle_est_p99,

@@ -52,6 +52,21 @@ def build_app(session: Any, creature: Any, record: dict[str, list[int]], home: P
                     watchdog=safety, settings_dir=home, log_level=1)  # fmt: skip
 
 
+def note_engine_sends(session: Any, times: list[int]) -> None:
+    """Note when the engine sent each POS (its own clock, in the batches it hands over): the
+    frame figure is stamped by the simulated board, whose loop adds jitter of its own."""
+    from creature_tui.session.commands import Sent
+
+    handle = session._handle_batch  # bench instrumentation: the session's private seam
+
+    def noting(batch: Any) -> None:
+        batch = list(batch)
+        times.extend(int(e.t * 1e9) for e in batch if type(e) is Sent and b"POS" in e.data[:4])
+        handle(batch)
+
+    session._handle_batch = noting
+
+
 def main() -> int:
     p = argparse.ArgumentParser()
     p.add_argument("--port", required=True)
@@ -69,7 +84,8 @@ def main() -> int:
     session = Session(creature, {"A": args.port}, SessionOptions(mode="process"))
     watcher = Watcher(session, status=Path(args.status))
     session.subscribe(watcher)
-    record: dict[str, list[int]] = {"probe": [], "estop_handler": []}
+    record: dict[str, list[int]] = {"probe": [], "estop_handler": [], "engine_pos": []}
+    note_engine_sends(session, record["engine_pos"])
     home = tempfile.TemporaryDirectory(prefix="creature-console-home-")
     app = build_app(session, creature, record, Path(home.name))
     sender = SleepLoopSender(args.baseline_port).start() if args.baseline_port else None
