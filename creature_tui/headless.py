@@ -18,8 +18,8 @@ from creature_tui.session import (
     LinkStateChanged,
     MessageReceived,
     Notice,
-    Session,
 )
+from creature_tui.session.api import ReplayControls, SessionLike
 from creature_tui.session.events import ArmedChanged, MotionChanged, all_but
 
 # The event names and field shapes are the recorder's too: one codec (docs/headless.md).
@@ -108,7 +108,7 @@ class MotionStarter:
 
 
 def run_headless(
-    session: Session | Any, *, duration: float | None, out: IO[str] = sys.stdout, arm: bool = True,
+    session: SessionLike, *, duration: float | None, out: IO[str] = sys.stdout, arm: bool = True,
     raw_lines: bool = False, motion: MotionStarter | None = None,
 ) -> int:  # fmt: skip
     """Run until SIGINT, SIGTERM, the end of `duration`, (replay) the end of the file, or
@@ -132,11 +132,11 @@ def run_headless(
         while not stop.is_set():
             if end is not None and time.monotonic() >= end:
                 break
-            if getattr(session, "finished", False):
+            if isinstance(session, ReplayControls) and session.finished:
                 break
             if not session.running:
                 break
-            if isinstance(session, Session) and set(session.modules) <= printer.refused:
+            if not isinstance(session, ReplayControls) and set(session.modules) <= printer.refused:
                 print(
                     "creature-tui: every board was refused (see the notices); nothing to drive",
                     file=sys.stderr,

@@ -91,6 +91,11 @@ class ReplayControls(Protocol):
     finished: bool
 
     @property
+    def t0(self) -> float: ...
+
+    def now(self) -> float: ...
+
+    @property
     def position(self) -> float: ...
 
     @property

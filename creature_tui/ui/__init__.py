@@ -10,17 +10,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from creature_tui.errors import TransportError
+from creature_tui.session.api import ReplayControls
 from creature_tui.ui.bridge import Bridge
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
-    from creature_tui.session import Session
+    from creature_tui.session.api import SessionLike
 
 
 class _Starter(threading.Thread):
     """`session.start()` on its own thread, so the engine spawns while Textual imports."""
 
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: SessionLike) -> None:
         super().__init__(name="creature-start", daemon=True)
         self.session = session
         self.error: TransportError | None = None
@@ -57,14 +58,14 @@ def has_terminal() -> bool:
     return sys.stdin is not None and sys.stdin.isatty() and sys.stderr.isatty()
 
 
-def _make_app(session: Session, bridge: Bridge, **kwargs: Any) -> Any:
+def _make_app(session: SessionLike, bridge: Bridge, **kwargs: Any) -> Any:
     from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
 
     return CreatureApp(session, bridge=bridge, **kwargs)
 
 
 def run_console(
-    session: Session,
+    session: SessionLike,
     *,
     creature: Creature | None,
     theme: str | None,
@@ -88,9 +89,8 @@ def run_console(
         return 2
     clocks: dict[str, Any] = {}
     t0 = time.monotonic()  # log times count from here
-    if getattr(session, "replay", False):  # ages, staleness and log times as recorded
-        replay: Any = session
-        clocks, t0 = {"clock": replay.now}, replay.t0
+    if isinstance(session, ReplayControls):  # ages, staleness and log times as recorded
+        clocks, t0 = {"clock": session.now}, session.t0
     # Subscribed before the start, so the log pane keeps what the handshake said.
     bridge = Bridge(t0=t0)
     session.subscribe(bridge)

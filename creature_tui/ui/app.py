@@ -16,6 +16,7 @@ from textual.screen import Screen
 from textual.widgets import Footer, Input
 
 from creature_tui.config.model import Safety
+from creature_tui.session.api import ReplayControls
 from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.ui.board import BoardBlock, stale_kinds
 from creature_tui.ui.bridge import Bridge
@@ -33,7 +34,7 @@ from creature_tui.ui.workshop import WORKSHOP_BINDINGS, WorkshopActions
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
-    from creature_tui.session import Session
+    from creature_tui.session.api import SessionLike
 
 # One timer drains the bridge (logs, control events), a second, half a period later,
 # redraws telemetry when due: each is a callback and a frame of its own, so a key waits
@@ -94,7 +95,7 @@ class CreatureApp(WorkshopActions):
 
     def __init__(
         self,
-        session: Session,
+        session: SessionLike,
         *,
         creature: Creature | None = None,
         theme: str | None = None,
@@ -113,12 +114,11 @@ class CreatureApp(WorkshopActions):
         self.creature = creature if creature is not None else session.creature
         self.recorder = recorder
         self.watchdog = watchdog  # a safety.handle.SafetyHandle: re-arm resets its latch
-        self.replay = bool(getattr(session, "replay", False))
-        recorded: Any = session  # a ReplaySession, when self.replay
+        self.replay = isinstance(session, ReplayControls)
         if clock is None:  # a replay's ages and log times are on the recorded clock
-            clock = recorded.now if self.replay else time.monotonic
+            clock = session.now if isinstance(session, ReplayControls) else time.monotonic
         if t0 is None:
-            t0 = recorded.t0 if self.replay else clock()
+            t0 = session.t0 if isinstance(session, ReplayControls) else clock()
         self.clock = clock
         self.live = live
         self._log_level = {} if log_level is None else {"min_level": log_level}

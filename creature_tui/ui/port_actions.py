@@ -8,6 +8,7 @@ from textual import work
 from textual.app import App
 
 from creature_tui.errors import CreatureError
+from creature_tui.session.api import ReplayControls
 from creature_tui.ui.sliders import SlidersPanel
 
 
@@ -36,7 +37,7 @@ class PortActions(App[int]):
         stop, ports close) and a new one started on the same creature and options.
         """
         old = self.session
-        if getattr(old, "replay", False):
+        if isinstance(old, ReplayControls):
             self.call_from_thread(
                 self.notify, "a replay has no ports to change", severity="warning"
             )
