@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from test_ui_support import demo_creature, make_app, sim_session, wait_until
+from test_ui_support import SIM_URL, demo_creature, make_app, sim_session, wait_until
 from textual.widgets import Input, Select
 
 from creature_tui.record import ReplaySession
@@ -19,23 +19,32 @@ from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.sliders import SlidersPanel
 
 SIZE = (120, 40)
+# The board's first reading comes a tenth of a second in, not the firmware's second: the
+# tests that wait for one do not test that period.
+FAST_BSENSE = SIM_URL + "&bsense-period=0.1"
 
 
 def _state(app, module: str = "A") -> str:  # type: ignore[no-untyped-def]
     return app.session.telemetry.snapshot(module).state
 
 
-async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
+async def _ready_and_armed(app, session, pilot) -> MotorSlider:  # type: ignore[no-untyped-def]
+    """Wait for READY, arm with `a`; returns the jaw's slider (enabled)."""
+    await wait_until(lambda: _state(app) == "READY")
+    jaw = app.query_one(SlidersPanel).slider("A", "0")
+    await wait_until(lambda: not jaw.disabled)
+    await pilot.press("a")
+    await wait_until(lambda: session.armed and app.view.armed)
+    return jaw
+
+
+async def test_arm_move_and_ctrl_e_estops_while_typing(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path, clock=__import__("time").monotonic)
     session.start()
     try:
         async with app.run_test(headless=True, size=SIZE) as pilot:
-            await wait_until(lambda: _state(app) == "READY")
-            jaw = app.query_one(SlidersPanel).slider("A", "0")
-            await wait_until(lambda: not jaw.disabled)
-            await pilot.press("a")
-            await wait_until(lambda: session.armed and app.view.armed)
+            jaw = await _ready_and_armed(app, session, pilot)
             jaw.focus()
             await pilot.press("end")
             assert session.target("A", "0") == 1900  # the jaw's max
@@ -55,6 +64,24 @@ async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
             await wait_until(lambda: session.target("A", "0") == 1100)
             app.refresh_now()
             assert jaw.value == 1100
+            await pilot.press("ctrl+q")  # quitting from a halted board is a clean exit
+            await wait_until(lambda: not session.running)
+        assert app.return_code == 0
+    finally:
+        session.stop()
+
+
+async def test_after_estop_power_cycle_rearm_arm_and_disarm(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    app = make_app(session, tmp_path, clock=__import__("time").monotonic)
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            jaw = await _ready_and_armed(app, session, pilot)
+            await pilot.press("ctrl+e")
+            banner = app.query_one("#estop-banner", Banner)
+            await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
+            app.refresh_now()
             app.set_focus(None)
             await pilot.press("a", "r")  # both refused: the board is halted
             await pilot.pause()
@@ -70,14 +97,11 @@ async def test_arm_move_estop_rearm_quit(tmp_path: Path) -> None:
             await wait_until(lambda: session.armed)
             await pilot.press("z")
             await wait_until(lambda: not session.armed and not app.view.armed)
-            await pilot.press("ctrl+q")
-            await wait_until(lambda: not session.running)
-        assert app.return_code == 0
     finally:
         session.stop()
 
 
-async def test_disconnect_connect_flush_buttons_and_keys(tmp_path: Path) -> None:
+async def test_flush_disconnect_and_connect_by_button_and_key(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path)
     session.start()
@@ -99,6 +123,17 @@ async def test_disconnect_connect_flush_buttons_and_keys(tmp_path: Path) -> None
             await wait_until(lambda: _state(app) == "disconnected")
             await pilot.press("c")
             await wait_until(lambda: _state(app) == "READY")
+    finally:
+        session.stop()
+
+
+async def test_estop_power_cycle_rearm_arm_and_disarm_buttons(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    app = make_app(session, tmp_path)
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=SIZE) as pilot:
+            await wait_until(lambda: _state(app) == "READY")
             await pilot.click("#estop")
             await wait_until(lambda: _state(app) == "ESTOP")
             app.action_power_cycle()
@@ -116,7 +151,7 @@ async def test_disconnect_connect_flush_buttons_and_keys(tmp_path: Path) -> None
 
 
 async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
-    session = sim_session(None)
+    session = sim_session(None, FAST_BSENSE)
     app = make_app(session, tmp_path)
     session.start()
     try:
@@ -124,7 +159,7 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
             # Without a creature file the board waits for a CONFIG, yet telemetry flows.
             await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
             assert _state(app) == "waiting for INIT"
-            other = "sim://?board-version=3&seed=2"
+            other = "sim://?board-version=3&seed=2&bsense-period=0.1"
             await pilot.press("ctrl+o")  # the port dialog
             app.screen.query_one("#port-url", Input).value = other
             await pilot.click("#use-port")
@@ -180,7 +215,7 @@ async def test_recording_without_a_recorder_says_so(tmp_path: Path) -> None:
 
 
 async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: Path) -> None:
-    live = sim_session(demo_creature())
+    live = sim_session(demo_creature(), FAST_BSENSE)
     recorder = RecordingControl(live, directory=tmp_path)
     live.start()
     try:
