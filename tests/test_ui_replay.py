@@ -97,7 +97,7 @@ def test_split_at_seek_keeps_only_what_follows_the_last_seek() -> None:
 
 
 # ---------------------------------------------------------------------- in the console
-async def test_keys_pause_seek_and_change_speed(replay: ReplaySession, tmp_path: Path) -> None:
+async def test_keys_pause_and_seek(replay: ReplaySession, tmp_path: Path) -> None:
     app = _app(replay, tmp_path)
     assert app.clock == replay.now and app.bridge.t0 == T0
     replay.start()
@@ -117,11 +117,23 @@ async def test_keys_pause_seek_and_change_speed(replay: ReplaySession, tmp_path:
         await pilot.press("0")
         await wait_until(lambda: replay.position == 0.0)
         await wait_until(lambda: "PAUSED    00:00.0 / 00:59.0  ░░░" in _bar(app))
+
+
+async def test_keys_change_speed_and_play_on_to_the_end(
+    replay: ReplaySession, tmp_path: Path
+) -> None:
+    app = _app(replay, tmp_path)
+    replay.pause()  # from the start, as after `k`: speeds change while nothing plays
+    replay.start()
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await wait_until(lambda: "PAUSED    00:00.0 / 00:59.0  ░░░" in _bar(app))
         for key, speed in [("minus", 0.5), ("plus", 1.0), ("equals_sign", 2.0), ("1", 1.0),
                            ("f", 0.0), ("minus", 64.0)]:  # fmt: skip
             await pilot.press(key)
             assert replay.speed == speed, key
         await wait_until(lambda: _bar(app).endswith("speed 64x"))
+        await pilot.press("right_curly_bracket")  # from 30 s: half a second to the end at 64x
+        await wait_until(lambda: abs(replay.position - 30.0) < 1e-6)
         await pilot.press("k")
         assert not replay.paused
         await wait_until(lambda: replay.finished and _bar(app).startswith("FINISHED"))
