@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import json
+import shutil
 import signal
+from pathlib import Path
 from typing import Any
 
 import pytest
 from test_headless import Program, sim  # noqa: F401  (the `sim` fixture)
+
+from creature_tui.config import demo_creature_path
 
 QUICK_NOD = "tests/creatures/quick-nod.anim.yaml"  # 0.6 s
 # The demo's board, without the firmware's 1 s before its first INIT (tests/test_sim_firmware.py
@@ -30,8 +34,14 @@ def test_play_once_ends_the_run_when_the_animation_ends() -> None:
     assert armed["t"] <= motion[0]["t"], "it plays once armed, not before"
 
 
-def test_play_by_name_with_loop_runs_until_a_signal(sim: str) -> None:  # noqa: F811
-    prog = Program("creature-tui", "--headless", sim, "--demo", "--play", "Nod", "--loop")
+def test_play_by_name_with_loop_runs_until_a_signal(sim: str, tmp_path: Path) -> None:  # noqa: F811
+    # The demo creature with Quick nod beside it, named as its own: a loop in 0.6 s, not 2.4.
+    for path in demo_creature_path().parent.glob("demo-creature.*"):
+        shutil.copy(path, tmp_path)
+    shutil.copy(QUICK_NOD, tmp_path / "demo-creature.quick.anim.yaml")
+    creature = str(tmp_path / "demo-creature.yaml")
+    prog = Program("creature-tui", "--headless", sim, "--config", creature, "--play", "Quick nod",
+                   "--loop")  # fmt: skip
     prog.read_until(lambda line: '"state":"looped"' in line, timeout=20)
     prog.proc.send_signal(signal.SIGTERM)
     code, _, err = prog.finish()
