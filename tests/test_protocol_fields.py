@@ -213,7 +213,9 @@ def mutated(draw: st.DrawFn) -> bytes:
     return text.encode("latin-1")
 
 
-@settings(max_examples=1000)
+# 400 a run, as the suite's other properties (300): some 65 mutants of each base line with
+# one to four edits; each run draws new ones and the example database replays any failure.
+@settings(max_examples=400)
 @given(mutated())
 def test_mutated_lines_are_decoded_field_by_field(raw: bytes) -> None:
     out = decode_line(raw)
