@@ -199,7 +199,7 @@ async def test_debug_lines_are_kept_and_shown_from_info_by_default(
             assert any("received ping" in line for line in log.lines), "kept, shown on demand"
 
 
-async def test_log_pane_levels_text_filter_and_follow(tmp_path: Path) -> None:
+async def test_log_pane_levels(tmp_path: Path) -> None:
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
@@ -217,6 +217,17 @@ async def test_log_pane_levels_text_filter_and_follow(tmp_path: Path) -> None:
         app.query_one("#log-level", Select).value = 0
         await pilot.pause()
         assert any("tick" in line for line in log.lines)
+
+
+async def test_log_pane_text_filter_and_follow(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        script(session)
+        app.refresh_now()
+        app.query_one("#log-level", Select).value = 0  # every level: the filter alone picks
+        await pilot.pause()
+        log = app.query_one("#log", LogView)
         await pilot.press("slash")
         assert isinstance(app.focused, Input)
         await pilot.press(*"bell")
@@ -339,9 +350,7 @@ async def test_a_tripped_watchdog_shows_until_re_arm_resets_it(tmp_path: Path) -
         assert handle.tripped is None and not banner.shown
 
 
-async def test_ctrl_e_is_estop_in_the_palette_and_space_on_the_help_screen(
-    tmp_path: Path,
-) -> None:
+async def test_ctrl_e_is_estop_in_the_palette(tmp_path: Path) -> None:
     session = unstarted_session(demo_creature())
     app = make_app(session, tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
@@ -354,7 +363,14 @@ async def test_ctrl_e_is_estop_in_the_palette_and_space_on_the_help_screen(
         await pilot.press("escape")
         await pilot.press("r")  # nothing was halted (no module took the ESTOP): re-arm at once
         assert not banner.shown
+
+
+async def test_space_is_estop_on_the_help_screen(tmp_path: Path) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        banner = app.query_one("#estop-banner", Banner)
         await pilot.press("question_mark")
-        assert isinstance(app.screen, HelpScreen)
+        assert isinstance(app.screen, HelpScreen) and not banner.shown
         await pilot.press("space")
         assert banner.shown
