@@ -124,7 +124,7 @@ def test_motion_line() -> None:
     assert motion_line(done, 2.0) == "■ pose rest: stopped"
 
 
-async def test_show_mode_refuses_every_inert_key_and_keeps_estop(tmp_path: Path) -> None:
+async def test_show_mode_refuses_every_inert_key(tmp_path: Path) -> None:
     app, spy = armed_app(tmp_path)
     live = {str(i) for i in range(1, 10)} | {c.key for c in app.creature.workshop.keys}
     extra = {"ctrl+c", "ctrl+z", "ctrl+p", "tab", "escape"}
@@ -141,6 +141,13 @@ async def test_show_mode_refuses_every_inert_key_and_keeps_estop(tmp_path: Path)
             assert app.is_running, f"{key} quit"
         assert [n for n in spy.names() if n not in ("go_pose", "stop_motion")] == [], spy.calls
         assert list(app.get_system_commands(app.screen)) == []
+
+
+async def test_show_mode_keeps_arm_estop_poses_and_asks_before_leaving(tmp_path: Path) -> None:
+    app, spy = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+        await pilot.press("ctrl+g")
+        assert isinstance(app.screen, ShowScreen) and app.show_mode
         await pilot.press("z", "a")  # a show may start disarmed: arm and disarm stay
         assert spy.names()[-2:] == ["disarm", "arm"]
         await pilot.press("space")
