@@ -140,7 +140,7 @@ async def test_keys_change_speed_and_play_on_to_the_end(
         assert "00:59.0 / 00:59.0  " + "█" * 30 in _bar(app)
 
 
-async def test_backward_seek_clears_the_log_and_the_views(
+async def test_the_stats_screen_of_a_finished_replay_is_modal(
     replay: ReplaySession, tmp_path: Path
 ) -> None:
     replay.set_speed(0)  # straight to the end
@@ -153,8 +153,21 @@ async def test_backward_seek_clears_the_log_and_the_views(
         stats = app.screen.query_one(StatsTable)
         await wait_until(lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
         await pilot.press("escape", "k")  # the STATS screen is modal: the replay keys are not
+        assert not isinstance(app.screen, StatsScreen) and replay.paused
+
+
+async def test_backward_seek_clears_the_log_and_the_views(
+    replay: ReplaySession, tmp_path: Path
+) -> None:
+    replay.set_speed(0)  # straight to the end
+    app = _app(replay, tmp_path)
+    replay.start()
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
         await pilot.press("t")
         stats = app.screen.query_one(StatsTable)
+        await wait_until(lambda: stats.row_count == 2)
+        replay.pause()  # as `k` does above: the seek then stays at 10 s
         replay.seek(10.0)
         await wait_until(lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)
         await wait_until(lambda: _ticks(app) == [f"tick {i}" for i in range(11)])

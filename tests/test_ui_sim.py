@@ -77,7 +77,8 @@ async def test_after_estop_power_cycle_rearm_arm_and_disarm(tmp_path: Path) -> N
     session.start()
     try:
         async with app.run_test(headless=True, size=SIZE) as pilot:
-            jaw = await _ready_and_armed(app, session, pilot)
+            await wait_until(lambda: _state(app) == "READY")
+            jaw = app.query_one(SlidersPanel).slider("A", "0")
             await pilot.press("ctrl+e")
             banner = app.query_one("#estop-banner", Banner)
             await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
