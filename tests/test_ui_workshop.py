@@ -124,7 +124,10 @@ def test_motion_line() -> None:
     assert motion_line(done, 2.0) == "■ pose rest: stopped"
 
 
-async def test_show_mode_refuses_every_inert_key(tmp_path: Path) -> None:
+# Every other inert key per test, each half from a fresh console: one sweep of all 31 took
+# 4 s beside three other workers.
+@pytest.mark.parametrize("half", [0, 1])
+async def test_show_mode_refuses_every_inert_key(tmp_path: Path, half: int) -> None:
     app, spy = armed_app(tmp_path)
     live = {str(i) for i in range(1, 10)} | {c.key for c in app.creature.workshop.keys}
     extra = {"ctrl+c", "ctrl+z", "ctrl+p", "tab", "escape"}
@@ -135,7 +138,7 @@ async def test_show_mode_refuses_every_inert_key(tmp_path: Path) -> None:
     async with app.run_test(headless=True, size=(100, 30)) as pilot:
         await pilot.press("ctrl+g")
         assert isinstance(app.screen, ShowScreen) and app.show_mode
-        for key in inert:
+        for key in inert[half::2]:
             await pilot.press(key)
             assert isinstance(app.screen, ShowScreen), f"{key} left show mode"
             assert app.is_running, f"{key} quit"
