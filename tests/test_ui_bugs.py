@@ -181,3 +181,16 @@ def test_bug2_no_terminal_refuses_at_once_pointing_to_headless(
     err = capsys.readouterr().err.strip()
     assert "--headless" in err and "\n" not in err
     assert not session.running
+
+
+async def test_a_focus_message_after_the_console_closed_is_harmless(tmp_path: Path) -> None:
+    # Found splitting the port-switch test: quitting right after another port was chosen left
+    # a focus message that ran on an empty screen stack (IndexError in show_safety).
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=(120, 40)) as pilot:
+        script(session)
+        await pilot.pause()
+    assert not app.screen_stack
+    app.on_descendant_focus()  # raised IndexError before the fix
+    app.show_safety()

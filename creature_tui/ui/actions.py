@@ -144,6 +144,8 @@ class ConsoleActions(PortActions, ReplayActions):
 
     def show_safety(self) -> None:
         """State line, banners and slider locks from the view state."""
+        if not self.screen_stack:
+            return  # the console is closing: a focus message can still arrive
         view, main = self.view, self.main
         tripped = self._tripped()
         stopped = view.estopped or tripped is not None
