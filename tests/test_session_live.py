@@ -565,3 +565,17 @@ def test_an_arm_guard_refuses_arming_and_says_why(
     assert notice.text == "cannot arm: watchdog tripped (test)"
     time.sleep(0.2)
     assert not session.armed and not peer.lines(b"POS")
+
+
+@pytest.mark.parametrize("mode", ["thread", "process"])
+def test_a_stopped_session_ends_disarmed(
+    mode: str, board_factory: Callable[..., BoardPeer], start: Callable[..., Any]
+) -> None:
+    # Found replaying a recording: it ended "disconnected" but still ARMED, because the
+    # engine closed its ports on stop without saying the frames had stopped.
+    peer = board_factory("pty", FAST)
+    session, events = start(DEMO, {"A": peer.url}, mode=mode)
+    session.stop()
+    last = events.of(ArmedChanged)[-1]
+    assert (last.armed, last.reason) == (False, "session stopped")
+    assert not session.armed

@@ -287,6 +287,7 @@ class Engine:
             )
         finally:
             now = time.monotonic()
+            self._set_armed(False, now, "session stopped")  # a recording ends disarmed
             for m in self.modules.values():
                 self._close(m, now, "session stopped")
             self.opener.close()  # an open under way is waited for and closed again
