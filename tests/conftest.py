@@ -17,8 +17,8 @@ import textual.app
 import textual.pilot
 
 # Pilot waits for the app to go idle (under 5 % CPU over a 20 ms window) twice per key
-# press. Our console is never quite idle (live telemetry), so those windows add up to a
-# quarter of a UI test. The same rule over 2 ms windows waits for the same quiet.
+# press. Our console is never quite idle (live telemetry), so those windows add up; the
+# same rule over 2 ms windows waits for the same quiet.
 IDLE_WINDOW_S = 0.002
 
 
@@ -38,9 +38,9 @@ textual.pilot.wait_for_idle = _wait_for_idle  # type: ignore[attr-defined]
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
-    # The test process holds every module and app the suite made (~200,000 objects): a full
-    # collection takes 0.15 s here. Collecting young objects less often makes those rarer;
-    # it changes nothing in the program under test (its processes keep Python's defaults).
+    # The test process holds every module and app the suite made, so its full collections
+    # are slow; collecting young objects less often makes them rarer. Only this process:
+    # the engines, simulators and CLIs the tests start keep their own settings.
     gc.set_threshold(20_000, 10, 10)
 
 

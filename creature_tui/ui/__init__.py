@@ -33,12 +33,10 @@ class _Starter(threading.Thread):
             self.error = err
 
 
-# Under a flood of board lines the console's young objects (rendered log lines, events in
-# flight) live a second or two. With Python's default thresholds (700, 10, 10) they reach
-# the oldest generation, and every few seconds a full collection walks the ~100,000 objects
-# Textual holds: 80-120 ms on the bench machine, and a key pressed meanwhile (ESTOP) waits.
-# Collecting the middle generation ten times less often lets them die young (figure 4 in
-# BENCHMARKS.md: in 30 s of flood, full collections 6 -> 1, longest pause 119 -> 19 ms).
+# Under a flood of board lines the console's rendered lines and events in flight live a
+# second or two: with the default thresholds (700, 10, 10) they reach the oldest generation,
+# and a full collection of everything Textual holds makes a key (ESTOP) wait. Collecting the
+# middle generation ten times less often lets them die young (figure 4, BENCHMARKS.md).
 GC_THRESHOLDS = (700, 100, 10)
 
 
