@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from test_ui_support import SIM_URL, demo_creature, make_app, sim_session, wait_until
+from test_ui_support import SIM_URL, demo_creature, make_app, running, sim_session, wait_until
 from textual.widgets import Input, Select
 
 from creature_tui.record import ReplaySession
@@ -41,137 +41,116 @@ async def _ready_and_armed(app, session, pilot) -> MotorSlider:  # type: ignore[
 async def test_arm_move_and_ctrl_e_estops_while_typing(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path, clock=__import__("time").monotonic)
-    session.start()
-    try:
-        async with app.run_test(headless=True, size=SIZE) as pilot:
-            jaw = await _ready_and_armed(app, session, pilot)
-            jaw.focus()
-            await pilot.press("end")
-            assert session.target("A", "0") == 1900  # the jaw's max
-            await pilot.press("pagedown")
-            assert session.target("A", "0") == 1820
-            # ESTOP wins while typing in the filter field: ctrl+e (space types there).
-            app.query_one("#log-filter", Input).focus()
-            await pilot.press("space", "ctrl+e")
-            banner = app.query_one("#estop-banner", Banner)
-            assert banner.shown
-            assert app.query_one("#log-filter", Input).value == " "
-            await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
-            app.refresh_now()
-            assert all(s.disabled for s in app.query(MotorSlider))
-            assert "power-cycle it" in banner.text
-            # after an ESTOP every target is back at its default, and the sliders show it
-            await wait_until(lambda: session.target("A", "0") == 1100)
-            app.refresh_now()
-            assert jaw.value == 1100
-            await pilot.press("ctrl+q")  # quitting from a halted board is a clean exit
-            await wait_until(lambda: not session.running)
-        assert app.return_code == 0
-    finally:
-        session.stop()
+    async with running(session, app, SIZE) as pilot:
+        jaw = await _ready_and_armed(app, session, pilot)
+        jaw.focus()
+        await pilot.press("end")
+        assert session.target("A", "0") == 1900  # the jaw's max
+        await pilot.press("pagedown")
+        assert session.target("A", "0") == 1820
+        # ESTOP wins while typing in the filter field: ctrl+e (space types there).
+        app.query_one("#log-filter", Input).focus()
+        await pilot.press("space", "ctrl+e")
+        banner = app.query_one("#estop-banner", Banner)
+        assert banner.shown
+        assert app.query_one("#log-filter", Input).value == " "
+        await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
+        app.refresh_now()
+        assert all(s.disabled for s in app.query(MotorSlider))
+        assert "power-cycle it" in banner.text
+        # after an ESTOP every target is back at its default, and the sliders show it
+        await wait_until(lambda: session.target("A", "0") == 1100)
+        app.refresh_now()
+        assert jaw.value == 1100
+        await pilot.press("ctrl+q")  # quitting from a halted board is a clean exit
+        await wait_until(lambda: not session.running)
+    assert app.return_code == 0
 
 
 async def test_after_estop_power_cycle_rearm_arm_and_disarm(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path, clock=__import__("time").monotonic)
-    session.start()
-    try:
-        async with app.run_test(headless=True, size=SIZE) as pilot:
-            await wait_until(lambda: _state(app) == "READY")
-            jaw = app.query_one(SlidersPanel).slider("A", "0")
-            await pilot.press("ctrl+e")
-            banner = app.query_one("#estop-banner", Banner)
-            await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
-            app.refresh_now()
-            app.set_focus(None)
-            await pilot.press("a", "r")  # both refused: the board is halted
-            await pilot.pause()
-            assert not session.armed and _state(app) == "ESTOP" and banner.shown
-            await pilot.click("#power-cycle")  # the demo's banner button
-            await wait_until(lambda: _state(app) == "READY")
-            app.refresh_now()
-            await wait_until(lambda: "re-arm" in banner.text)
-            await pilot.press("r")
-            await wait_until(lambda: not jaw.disabled)
-            assert not banner.shown
-            await pilot.press("a")
-            await wait_until(lambda: session.armed)
-            await pilot.press("z")
-            await wait_until(lambda: not session.armed and not app.view.armed)
-    finally:
-        session.stop()
+    async with running(session, app, SIZE) as pilot:
+        await wait_until(lambda: _state(app) == "READY")
+        jaw = app.query_one(SlidersPanel).slider("A", "0")
+        await pilot.press("ctrl+e")
+        banner = app.query_one("#estop-banner", Banner)
+        await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
+        app.refresh_now()
+        app.set_focus(None)
+        await pilot.press("a", "r")  # both refused: the board is halted
+        await pilot.pause()
+        assert not session.armed and _state(app) == "ESTOP" and banner.shown
+        await pilot.click("#power-cycle")  # the demo's banner button
+        await wait_until(lambda: _state(app) == "READY")
+        app.refresh_now()
+        await wait_until(lambda: "re-arm" in banner.text)
+        await pilot.press("r")
+        await wait_until(lambda: not jaw.disabled)
+        assert not banner.shown
+        await pilot.press("a")
+        await wait_until(lambda: session.armed)
+        await pilot.press("z")
+        await wait_until(lambda: not session.armed and not app.view.armed)
 
 
 async def test_flush_disconnect_and_connect_by_button_and_key(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path)
-    session.start()
-    try:
-        async with app.run_test(headless=True, size=SIZE) as pilot:
-            await wait_until(lambda: _state(app) == "READY")
-            before = session.telemetry.snapshot("A").lines_out
-            await pilot.press("b")
-            await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
-            await pilot.press("x")
-            await wait_until(lambda: _state(app) == "disconnected")
-            app.refresh_now()  # not READY: the panel's buttons are back
-            await pilot.pause()
-            before = session.telemetry.snapshot("A").lines_out
-            await pilot.click("#connect")
-            await wait_until(lambda: _state(app) == "READY")
-            await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
-            await pilot.press("x")
-            await wait_until(lambda: _state(app) == "disconnected")
-            await pilot.press("c")
-            await wait_until(lambda: _state(app) == "READY")
-    finally:
-        session.stop()
+    async with running(session, app, SIZE) as pilot:
+        await wait_until(lambda: _state(app) == "READY")
+        before = session.telemetry.snapshot("A").lines_out
+        await pilot.press("b")
+        await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
+        await pilot.press("x")
+        await wait_until(lambda: _state(app) == "disconnected")
+        app.refresh_now()  # not READY: the panel's buttons are back
+        await pilot.pause()
+        before = session.telemetry.snapshot("A").lines_out
+        await pilot.click("#connect")
+        await wait_until(lambda: _state(app) == "READY")
+        await wait_until(lambda: session.telemetry.snapshot("A").lines_out > before)
+        await pilot.press("x")
+        await wait_until(lambda: _state(app) == "disconnected")
+        await pilot.press("c")
+        await wait_until(lambda: _state(app) == "READY")
 
 
 async def test_estop_power_cycle_rearm_arm_and_disarm_buttons(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path)
-    session.start()
-    try:
-        async with app.run_test(headless=True, size=SIZE) as pilot:
-            await wait_until(lambda: _state(app) == "READY")
-            await pilot.click("#estop")
-            await wait_until(lambda: _state(app) == "ESTOP")
-            app.action_power_cycle()
-            await wait_until(lambda: _state(app) == "READY")
-            app.refresh_now()
-            await pilot.pause()
-            await pilot.click("#rearm")
-            await wait_until(lambda: not app.view.estopped)
-            await pilot.click("#arm")
-            await wait_until(lambda: session.armed)
-            await pilot.click("#disarm")
-            await wait_until(lambda: not session.armed)
-    finally:
-        session.stop()
+    async with running(session, app, SIZE) as pilot:
+        await wait_until(lambda: _state(app) == "READY")
+        await pilot.click("#estop")
+        await wait_until(lambda: _state(app) == "ESTOP")
+        app.action_power_cycle()
+        await wait_until(lambda: _state(app) == "READY")
+        app.refresh_now()
+        await pilot.pause()
+        await pilot.click("#rearm")
+        await wait_until(lambda: not app.view.estopped)
+        await pilot.click("#arm")
+        await wait_until(lambda: session.armed)
+        await pilot.click("#disarm")
+        await wait_until(lambda: not session.armed)
 
 
 async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
     session = sim_session(None, FAST_BSENSE)
     app = make_app(session, tmp_path)
-    session.start()
-    try:
-        async with app.run_test(headless=True, size=SIZE) as pilot:
-            # Without a creature file the board waits for a CONFIG, yet telemetry flows.
-            await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
-            assert _state(app) == "waiting for INIT"
-            other = "sim://?board-version=3&seed=2&bsense-period=0.1"
-            await pilot.press("ctrl+o")  # the port dialog
-            app.screen.query_one("#port-url", Input).value = other
-            await pilot.click("#use-port")
-            await wait_until(lambda: app.session is not session, timeout=10)
-            assert not session.running and app.ports() == {"A": other}
-            await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
-            app.refresh_now()
-            assert app.query_one(ConnectionPanel).ports == {"A": other}
-    finally:
-        app.session.stop()
-        session.stop()
+    async with running(session, app, SIZE) as pilot:
+        # Without a creature file the board waits for a CONFIG, yet telemetry flows.
+        await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
+        assert _state(app) == "waiting for INIT"
+        other = "sim://?board-version=3&seed=2&bsense-period=0.1"
+        await pilot.press("ctrl+o")  # the port dialog
+        app.screen.query_one("#port-url", Input).value = other
+        await pilot.click("#use-port")
+        await wait_until(lambda: app.session is not session, timeout=10)
+        assert not session.running and app.ports() == {"A": other}
+        await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
+        app.refresh_now()
+        assert app.query_one(ConnectionPanel).ports == {"A": other}
 
 
 async def test_palette_help_screenshot_and_recording(tmp_path: Path) -> None:
@@ -251,32 +230,28 @@ async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> 
     }
     session = Session(None, ports, SessionOptions(mode="thread"))
     app = make_app(session, tmp_path)
-    session.start()
-    try:
-        async with app.run_test(headless=True, size=SIZE) as pilot:
-            await wait_until(lambda: {_state(app, m) for m in "AB"} == {"waiting for INIT"})
-            panel = app.query_one(ConnectionPanel)
-            assert panel.chosen_module is None  # every module
-            panel.chosen_module = "B"
-            await pilot.press("x")
-            await wait_until(lambda: _state(app, "B") == "disconnected")
-            assert _state(app, "A") == "waiting for INIT"
-            await pilot.press("ctrl+o")
-            choice = app.screen.query_one("#module-choice", Select)
-            assert choice.value == "B"
-            choice.value = ALL
-            app.screen.query_one("#port-url", Input).value = "sim://?seed=5"
-            await pilot.click("#use-port")  # a port needs one module: refused, with a notice
-            await pilot.pause()
-            assert app.session is session
-            await pilot.press("escape")
-            await pilot.press("c")
-            await wait_until(lambda: _state(app, "B") == "waiting for INIT")
-            app.refresh_now()
-            table = app.query_one(ModuleTable)
-            assert [table.get_row(m)[:2] for m in "AB"] == [(m, "waiting for INIT") for m in "AB"]
-    finally:
-        session.stop()
+    async with running(session, app, SIZE) as pilot:
+        await wait_until(lambda: {_state(app, m) for m in "AB"} == {"waiting for INIT"})
+        panel = app.query_one(ConnectionPanel)
+        assert panel.chosen_module is None  # every module
+        panel.chosen_module = "B"
+        await pilot.press("x")
+        await wait_until(lambda: _state(app, "B") == "disconnected")
+        assert _state(app, "A") == "waiting for INIT"
+        await pilot.press("ctrl+o")
+        choice = app.screen.query_one("#module-choice", Select)
+        assert choice.value == "B"
+        choice.value = ALL
+        app.screen.query_one("#port-url", Input).value = "sim://?seed=5"
+        await pilot.click("#use-port")  # a port needs one module: refused, with a notice
+        await pilot.pause()
+        assert app.session is session
+        await pilot.press("escape")
+        await pilot.press("c")
+        await wait_until(lambda: _state(app, "B") == "waiting for INIT")
+        app.refresh_now()
+        table = app.query_one(ModuleTable)
+        assert [table.get_row(m)[:2] for m in "AB"] == [(m, "waiting for INIT") for m in "AB"]
 
 
 async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) -> None:

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import time
-from collections.abc import Callable
+from collections.abc import AsyncIterator, Callable
 from pathlib import Path
+
+from textual.pilot import Pilot
 
 from creature_tui.config import demo_creature_path, load_creature
 from creature_tui.config.model import Creature
@@ -48,6 +51,21 @@ def sim_session(creature: Creature | None = None, url: str = SIM_URL) -> Session
     as the console has it; the caller stops it. In the test's own process the board would
     keep Pilot from ever seeing the app idle: each key press would wait out its 1 s limit."""
     return Session(creature, {"A": url}, SessionOptions(mode="process"))
+
+
+@contextlib.asynccontextmanager
+async def running(
+    session: Session, app: CreatureApp, size: tuple[int, int]
+) -> AsyncIterator[Pilot[int]]:
+    """Start `session`, run `app` headless at `size`; however the test ends, stop the session
+    the app has then (choosing another port replaces it) and `session`."""
+    session.start()
+    try:
+        async with app.run_test(headless=True, size=size) as pilot:
+            yield pilot
+    finally:
+        app.session.stop()
+        session.stop()
 
 
 def make_app(session: Session, tmp_path: Path, **kwargs: object) -> CreatureApp:
