@@ -129,14 +129,15 @@ def run_headless(
     try:
         session.start()
         end = None if duration is None else time.monotonic() + duration
+        replay = session if isinstance(session, ReplayControls) else None  # asked once
         while not stop.is_set():
             if end is not None and time.monotonic() >= end:
                 break
-            if isinstance(session, ReplayControls) and session.finished:
+            if replay is not None and replay.finished:
                 break
             if not session.running:
                 break
-            if not isinstance(session, ReplayControls) and set(session.modules) <= printer.refused:
+            if replay is None and set(session.modules) <= printer.refused:
                 print(
                     "creature-tui: every board was refused (see the notices); nothing to drive",
                     file=sys.stderr,

@@ -114,11 +114,12 @@ class CreatureApp(WorkshopActions):
         self.creature = creature if creature is not None else session.creature
         self.recorder = recorder
         self.watchdog = watchdog  # a safety.handle.SafetyHandle: re-arm resets its latch
-        self.replay = isinstance(session, ReplayControls)
+        recorded = session if isinstance(session, ReplayControls) else None
+        self.replay = recorded is not None
         if clock is None:  # a replay's ages and log times are on the recorded clock
-            clock = session.now if isinstance(session, ReplayControls) else time.monotonic
+            clock = recorded.now if recorded is not None else time.monotonic
         if t0 is None:
-            t0 = session.t0 if isinstance(session, ReplayControls) else clock()
+            t0 = recorded.t0 if recorded is not None else clock()
         self.clock = clock
         self.live = live
         self._log_level = {} if log_level is None else {"min_level": log_level}
