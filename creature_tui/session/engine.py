@@ -8,6 +8,7 @@ busy UI can never delay a frame. It hears the session on two connections, `comma
 
 from __future__ import annotations
 
+import select
 import selectors
 import time
 from multiprocessing.connection import Connection
@@ -42,7 +43,7 @@ from creature_tui.transport.opener import Opened, PortOpener
 _READ, _WRITE = selectors.EVENT_READ, selectors.EVENT_WRITE
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
 _HALTED = (*_HANDSHAKE, b"LOG")  # a halted module: board times tell of a power cycle
-WAKE_EARLY = 0.0015  # at most this much of a frame's wait is slept, not selected (_wait)
+WAKE_EARLY = 0.002  # at most this much of a frame's wait is slept, not selected (_wait)
 POLL_NO_FD = 0.002  # how often a port without a descriptor (loop://) is read
 # Batches the session has not taken yet, at most (~20 s): past it the engine drops them
 # rather than grow without bound; frames stay on time either way.
@@ -327,15 +328,20 @@ class Engine:
 
     def _wait(self, deadline: float) -> list[Any]:
         """Until the deadline or something to read: what woke us (the keys' data)."""
-        timeout = max(0.0, deadline - time.monotonic())
+        # The selector rounds a timeout up to whole milliseconds, and float error can add one
+        # more (9, 13, 18 ms...): select 2 ms short, then wait out the rest with select(),
+        # whose timer counts microseconds, for the one channel that must not wait: ESTOP.
+        timeout = deadline - time.monotonic() - WAKE_EARLY
         if any(m.port is not None and m.port.fd is None for m in self.modules.values()):
             timeout = min(timeout, POLL_NO_FD)
-        # epoll counts whole milliseconds and rounds a timeout up, so a frame would be up to
-        # 1 ms late: wait a millisecond less, then sleep what is left (a precise timer).
-        ready = [key.data for key, _ in self.selector.select(max(0.0, timeout - 0.001))]
+        ready = [key.data for key, _ in self.selector.select(max(0.0, timeout))]
         rest = deadline - time.monotonic()
-        if not ready and 0 < rest < WAKE_EARLY:
-            time.sleep(rest)
+        if (
+            not ready
+            and 0 < rest <= WAKE_EARLY
+            and select.select([self.estop_conn], [], [], rest)[0]
+        ):
+            ready = ["estop"]
         ready.sort(key=lambda source: source != "estop")  # ESTOP first, whatever woke with it
         return ready
 
