@@ -10,7 +10,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterator
-from multiprocessing import resource_tracker
+from multiprocessing import forkserver, resource_tracker
 
 import pytest
 import textual.app
@@ -83,9 +83,12 @@ def _leaks(threads: set[threading.Thread], fds: dict[int, str]) -> list[str]:
         f"child process {p.name!r} (pid {p.pid})" for p in multiprocessing.active_children()
     ]
     now = _fds()
-    # spawn starts one resource tracker per process and keeps its pipe open for good
-    tracker_fd = getattr(resource_tracker._resource_tracker, "_fd", None)
-    now.pop(tracker_fd, None)  # type: ignore[arg-type]
+    # one resource tracker and one fork server per process, each with a pipe kept for good
+    for kept in (
+        getattr(resource_tracker._resource_tracker, "_fd", None),
+        getattr(forkserver._forkserver, "_forkserver_alive_fd", None),
+    ):
+        now.pop(kept, None)  # type: ignore[arg-type]
     problems += [
         f"fd {fd} -> {target}" for fd, target in sorted(now.items()) if fds.get(fd) != target
     ]

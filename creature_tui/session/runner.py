@@ -8,13 +8,16 @@ import queue
 import signal
 import threading
 from multiprocessing.connection import Connection
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from creature_tui.session.commands import Command
 from creature_tui.session.engine import Engine, EventSink
 from creature_tui.session.events import Level
 from creature_tui.session.plan import EngineOptions, ModulePlan
 from creature_tui.session.realtime import REALTIME_KIND, raise_priority
+
+if TYPE_CHECKING:  # Windows has no ForkServerContext
+    from multiprocessing.context import ForkServerContext, SpawnContext
 
 Mode = Literal["thread", "process"]
 
@@ -36,6 +39,16 @@ def _serve(
     engine.run()
 
 
+def _context() -> SpawnContext | ForkServerContext:
+    """Where it exists, a fork server: started once, with the engine's modules imported, it
+    forks each new engine, so choosing another port starts one in ~0.2 s, not ~0.45."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["creature_tui.session.runner", "creature_tui.sim"])
+    return ctx
+
+
 class EngineHandle:
     """The session's side of a running engine: commands in, ESTOP first, events out.
 
@@ -46,7 +59,7 @@ class EngineHandle:
 
     def __init__(self, plans: list[ModulePlan], options: EngineOptions, mode: Mode) -> None:
         self.mode = mode
-        ctx = multiprocessing.get_context("spawn")
+        ctx = _context()
         commands, self._commands = ctx.Pipe(duplex=False)
         estop, self._estop = ctx.Pipe(duplex=False)
         self._lock = threading.Lock()
