@@ -13,7 +13,7 @@ from textual.app import ComposeResult, SystemCommand
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
-from textual.widgets import Footer, Input
+from textual.widgets import Input
 
 from creature_tui.config.model import Safety
 from creature_tui.session.api import ReplayControls
@@ -22,6 +22,7 @@ from creature_tui.ui.board import BoardBlock, stale_kinds
 from creature_tui.ui.bridge import Bridge
 from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.estop import ESTOP_KEY_ALT, Banner, StateLine
+from creature_tui.ui.footer import KeyFooter
 from creature_tui.ui.health import HealthStrip
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
@@ -166,7 +167,7 @@ class CreatureApp(WorkshopActions):
             yield LogPane(id="logpane", **self._log_level)
         if self.replay:
             yield ReplayBar(id="replay-bar")
-        yield Footer()
+        yield KeyFooter()
 
     def get_theme_variable_defaults(self) -> dict[str, str]:
         # Textual's built-in themes lack our variables; these keep the TCSS valid under them.

@@ -9,13 +9,14 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal
 from textual.screen import Screen
-from textual.widgets import Footer, OptionList, Static
+from textual.widgets import OptionList, Static
 from textual.widgets.option_list import Option
 from textual_plotext import PlotextPlot
 
 from creature_tui.config.model import Safety
 from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.ui.board import TEMP_FLOOR_F, rail_scale, threshold_scale
+from creature_tui.ui.footer import KeyFooter
 from creature_tui.ui.graph import Scale
 
 WINDOW_S = 300.0  # five minutes of history
@@ -85,7 +86,7 @@ class GraphScreen(Screen[None]):
         with Horizontal():
             yield OptionList(id="graph-series")
             yield PlotextPlot(id="graph-plot")
-        yield Footer()
+        yield KeyFooter()
 
     def on_mount(self) -> None:
         self.redraw()
