@@ -67,12 +67,11 @@ async def test_arm_move_and_ctrl_e_estops_while_typing(tmp_path: Path) -> None:
     assert app.return_code == 0
 
 
-async def test_after_estop_power_cycle_rearm_arm_and_disarm(tmp_path: Path) -> None:
+async def test_after_estop_arm_and_rearm_are_refused_until_a_power_cycle(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path, clock=__import__("time").monotonic)
     async with running(session, app, SIZE) as pilot:
         await wait_until(lambda: _state(app) == "READY")
-        jaw = app.query_one(SlidersPanel).slider("A", "0")
         await pilot.press("ctrl+e")
         banner = app.query_one("#estop-banner", Banner)
         await wait_until(lambda: _state(app) == "ESTOP" and not session.armed)
@@ -85,6 +84,23 @@ async def test_after_estop_power_cycle_rearm_arm_and_disarm(tmp_path: Path) -> N
         await wait_until(lambda: _state(app) == "READY")
         app.refresh_now()
         await wait_until(lambda: "re-arm" in banner.text)
+        assert not session.armed
+
+
+async def test_after_a_power_cycle_r_rearms_then_a_arms_and_z_disarms(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    app = make_app(session, tmp_path, clock=__import__("time").monotonic)
+    async with running(session, app, SIZE) as pilot:
+        await wait_until(lambda: _state(app) == "READY")
+        session.estop("test")
+        await wait_until(lambda: _state(app) == "ESTOP")
+        app.action_power_cycle()
+        banner = app.query_one("#estop-banner", Banner)
+        await wait_until(lambda: _state(app) == "READY")
+        app.refresh_now()
+        await wait_until(lambda: "re-arm" in banner.text)
+        jaw = app.query_one(SlidersPanel).slider("A", "0")
+        app.set_focus(None)
         await pilot.press("r")
         await wait_until(lambda: not jaw.disabled)
         assert not banner.shown
