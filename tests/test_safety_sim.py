@@ -127,7 +127,7 @@ def first_over(rig: Rig, limit: float, reading: str) -> float:
 def test_a_limit_held_for_its_time_estops_the_board(
     make_rig: Any, fault: str, threshold: str, reading: str, limit: float
 ) -> None:
-    sim = SimOptions(seed=1, bsense_period=0.1, **{fault: 1.0})
+    sim = SimOptions(seed=1, bsense_period=0.1, **{fault: 0.5})  # after READY and arming
     default = {"board_temp_f": (180.0, 200.0), "motor_power_w": (25.0, 30.0)}[threshold]
     c = creature(**{threshold: {"warning": default[0], "limit": limit, "hold_s": HOLD_S}})
     rig = make_rig(sim, c)
