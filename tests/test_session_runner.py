@@ -10,7 +10,7 @@ import pytest
 from conftest import BoardPeer, wait_until
 
 from creature_tui.protocol.state import LinkState
-from creature_tui.session import EngineOptions, LinkStateChanged, ModulePlan
+from creature_tui.session import EngineOptions, LinkStateChanged, ModulePlan, runner
 from creature_tui.session.commands import Arm, PortOpened, Stop
 from creature_tui.session.runner import EngineHandle
 from creature_tui.sim import SimOptions
@@ -83,3 +83,13 @@ def test_a_session_that_stops_reading_never_holds_a_frame_or_an_estop(
                 pass
         handle.join(5.0)
         handle.close()
+
+
+def test_engines_fork_from_a_server_on_linux_and_spawn_elsewhere(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(runner.sys, "platform", "linux")
+    assert runner._context().get_start_method() == "forkserver"
+    for platform in ("darwin", "win32"):
+        monkeypatch.setattr(runner.sys, "platform", platform)
+        assert runner._context().get_start_method() == "spawn"

@@ -6,6 +6,7 @@ import contextlib
 import multiprocessing
 import queue
 import signal
+import sys
 import threading
 from multiprocessing.connection import Connection
 from typing import TYPE_CHECKING, Any, Literal
@@ -16,7 +17,7 @@ from creature_tui.session.events import Level
 from creature_tui.session.plan import EngineOptions, ModulePlan
 from creature_tui.session.realtime import REALTIME_KIND, raise_priority
 
-if TYPE_CHECKING:  # Windows has no ForkServerContext
+if TYPE_CHECKING:  # Windows has no ForkServerContext to import
     from multiprocessing.context import ForkServerContext, SpawnContext
 
 Mode = Literal["thread", "process"]
@@ -40,9 +41,10 @@ def _serve(
 
 
 def _context() -> SpawnContext | ForkServerContext:
-    """Where it exists, a fork server: started once, with the engine's modules imported, it
-    forks each new engine, so choosing another port starts one in ~0.2 s, not ~0.45."""
-    if "forkserver" not in multiprocessing.get_all_start_methods():
+    """On Linux a fork server: started once, with the engine's modules imported, it forks
+    each new engine, so choosing another port starts one in ~0.2 s, not ~0.45. Elsewhere
+    spawn: macOS's system libraries (pyserial loads IOKit there) are not safe to fork."""
+    if not sys.platform.startswith("linux"):
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["creature_tui.session.runner", "creature_tui.sim"])
