@@ -6,8 +6,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_ui_support import demo_creature, make_app, script, unstarted_session
+from test_ui_support import demo_creature, make_app, script, unstarted_session, wait_until
 from textual.command import CommandPalette
+from textual.widgets._footer import FooterKey
 
 from creature_tui.session.events import Level, MotionChanged
 from creature_tui.ui.app import CreatureApp
@@ -187,3 +188,17 @@ async def test_sliders_show_where_a_playback_left_the_motors(tmp_path: Path) -> 
         app.workshop_refresh()
         await pilot.pause()
         assert app.query_one(SlidersPanel).slider("A", "0").value == 1900
+
+
+async def test_leaving_show_mode_brings_back_every_key_in_the_footer(tmp_path: Path) -> None:
+    app, _ = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=(160, 30)) as pilot:
+        await pilot.pause()
+        before = {k.key for k in app.screen.query(FooterKey)}
+        await pilot.press("ctrl+g")
+        assert isinstance(app.screen, ShowScreen)
+        await pilot.pause()
+        shown = {k.key for k in app.screen.query(FooterKey)}
+        await pilot.press(LEAVE_KEY, "y")
+        await wait_until(lambda: {k.key for k in app.screen.query(FooterKey)} == before)
+        assert before > shown  # show mode showed fewer: only what it allows

@@ -116,12 +116,14 @@ class ShowScreen(Screen[None]):
     def on_mount(self) -> None:
         app: Any = self.app
         app.show_mode = True
+        app.refresh_bindings()  # check_action's answers changed: the footers must ask again
         self.refresh_state()
         self.set_interval(0.25, self.refresh_state)
 
     def on_unmount(self) -> None:
         app: Any = self.app
         app.show_mode = False
+        app.refresh_bindings()
 
     def refresh_state(self) -> None:
         app: Any = self.app
