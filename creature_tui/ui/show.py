@@ -116,14 +116,12 @@ class ShowScreen(Screen[None]):
     def on_mount(self) -> None:
         app: Any = self.app
         app.show_mode = True
-        app.refresh_bindings()  # check_action's answers changed: the footers must ask again
         self.refresh_state()
         self.set_interval(0.25, self.refresh_state)
 
     def on_unmount(self) -> None:
         app: Any = self.app
         app.show_mode = False
-        app.refresh_bindings()
 
     def refresh_state(self) -> None:
         app: Any = self.app
@@ -148,6 +146,9 @@ class ShowScreen(Screen[None]):
     def action_leave_show(self) -> None:
         def done(leave: bool | None) -> None:
             if leave:
+                app: Any = self.app
+                app.show_mode = False
                 self.dismiss()
+                app.refresh_bindings()  # the console, on top again: its footer asks anew
 
         self.app.push_screen(LeaveShow(), done)
