@@ -177,8 +177,8 @@ async def test_backward_seek_clears_the_log_and_the_views(
         await wait_until(lambda: stats.row_count == 0)  # STATS came at 30 s: not yet
         # Ages on the recorded clock: the reading of 10 s is fresh at 10 s, not days old.
         board = app.main.query_one(BoardBlock)
-        await wait_until(lambda: "temp" in board.rows["A"])
-        assert board.level("A", "temp") != "stale"
+        # (waited for: a draw during the replay's refill up to 10 s may see an older reading)
+        await wait_until(lambda: "temp" in board.rows["A"] and board.level("A", "temp") != "stale")
         # Log times count from the recording's start.
         tick3 = next(line for line in pane.lines if line.text == "tick 3")
         assert tick3.render().startswith("3.000 A    [I] tick 3")
