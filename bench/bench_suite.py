@@ -11,8 +11,10 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+import tempfile
 import time
 from collections import defaultdict
+from pathlib import Path
 from typing import Any
 
 from common import ROOT, row, standalone
@@ -22,6 +24,7 @@ WORKERS = 4  # as the README's test command
 QUICK_FILES = "tests/test_config_*.py"
 _DURATION = re.compile(r"^\s*([\d.]+)s\s+(setup|call|teardown)\s+(\S+)")
 _SUMMARY = re.compile(r"=+ (.* in [\d.]+s.*) =+$")
+OUTPUT = Path(tempfile.gettempdir()) / "creature-tui-bench-suite.txt"
 
 
 def run_suite(quick: bool) -> tuple[float, str, dict[str, float], int]:
@@ -43,8 +46,9 @@ def run_suite(quick: bool) -> tuple[float, str, dict[str, float], int]:
         elif m := _SUMMARY.search(text):
             summary = m.group(1)
     summary = summary or proc.stdout.strip().splitlines()[-1:][0]
-    if failed:
-        summary += f"; failed: {', '.join(failed)}"
+    if failed:  # pytest's own words on why, kept for whoever reads the row
+        OUTPUT.write_text(proc.stdout + proc.stderr)
+        summary += f"; failed: {', '.join(failed)}; pytest's output in {OUTPUT}"
     return wall, summary, per_test, proc.returncode
 
 
