@@ -43,7 +43,7 @@ from creature_tui.transport.opener import Opened, PortOpener
 _READ, _WRITE = selectors.EVENT_READ, selectors.EVENT_WRITE
 _HANDSHAKE = (b"INIT", b"READY", b"PONG")
 _HALTED = (*_HANDSHAKE, b"LOG")  # a halted module: board times tell of a power cycle
-WAKE_EARLY = 0.002  # at most this much of a frame's wait is slept, not selected (_wait)
+WAKE_EARLY = 0.002  # a frame wait's last stretch, on a microsecond timer and ESTOP alone (_wait)
 POLL_NO_FD = 0.002  # how often a port without a descriptor (loop://) is read
 # Batches the session has not taken yet, at most (~20 s): past it the engine drops them
 # rather than grow without bound; frames stay on time either way.
