@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import contextlib
+from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 
 import pytest
 from test_ui_support import demo_creature, unstarted_session, wait_until
+from textual.pilot import Pilot
 from textual.widgets import Footer
 
 from creature_tui.protocol import LinkState
@@ -140,18 +142,27 @@ async def test_keys_change_speed_and_play_on_to_the_end(
         assert "00:59.0 / 00:59.0  " + "█" * 30 in _bar(app)
 
 
-async def test_the_stats_screen_of_a_finished_replay_is_modal(
+@contextlib.asynccontextmanager
+async def _finished_on_stats(
     replay: ReplaySession, tmp_path: Path
-) -> None:
-    replay.set_speed(0)  # straight to the end
+) -> AsyncIterator[tuple[CreatureApp, Pilot[int], StatsTable]]:
+    """The replay played straight to its end in the console, and the STATS screen open."""
+    replay.set_speed(0)
     app = _app(replay, tmp_path)
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
         await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
         await pilot.press("t")
-        assert isinstance(app.screen, StatsScreen)
         stats = app.screen.query_one(StatsTable)
         await wait_until(lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
+        yield app, pilot, stats
+
+
+async def test_the_stats_screen_of_a_finished_replay_is_modal(
+    replay: ReplaySession, tmp_path: Path
+) -> None:
+    async with _finished_on_stats(replay, tmp_path) as (app, pilot, _):
+        assert isinstance(app.screen, StatsScreen)
         await pilot.press("escape", "k")  # the STATS screen is modal: the replay keys are not
         assert not isinstance(app.screen, StatsScreen) and replay.paused
 
@@ -159,14 +170,7 @@ async def test_the_stats_screen_of_a_finished_replay_is_modal(
 async def test_backward_seek_clears_the_log_and_the_views(
     replay: ReplaySession, tmp_path: Path
 ) -> None:
-    replay.set_speed(0)  # straight to the end
-    app = _app(replay, tmp_path)
-    replay.start()
-    async with app.run_test(headless=True, size=SIZE) as pilot:
-        await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
-        await pilot.press("t")
-        stats = app.screen.query_one(StatsTable)
-        await wait_until(lambda: stats.row_count == 2)
+    async with _finished_on_stats(replay, tmp_path) as (app, _, stats):
         replay.pause()  # as `k` does above: the seek then stays at 10 s
         replay.seek(10.0)
         await wait_until(lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)
