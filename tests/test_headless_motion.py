@@ -50,7 +50,7 @@ def test_play_by_name_with_loop_runs_until_a_signal(sim: str, tmp_path: Path) ->
 
 def test_pose_goes_there_and_holds() -> None:
     prog = Program("creature-tui", "--headless", *FAST_DEMO, "--pose", "mouth_open",
-                   "--duration", "2.0", "--raw-lines")  # fmt: skip
+                   "--duration", "1.5", "--raw-lines")  # fmt: skip
     code, out, err = prog.finish(timeout=30)
     assert (code, err) == (0, "")
     found = events(out)

@@ -35,6 +35,7 @@ from creature_tui.sim import SimOptions
 DEMO = load_creature(demo_creature_path())
 FAST = SimOptions(init_period=0.2)
 FRAME = 0.02
+TAKE, SWEEP_HZ = 0.8, 1.5  # a capture's length (s), and the sweep in it: one swing and more
 CREATURE = """name: Bench
 motors:
   - {id: jaw, pin: 0, min: 1000, max: 2000, default: min}
@@ -191,9 +192,10 @@ def test_capture_then_play_reproduces_the_motion_within_the_tolerance(
     begun = time.monotonic()
     capture.start(begun)
     deadline = begun
-    while deadline - begun < 1.2:  # the operator sweeps the tail, as a slider would
+    while deadline - begun < TAKE:  # the operator sweeps the tail, as a slider would
         deadline += FRAME
-        session.set_fraction("A", "1", 0.5 + 0.5 * math.sin(2 * math.pi * (deadline - begun)))
+        swing = math.sin(2 * math.pi * SWEEP_HZ * (deadline - begun))
+        session.set_fraction("A", "1", 0.5 + 0.5 * swing)
         time.sleep(max(0.0, deadline - time.monotonic()))
     animation = capture.stop(time.monotonic(), "Take")
     assert animation is not None and [tr.motor for tr in animation.tracks] == ["tail"]
@@ -201,18 +203,18 @@ def test_capture_then_play_reproduces_the_motion_within_the_tolerance(
     loaded = load_animation(path, creature)  # the file is a valid animation file
     keys = loaded.tracks[0].keys
     assert 3 < len(keys) < 60, "simplified to keyframes, not every sample"
-    live = [(t - begun, p["1"]) for t, p in events.sent_pos() if begun <= t <= begun + 1.2]
+    live = [(t - begun, p["1"]) for t, p in events.sent_pos() if begun <= t <= begun + TAKE]
     session.play(loaded)
     wait_until(lambda: events.motion("finished"), timeout=5)
     t0 = events.motion("playing")[0].t
-    played = [(t - t0, p["1"]) for t, p in events.sent_pos() if t0 <= t <= t0 + 1.2]
+    played = [(t - t0, p["1"]) for t, p in events.sent_pos() if t0 <= t <= t0 + TAKE]
     tolerance = DEFAULT_TOLERANCE * 600  # the tail's travel
     live_keys = tuple((t, float(v)) for t, v in live)
     compared = 0
     for at, value in played:
-        if 0.1 <= at <= 1.1:
+        if 0.1 <= at <= TAKE - 0.1:
             expected = curve(live_keys, at)
             jitter = max(abs(curve(live_keys, at + d) - expected) for d in (-2 * FRAME, 2 * FRAME))
             assert abs(value - expected) <= tolerance + jitter + 1, (at, value, expected)
             compared += 1
-    assert compared >= 30
+    assert compared >= 25  # of the 30 frames in that window

@@ -61,7 +61,7 @@ def test_a_client_gets_init_and_the_handshake_reaches_ready(serve: Serve) -> Non
 def test_closing_the_connection_closes_the_board_and_a_new_one_boots_it_again(
     serve: Serve,
 ) -> None:
-    server = serve()
+    server = serve(init_delay=0.05)  # the first INIT's second is tested in test_sim_firmware
     with open_url(server.url) as port:
         handshake(PortReader(port))
     wait_until(lambda: not server.client_connected)
