@@ -212,6 +212,10 @@ def test_a_clean_link_reconciles_and_garbled_lines_are_reported(make_rig: Any) -
     assert "1 bad lines received" in notice.text
 
 
+def readies(rig: Rig) -> int:
+    return sum(e.state is LinkState.READY for e in rig.of(LinkStateChanged))
+
+
 def test_the_latch_stops_a_power_cycled_board_until_reset(make_rig: Any) -> None:
     sim = SimOptions(seed=1, bsense_period=0.1, overheat_after=0.0)
     c = creature(board_temp_f={"warning": 100, "limit": 110, "hold_s": HOLD_S})
@@ -230,6 +234,9 @@ def test_the_latch_stops_a_power_cycled_board_until_reset(make_rig: Any) -> None
     reset_at = time.monotonic()
     rig.safety.reset()
     rig.server.board.power_cycle()
+    # The session sees the board back each time, however short its life (here 0.1 s: its
+    # clock cannot tell) or whatever it said before the power went (the sim drops that).
+    wait_until(lambda: readies(rig) == 3, 10.0)
     wait_until(lambda: len(rig.of(EstopSent)) == 3, 10.0)  # still hot: it trips again, on time
     third = rig.of(EstopSent)[2]
     assert third.reason.startswith("watchdog: module A board temperature")

@@ -296,7 +296,6 @@ def test_estop_halts_until_the_board_is_power_cycled() -> None:
     halted = [e for e in link.events if isinstance(e, Notice) and e.kind == "halted"]
     assert len(halted) == 1 and "power-cycle" in halted[0].text
     assert link.frame() == b"" and link.due(2.0, 0.0) == b""
-    assert link.on_message(Init(4), 3.0) == b"", "no CONFIG on the connection that stopped it"
     link.closed(4.0, "reopen")
     assert link.state is LinkState.ESTOPPED, "closing the port does not clear a halt"
     link.opened(4.0)
@@ -307,6 +306,34 @@ def test_estop_halts_until_the_board_is_power_cycled() -> None:
     assert link.state is LinkState.CONFIGURING
     link.on_message(Ready(), 6.6)
     assert link.state is LinkState.READY and link.targets["0"] == 1500
+
+
+def test_a_board_that_restarts_on_the_same_connection_is_asked_once() -> None:
+    # A board halted while READY sends no INIT: one that does has restarted (a UART link
+    # stays open through a power cycle). Up for a moment, its clock cannot tell.
+    link = ready_link()
+    link.on_message(Pong(60), 0.25)
+    assert host(link.estop(0.3, "test")) == Estop()
+    link.on_message(Log(0, LogLevel.DEBUG, "started asking the computer for our config"), 0.4)
+    assert link.state is LinkState.ESTOPPED, "0 ms after 60: within the two tasks' jitter"
+    assert link.on_message(Init(4), 0.45) == CONFIG, "one CONFIG asks"
+    assert link.on_message(Init(4), 1.45) == b"", "and only one"
+    assert link.on_message(Ready(), 1.5) == CONFIG, "it answered: power-cycled, configure it"
+    link.on_message(Ready(), 1.6)
+    assert link.state is LinkState.READY
+    assert [e.kind for e in link.events if isinstance(e, Notice)][-1] == "power-cycled"
+
+
+def test_a_halted_board_that_answers_nothing_stays_halted() -> None:
+    link = ready_link()
+    link.estop(1.0, "test")
+    assert link.on_message(Init(4), 2.0) == CONFIG
+    for t in (3.0, 4.0, 5.0):  # a board halted mid-handshake INITs every second, answers none
+        assert link.on_message(Init(4), t) == b""
+    assert link.state is LinkState.ESTOPPED and link.frame() == b""
+    link.estop(6.0, "again")  # each ESTOP may ask once more
+    assert link.on_message(Init(4), 7.0) == CONFIG
+    assert link.state is LinkState.ESTOPPED
 
 
 def test_a_board_clock_that_restarts_ends_the_halt() -> None:

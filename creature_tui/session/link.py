@@ -66,7 +66,7 @@ class ModuleLink:
         self._config_sent_at = 0.0
         self._refused: int | None = None
         self._lost = False
-        self._probe_sent = False  # a halted module's one CONFIG on this connection
+        self._probe_sent = False  # a halted module's one CONFIG, on this connection
         self._board_ms: int | None = None  # the last board time seen (LOG, PONG)
 
     # ------------------------------------------------------------------ state
@@ -126,7 +126,7 @@ class ModuleLink:
             return b""
         if self.state is LinkState.ESTOPPED and self._probe_sent:
             # a halted board answers nothing: this one has been power-cycled
-            self._power_cycled(now, "it answered a CONFIG after the port reopened")
+            self._power_cycled(now, "it answered a CONFIG")
             return self._send_config(now, "sending CONFIG again")
         if self.state is LinkState.CONFIGURING:
             self._move(LinkEvent.READY, now, "READY: the board loaded our CONFIG")
@@ -155,7 +155,8 @@ class ModuleLink:
         if self.state is LinkState.ESTOPPED:
             if self._probe_sent or not self.plan.config_line:
                 return b""
-            # One CONFIG per connection: a board that answers it was power-cycled.
+            # One CONFIG per connection and per ESTOP: a halted board ignores it, a board that
+            # answers it was power-cycled.
             self._probe_sent = True
             self._config_sent_at = now
             return self.plan.config_line
@@ -271,12 +272,15 @@ class ModuleLink:
         return dict(self._current)
 
     def estop(self, now: float, reason: str) -> bytes:
-        """ESTOP: the board halts until it is power-cycled; no POS, PING or CONFIG after it."""
+        """ESTOP: the board halts until it is power-cycled; no POS or PING after it, and one
+        CONFIG only in answer to an INIT (to learn whether the board came back)."""
         was = self.state
         self._move(LinkEvent.ESTOP, now, f"ESTOP: {reason}")
         self._pings.clear()
         self._lost = False
-        self._probe_sent = True  # not on this connection: the next one asks once
+        # Its next INIT gets one CONFIG, here too: a board halted while READY sends none, so
+        # one means it restarted, and a board up for only a moment shows no clock going back.
+        self._probe_sent = False
         self._reset_targets(now)
         if was is not LinkState.ESTOPPED:
             self._notice(now, Level.ERROR, f"module {self.plan.module}: {HALTED}", "halted")
