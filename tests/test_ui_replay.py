@@ -178,7 +178,7 @@ async def test_backward_seek_clears_the_log_and_the_views(
         pane = app.main.query_one(LogPane)
         assert pane.lines[0].text.startswith("replay: back to the start")
         assert "tick 59" not in "\n".join(pane.log_widget.lines)
-        await wait_until(lambda: stats.row_count == 0)  # STATS came at 30 s: not yet
+        assert stats.row_count == 0  # STATS came at 30 s: gone at the seek, not a second later
         # Ages on the recorded clock: the reading of 10 s is fresh at 10 s, not days old.
         board = app.main.query_one(BoardBlock)
         # (waited for: a draw during the replay's refill up to 10 s may see an older reading)

@@ -28,7 +28,7 @@ from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
 from creature_tui.ui.show import SHOW_ALLOWED
 from creature_tui.ui.sliders import SlidersPanel, motor_specs
-from creature_tui.ui.stats import StatsTable
+from creature_tui.ui.stats import StatsScreen, StatsTable
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
 from creature_tui.ui.view_state import ViewState
 from creature_tui.ui.workshop import WORKSHOP_BINDINGS, WorkshopActions
@@ -248,6 +248,9 @@ class CreatureApp(WorkshopActions):
         self.view = ViewState(replay=True, last_notice=self._replay_title())
         self.main.query_one(LogPane).clear()
         self.main.query_one(BoardBlock).forget()
+        for screen in self.screen_stack:  # an open STATS screen: now, not at its next second
+            if isinstance(screen, StatsScreen):
+                screen.refresh_table()
 
     def refresh_telemetry(self, force: bool = False) -> None:
         """Redraw from telemetry snapshots when something new came (and ages once a second)."""
