@@ -280,6 +280,7 @@ async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) ->
         async with app.run_test(headless=True, size=SIZE) as pilot:
             await wait_until(lambda: _state(app) == "READY")
             jaw = app.query_one(SlidersPanel).slider("A", "0")
+            await wait_until(lambda: not jaw.disabled)  # READY drawn: a busy host lags it
             jaw.focus()
             await pilot.press("end")
             assert session.target("A", "0") == 1900
