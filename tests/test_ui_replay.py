@@ -189,6 +189,24 @@ async def test_backward_seek_clears_the_log_and_the_views(
         assert app.view.states == {"A": "READY"}  # folded again from the rows up to 10 s
 
 
+async def test_a_paused_replay_draws_what_a_seek_brings_at_once(
+    replay: ReplaySession, tmp_path: Path
+) -> None:
+    # Disarmed, the console redraws telemetry every 3 s (figure 9: CPU at rest). A paused
+    # replay streams nothing, so what a seek brings waits for no such tick.
+    app = _app(replay, tmp_path)
+    replay.pause()
+    replay.start()
+    async with app.run_test(headless=True, size=(200, 55)):  # wide: STATS beside the board
+        replay.seek(10.0)
+        inline = app.main.query_one("#stats-inline", StatsTable)
+        await wait_until(lambda: len(_ticks(app)) == 11)
+        app.refresh_now()  # a draw has just been made
+        assert inline.row_count == 0
+        replay.seek(40.0)  # past STATS at 30 s
+        await wait_until(lambda: inline.row_count == 2, timeout=1.5)
+
+
 async def test_sliders_stay_locked_and_space_estops_harmlessly(
     replay: ReplaySession, tmp_path: Path
 ) -> None:

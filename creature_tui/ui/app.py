@@ -258,7 +258,9 @@ class CreatureApp(WorkshopActions):
             return
         now = time.monotonic()
         since = now - self._drawn_at
-        if not force and since < (ARMED_S if self.view.armed else REST_S) * 0.9:
+        # A paused replay streams nothing: what a seek brings is drawn at once, not seconds on.
+        brisk = self.view.armed or (self.replay and self.replay_session.paused)
+        if not force and since < (ARMED_S if brisk else REST_S) * 0.9:
             return
         if not (force or self._telemetry_due or since >= REST_S * 0.9):
             return
