@@ -192,13 +192,23 @@ async def test_sliders_show_where_a_playback_left_the_motors(tmp_path: Path) -> 
 
 async def test_leaving_show_mode_brings_back_every_key_in_the_footer(tmp_path: Path) -> None:
     app, _ = armed_app(tmp_path)
+
+    def keys() -> set[str]:
+        return {k.key for k in app.screen.query(FooterKey)}
+
     async with app.run_test(headless=True, size=(160, 30)) as pilot:
+        # the reference once the console's footer is whole (a busy host builds it late)
+        await wait_until(lambda: {"v", "t", "ctrl+o"} <= keys())
         await pilot.pause()
-        before = {k.key for k in app.screen.query(FooterKey)}
+        before = keys()
         await pilot.press("ctrl+g")
         assert isinstance(app.screen, ShowScreen)
         await pilot.pause()
-        shown = {k.key for k in app.screen.query(FooterKey)}
+        shown = keys()
         await pilot.press(LEAVE_KEY, "y")
-        await wait_until(lambda: {k.key for k in app.screen.query(FooterKey)} == before)
+        try:
+            await wait_until(lambda: keys() == before)
+        except AssertionError:  # say which keys, for the next one who meets it
+            why = f"footer {sorted(keys())}, before show mode {sorted(before)}"
+            raise AssertionError(why) from None
         assert before > shown  # show mode showed fewer: only what it allows
