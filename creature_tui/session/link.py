@@ -66,7 +66,7 @@ class ModuleLink:
         self._config_sent_at = 0.0
         self._refused: int | None = None
         self._lost = False
-        self._probe_sent = False  # a halted module's one CONFIG, on this connection
+        self._probe_sent = False  # a halted module's one CONFIG (per connection, per ESTOP)
         self._board_ms: int | None = None  # the last board time seen (LOG, PONG)
 
     # ------------------------------------------------------------------ state
