@@ -69,6 +69,18 @@ async def test_control_keys_play_and_hold_to_move(tmp_path: Path) -> None:
         assert spy.calls[-1][0] == "set_target" and spy.calls[-1][1][:2] == ("A", "D1")
 
 
+async def test_a_key_held_while_the_console_closes_moves_nothing_and_raises_nothing(
+    tmp_path: Path,
+) -> None:
+    app, spy = armed_app(tmp_path)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await pilot.press("l")  # held: the hold timer steps neck_pan
+    assert not app.screen_stack and app._held  # closed with the key still held
+    calls = len(spy.calls)
+    app._step_held()  # the hold timer's tick as the app closes (it raised IndexError)
+    assert len(spy.calls) == calls and not app._held
+
+
 def _hold_timer_runs(app: CreatureApp) -> bool:
     timer = app._hold_timer
     assert timer is not None

@@ -190,6 +190,8 @@ class WorkshopActions(ConsoleActions):
             self.action_estop()
 
     def _step_held(self) -> None:
+        if not self.screen_stack:  # a tick while the app closes: a key held at quit moves no more
+            self._held.clear()
         now = time.monotonic()
         for key, until in list(self._held.items()):
             if now > until or not self.session.armed:
