@@ -9,6 +9,7 @@ from typing import Any
 import pytest
 
 from creature_tui.config import demo_creature_path, load_creature
+from creature_tui.errors import ConfigError
 
 evdev = pytest.importorskip("evdev", reason="the gamepad extra (evdev) is not installed")
 from evdev import InputEvent, ecodes  # noqa: E402
@@ -61,6 +62,58 @@ def test_apply_calls_the_session() -> None:
     session = Intents()
     apply(session, [("go_pose", ("rest",)), ("estop", ("gamepad",))])
     assert session.calls == [("go_pose", ("rest",)), ("estop", ("gamepad",))]
+
+
+class PipePad:
+    """A device as the reader uses one, over a pipe: each byte written is one queued event."""
+
+    name = "pipe-pad"
+
+    def __init__(self, events: list[Any]) -> None:
+        self.fd, self._w = os.pipe()
+        self._events = list(events)
+
+    def capabilities(self) -> dict[int, list[Any]]:
+        return {}
+
+    def absinfo(self, code: int) -> Any:
+        raise AssertionError("no axes here")
+
+    def send(self, n: int) -> None:
+        os.write(self._w, b"x" * n)
+
+    def read(self) -> list[Any]:
+        n = len(os.read(self.fd, 64))
+        out, self._events = self._events[:n], self._events[n:]
+        return out
+
+    def close(self) -> None:
+        os.close(self.fd)
+        os.close(self._w)
+
+
+def test_a_refused_button_is_said_and_the_pad_reads_on() -> None:
+    class Refuses(Intents):  # a bad animation file: the session cannot play any
+        def play(self, *args: Any) -> None:
+            raise ConfigError(["demo.nod.anim.yaml: line 3: not valid YAML"])
+
+    session, said = Refuses(), []
+    pad = PipePad(
+        [event(ecodes.EV_KEY, ecodes.BTN_EAST, 1), event(ecodes.EV_ABS, ecodes.ABS_X, -32768)]
+    )
+    reader = GamepadReader(session, DEMO, pad, said.append)
+    try:
+        pad.send(1)  # BTN_EAST: play Nod
+        end = time.monotonic() + 3
+        while not said and time.monotonic() < end:
+            time.sleep(0.01)
+        pad.send(1)  # then the stick: the reader is still there
+        while not session.calls and time.monotonic() < end:
+            time.sleep(0.01)
+    finally:
+        reader.close()
+    assert said == ["gamepad pipe-pad: demo.nod.anim.yaml: line 3: not valid YAML"]
+    assert session.calls == [("set_fraction", ("A", "D1", 0.0))]
 
 
 NO_UINPUT = "no writable /dev/uinput here: the virtual controller needs it"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -224,3 +225,56 @@ async def test_leaving_show_mode_brings_back_every_key_in_the_footer(tmp_path: P
             why = f"footer {sorted(keys())}, before show mode {sorted(before)}"
             raise AssertionError(why) from None
         assert before > shown  # show mode showed fewer: only what it allows
+
+
+def _creature_with_a_bad_animation(tmp_path: Path) -> Any:
+    """The demo creature beside its good look-around file and a nod file that is not YAML."""
+    from creature_tui.config import demo_creature_path, load_creature
+
+    demo = demo_creature_path()
+    for name in (demo.name, f"{demo.stem}.look-around.anim.yaml"):
+        (tmp_path / name).write_text((demo.parent / name).read_text())
+    (tmp_path / f"{demo.stem}.nod.anim.yaml").write_text("name: Nod\nkeyframes: [t: 0\n")
+    return load_creature(tmp_path / demo.name)
+
+
+async def test_a_bad_animation_file_is_said_at_a_play_key_and_the_console_runs_on(
+    tmp_path: Path,
+) -> None:
+    session = unstarted_session(_creature_with_a_bad_animation(tmp_path))
+    app = make_app(session, tmp_path, live=False)
+    script(session)
+    session.armed = True
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        await pilot.press("n", "h")  # Nod (the bad file), Look around (good, yet none loaded)
+        await pilot.pause()
+        said = [n.message for n in app._notifications]
+        assert any(m.startswith("cannot play Nod:") and "not valid YAML" in m for m in said)
+        assert any(m.startswith("cannot play Look around:") for m in said)
+        assert app.is_running  # it raised ConfigError out of the key's action: a traceback
+
+
+async def test_a_capture_beside_a_bad_animation_file_is_saved_and_the_console_runs_on(
+    tmp_path: Path,
+) -> None:
+    from creature_tui.motion.files import load_animation
+
+    creature = _creature_with_a_bad_animation(tmp_path)
+    take = load_animation(tmp_path / "demo-creature.look-around.anim.yaml", creature)
+
+    class Done:  # a capture that has just been stopped with a take
+        active = True
+
+        def stop(self, now: float, name: str) -> Any:
+            return dataclasses.replace(take, name=name)
+
+    session = unstarted_session(creature)
+    app = make_app(session, tmp_path, live=False)
+    script(session)
+    async with app.run_test(headless=True, size=SIZE) as pilot:
+        app._capture = Done()
+        app.action_workshop_capture()  # it raised ConfigError after saving the take
+        await pilot.pause()
+        assert any(m.startswith("captured ") for m in (n.message for n in app._notifications))
+        assert list(tmp_path.glob("demo-creature.capture-*.anim.yaml"))
+        assert app.is_running

@@ -12,6 +12,8 @@ import threading
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from creature_tui.errors import CreatureError
+
 Intent = tuple[str, tuple[Any, ...]]  # (session method, its arguments)
 EV_KEY, EV_ABS = 1, 3  # linux/input-event-codes.h: fixed by the kernel ABI
 _ACTIONS = {"pose": "go_pose", "play": "play", "stop": "stop_motion", "estop": "estop"}
@@ -62,7 +64,8 @@ def apply(session: Any, intents: list[Intent]) -> None:
 class GamepadReader:
     """Reads one evdev device in a thread and applies its intents; `close()` joins it.
 
-    Errors (the device unplugged) go to `on_error` once, and the thread ends.
+    Errors (the device unplugged) go to `on_error` once, and the thread ends. An intent the
+    session refuses (an animation whose file is bad) goes to `on_error` too; reading goes on.
     """
 
     def __init__(self, session: Any, creature: Any, device: Any,
@@ -85,11 +88,18 @@ class GamepadReader:
                     continue
                 try:
                     for event in self.device.read():
-                        apply(self.session, self.mapping.intents(event, self.ranges))
+                        self._apply(self.mapping.intents(event, self.ranges))
                 except OSError as err:
                     if self.on_error is not None:
                         self.on_error(f"gamepad {self.device.name}: {err.strerror or err}")
                     return
+
+    def _apply(self, intents: list[Intent]) -> None:
+        try:
+            apply(self.session, intents)
+        except CreatureError as err:
+            if self.on_error is not None:
+                self.on_error(f"gamepad {self.device.name}: {err}")
 
     def close(self) -> None:
         self._stop.set()

@@ -166,8 +166,12 @@ class WorkshopActions(ConsoleActions):
             self.session.go_pose(names[index])
 
     def action_workshop_play(self, name: str, loop: bool | None = None) -> None:
-        if self._can_move():
+        if not self._can_move():
+            return
+        try:
             self.session.play(name, loop)
+        except CreatureError as err:  # a bad animation file: said at start, and again here
+            self.notify(f"cannot play {name}: {err}", severity="error")
 
     def action_workshop_stop(self) -> None:
         if not self.replay:
@@ -228,9 +232,13 @@ class WorkshopActions(ConsoleActions):
             self.notify(f"capture not saved: {err.strerror or err}", severity="error")
         else:
             self.notify(f"captured {name}: {path}")
-        self.session.animations[name] = animation
+        try:
+            animations = self.session.animations
+        except CreatureError:  # a bad animation file (said at start): none plays, nor this one
+            return
+        animations[name] = animation
         for panel in self.screen_stack[0].query(WorkshopPanel):
-            panel.animations = tuple(self.session.animations)
+            panel.animations = tuple(animations)
             panel.refresh()
 
     def action_workshop_show(self) -> None:
