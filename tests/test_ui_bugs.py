@@ -194,3 +194,22 @@ async def test_a_focus_message_after_the_console_closed_is_harmless(tmp_path: Pa
     assert not app.screen_stack
     app.on_descendant_focus()  # raised IndexError before the fix
     app.show_safety()
+
+
+async def test_a_screenshot_that_cannot_be_written_is_said_and_the_console_runs_on(
+    tmp_path: Path,
+) -> None:
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path, live=False)
+    app.screenshot_dir = tmp_path / "gone"  # started in a folder since removed (or /proc)
+    script(session)
+    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+        await pilot.press("ctrl+s")  # it raised FileNotFoundError: a traceback, status 0
+        await pilot.pause()
+        said = [n.message for n in app._notifications]
+        assert any(m.startswith(f"screenshot not saved in {tmp_path / 'gone'}: ") for m in said)
+        assert app.is_running
+        app.screenshot_dir = tmp_path
+        await pilot.press("ctrl+s")
+        await pilot.pause()
+    assert list(tmp_path.glob("*.svg"))

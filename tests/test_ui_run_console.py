@@ -83,3 +83,21 @@ def test_the_console_runs_with_its_collector_thresholds(
     finally:
         gc.set_threshold(*before)
     assert seen == [ui.GC_THRESHOLDS]
+
+
+def test_a_console_that_ends_in_an_error_gives_status_1(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Textual shows the traceback it caught, returns None from run() and sets return_code 1.
+    from creature_tui import ui
+
+    class Crashed:
+        session = Session(None, {"A": str(tmp_path / "none")}, SessionOptions(mode="thread"))
+        return_code = 1
+
+        def run(self) -> None:
+            return None
+
+    monkeypatch.setattr(ui, "_make_app", lambda *a, **k: Crashed())
+    Crashed.session.running = True  # as if started: no engine here
+    assert run_console(Crashed.session, creature=None, theme=None, settings_dir=tmp_path) == 1

@@ -116,7 +116,9 @@ def run_console(
     finally:
         app.session.stop()  # the one running now: choosing another port replaces it
         session.stop()
-    return result if isinstance(result, int) else 0
+    if isinstance(result, int):
+        return result
+    return getattr(app, "return_code", None) or 0  # 1 after an error Textual caught and showed
 
 
 __all__ = ["run_console"]

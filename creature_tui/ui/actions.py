@@ -273,8 +273,15 @@ class ConsoleActions(PortActions, ReplayActions):
 
     def action_screenshot(self, filename: str | None = None, path: str | None = None) -> None:
         """Save an SVG of the screen (by default into `screenshot_dir`) and say where."""
-        path = self.save_screenshot(filename, path or str(self.screenshot_dir))
-        self.notify(f"screenshot saved: {path}")
+        folder = path or str(self.screenshot_dir)
+        try:
+            saved = self.save_screenshot(filename, folder)
+        except OSError as err:  # a folder that is gone or may not be written
+            self.notify(
+                f"screenshot not saved in {folder}: {err.strerror or err}", severity="error"
+            )
+            return
+        self.notify(f"screenshot saved: {saved}")
 
     async def action_quit(self) -> None:
         """Stop frames and close the ports, then leave."""
