@@ -9,6 +9,7 @@ import threading
 import time
 from typing import IO, Any
 
+from creature_tui.errors import CreatureError
 from creature_tui.protocol import LinkState
 from creature_tui.record.codec import HEADLESS, NAMES
 from creature_tui.session import (
@@ -51,6 +52,7 @@ class HeadlessPrinter:
         self.accepts: frozenset[type] | None = None if raw_lines else all_but(LineIO)
         self._lock = threading.Lock()
         self.refused: set[str] = set()  # modules whose board this creature cannot use
+        self.failed: OSError | None = None  # stdout could not be written: the run ends
 
     def on_event(self, event: Event) -> None:
         if isinstance(event, EstopSent):
@@ -68,9 +70,14 @@ class HeadlessPrinter:
             self.session.arm("headless: READY")
         line = _JSON.encode(event_to_json(event))
         with self._lock:
-            self.out.write(line + "\n")
-            if not isinstance(event, MessageReceived):
-                self.out.flush()
+            if self.failed is not None:
+                return
+            try:
+                self.out.write(line + "\n")
+                if not isinstance(event, MessageReceived):
+                    self.out.flush()
+            except OSError as err:  # a reader gone (`| head`), a full disk
+                self.failed = err
 
 
 class MotionStarter:
@@ -135,7 +142,7 @@ def run_headless(
                 break
             if replay is not None and replay.finished:
                 break
-            if not session.running:
+            if not session.running or printer.failed is not None:
                 break
             if replay is None and set(session.modules) <= printer.refused:
                 print(
@@ -148,5 +155,13 @@ def run_headless(
         session.stop()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        out.flush()
+        if printer.failed is None:
+            try:
+                out.flush()
+            except OSError as err:
+                printer.failed = err
+    if isinstance(printer.failed, BrokenPipeError):
+        raise printer.failed  # the command line ends quietly: nobody reads any more
+    if printer.failed is not None:
+        raise CreatureError(f"cannot write the events: {printer.failed.strerror or printer.failed}")
     return 0

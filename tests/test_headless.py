@@ -346,3 +346,36 @@ def test_after_an_estop_it_says_power_cycle_and_does_not_arm_again() -> None:
     states = [r["state"] for r in rows if r["event"] == "link"]
     assert states.count("READY") == 2, "it handshakes again after the power cycle"
     assert [r["armed"] for r in rows if r["event"] == "armed"] == [True, False], "not re-armed"
+
+
+def _into_a_closed_pipe(args: list[str]) -> subprocess.CompletedProcess[str]:
+    """Run the command line with stdout a pipe whose reader is gone (`| head` once it quit)."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        return subprocess.run(
+            [sys.executable, "-m", "creature_tui.cli", *args], stdout=write_end,
+            stderr=subprocess.PIPE, text=True, timeout=60,
+        )  # fmt: skip
+    finally:
+        os.close(write_end)
+
+
+def test_a_reader_that_goes_away_ends_the_run_quietly() -> None:
+    started = time.monotonic()
+    proc = _into_a_closed_pipe(["--headless", "--demo", "--duration", "20"])
+    assert proc.returncode == 1 and proc.stderr == ""  # it was a BrokenPipeError traceback
+    assert time.monotonic() - started < 15, "the run ends, not its whole duration"
+    check = _into_a_closed_pipe(["--check", "--config", str(demo_creature_path())])
+    assert check.returncode == 1 and check.stderr == ""
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def test_events_that_cannot_be_written_are_one_line_and_status_1() -> None:
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(
+            [sys.executable, "-m", "creature_tui.cli", "--headless", "--demo", "--duration", "20"],
+            stdout=full, stderr=subprocess.PIPE, text=True, timeout=60,
+        )  # fmt: skip
+    assert proc.returncode == 1
+    assert proc.stderr == "creature-tui: cannot write the events: No space left on device\n"

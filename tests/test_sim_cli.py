@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -103,3 +104,18 @@ def test_sigusr1_power_cycles_the_board_and_the_port_stays_open(listen: bool) ->
         assert proc.wait(timeout=10) == 0
     finally:
         reap(proc)
+
+
+def test_an_address_that_cannot_be_written_is_one_line_and_status_1() -> None:
+    # stdout a pipe whose reader is gone: no one could find the board, so it does not stay
+    command = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "creature_tui.sim.cli"]
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run(
+            command, stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=30
+        )
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 1  # it was a BrokenPipeError traceback
+    assert proc.stderr == "creature-sim: cannot write the board's address: Broken pipe\n"

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import signal
 import sys
 import threading
@@ -96,7 +98,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     signals = (signal.SIGINT, signal.SIGTERM, signal.SIGUSR1)
     previous = {s: signal.signal(s, on_signal) for s in signals}
     try:
-        print(server.path if isinstance(server, PtyBoardServer) else server.url, flush=True)
+        try:  # the one line a program reads to find the board: without it, nobody can
+            print(server.path if isinstance(server, PtyBoardServer) else server.url, flush=True)
+        except OSError as err:
+            with contextlib.suppress(OSError):  # no second error when Python flushes at exit
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            print(
+                f"creature-sim: cannot write the board's address: {err.strerror}", file=sys.stderr
+            )
+            return 1
         # A short wait in a loop: signal handlers run between waits, and a dead board ends us.
         # The power cycle runs here, not in the handler: the board's lock may be held.
         while not done.is_set() and server.running:
