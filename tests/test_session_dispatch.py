@@ -87,6 +87,21 @@ def test_a_failing_listener_becomes_a_session_error_for_those_that_take_one() ->
     assert bad.kinds() == [MessageReceived, SessionError]  # its own error reaches it too
 
 
+def test_an_error_of_ours_from_a_listener_is_said_in_its_own_words() -> None:
+    # A recording on a full disk: the log says so, not "listener failed: ..."
+    from creature_tui.errors import RecordingError
+
+    class FullDisk(Probe):
+        def on_event(self, event: Any) -> None:
+            raise RecordingError("recording to r.jsonl failed: No space left on device")
+
+    errors = Probe(frozenset({SessionError}))
+    dispatcher(FullDisk(frozenset({MessageReceived})), errors).emit(LOG)
+    assert [e.text for e in errors.events] == [  # type: ignore[union-attr]
+        "recording to r.jsonl failed: No space left on device"
+    ]
+
+
 def test_a_listener_may_change_what_it_takes_at_any_time() -> None:
     first = Probe(frozenset({Notice}))
     d = dispatcher(first)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from creature_tui.errors import CreatureError
 from creature_tui.session.events import Event, LineIO, Listener, SessionError
 
 
@@ -46,6 +47,6 @@ class Dispatcher:
             except Exception as err:
                 if isinstance(event, SessionError):
                     continue
-                self.emit(
-                    SessionError(None, time.monotonic(), f"listener failed: {err}", repr(err))
-                )
+                # An error of ours already says what went wrong in a user's words.
+                text = str(err) if isinstance(err, CreatureError) else f"listener failed: {err}"
+                self.emit(SessionError(None, time.monotonic(), text, repr(err)))
