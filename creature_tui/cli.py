@@ -17,6 +17,26 @@ LOG_LEVELS = tuple(level.name.lower() for level in LogLevel)  # verbose ... fata
 DEMO_PORT = "sim://?board-version=4&seed=1"
 
 
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return float("nan")  # refused by the caller's test, with its words
+
+
+def _seconds(text: str) -> float:
+    """A number of seconds above 0 (argparse prints the refusal and exits 2)."""
+    if not _number(text) > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds above 0")
+    return float(text)
+
+
+def _speed(text: str) -> float:
+    if not _number(text) >= 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: a speed is 0 (fastest) or more")
+    return float(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="creature-tui",
@@ -40,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true", help="validate --config, print its CONFIG lines")
     p.add_argument("--demo", action="store_true", help="run against the built-in simulator")
     p.add_argument("--headless", action="store_true", help="no UI: one JSON object per event")
-    p.add_argument("--duration", type=float, metavar="SECONDS", help="headless: stop after this")
+    p.add_argument("--duration", type=_seconds, metavar="SECONDS", help="headless: stop after this")
     p.add_argument("--disarmed", action="store_true", help="headless: do not arm on READY")
     p.add_argument("--raw-lines", action="store_true", help="headless: print every raw line too")
     p.add_argument("--pose", metavar="NAME", help="headless: go to this pose once READY, hold it")
@@ -56,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--record", metavar="FILE", help="record every line, both ways, as JSON Lines")
     p.add_argument("--replay", metavar="FILE", help="play a recording back (never opens a port)")
-    p.add_argument("--speed", type=float, default=1.0, help="replay speed: 1 real time, 0 fastest")
+    p.add_argument("--speed", type=_speed, default=1.0, help="replay speed: 1 real time, 0 fastest")
     p.add_argument("--export", metavar="FILE", help="a recording to export (with --csv)")
     p.add_argument("--csv", metavar="OUT", help="where --export writes its CSV")
     p.add_argument(

@@ -133,3 +133,23 @@ def test_log_level_names_the_console_log_s_lowest_level() -> None:
     assert cli.LOG_LEVELS.index(args.log_level) == LogLevel.DEBUG
     with pytest.raises(SystemExit):
         cli._parser().parse_args(["--log-level", "loud"])
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"),
+    [("--duration", "-5"), ("--duration", "0"), ("--duration", "nan"), ("--duration", "abc"),
+     ("--speed", "-1"), ("--speed", "x")],
+)  # fmt: skip
+def test_a_duration_or_speed_out_of_range_is_a_usage_error(
+    flag: str, value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # --duration -5 ran a headless session that ended at once with status 0
+    with pytest.raises(SystemExit) as exit_:
+        cli._parser().parse_args(["--demo", "--headless", flag, value])
+    assert exit_.value.code == 2
+    assert f"argument {flag}: '{value}'" in capsys.readouterr().err
+
+
+def test_a_duration_and_a_speed_in_range_are_taken() -> None:
+    args = cli._parser().parse_args(["--duration", "0.5", "--speed", "0"])
+    assert (args.duration, args.speed) == (0.5, 0.0)
