@@ -25,9 +25,9 @@ def _number(text: str) -> float:
 
 
 def _seconds(text: str) -> float:
-    """A number of seconds above 0 (argparse prints the refusal and exits 2)."""
-    if not _number(text) > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds above 0")
+    """A number of seconds, 0 or more (argparse prints the refusal and exits 2)."""
+    if not _number(text) >= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds, 0 or more")
     return float(text)
 
 

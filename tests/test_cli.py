@@ -137,7 +137,7 @@ def test_log_level_names_the_console_log_s_lowest_level() -> None:
 
 @pytest.mark.parametrize(
     ("flag", "value"),
-    [("--duration", "-5"), ("--duration", "0"), ("--duration", "nan"), ("--duration", "abc"),
+    [("--duration", "-5"), ("--duration", "nan"), ("--duration", "abc"),
      ("--speed", "-1"), ("--speed", "x")],
 )  # fmt: skip
 def test_a_duration_or_speed_out_of_range_is_a_usage_error(
@@ -153,3 +153,4 @@ def test_a_duration_or_speed_out_of_range_is_a_usage_error(
 def test_a_duration_and_a_speed_in_range_are_taken() -> None:
     args = cli._parser().parse_args(["--duration", "0.5", "--speed", "0"])
     assert (args.duration, args.speed) == (0.5, 0.0)
+    assert cli._parser().parse_args(["--duration", "0"]).duration == 0.0  # start, then stop
