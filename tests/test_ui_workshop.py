@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import time
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +77,8 @@ async def test_a_key_held_while_the_console_closes_moves_nothing_and_raises_noth
     app, spy = armed_app(tmp_path)
     async with app.run_test(headless=True, size=SIZE) as pilot:
         await pilot.press("l")  # held: the hold timer steps neck_pan
-    assert not app.screen_stack and app._held  # closed with the key still held
+    assert not app.screen_stack
+    app._held = {"l": time.monotonic() + 60}  # still held at the tick (a slow host lets go)
     calls = len(spy.calls)
     app._step_held()  # the hold timer's tick as the app closes (it raised IndexError)
     assert len(spy.calls) == calls and not app._held
