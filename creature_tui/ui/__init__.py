@@ -118,7 +118,7 @@ def run_console(
         session.stop()
     if isinstance(result, int):
         return result
-    return getattr(app, "return_code", None) or 0  # 1 after an error Textual caught and showed
+    return app.return_code or 0  # 1 after an error Textual caught and showed
 
 
 __all__ = ["run_console"]
