@@ -60,7 +60,7 @@ async def test_bug1_log_follows_at_80x24_after_the_layout_changes(tmp_path: Path
         assert log.max_scroll_y > 0 and log.scroll_y == log.max_scroll_y
 
 
-async def test_bug3_space_types_in_a_text_field_and_a_second_key_stops(tmp_path: Path) -> None:
+async def test_bug3_space_types_in_the_palette_and_ctrl_e_still_stops(tmp_path: Path) -> None:
     session = unstarted_session(demo_creature())
     estops: list[str] = []
     session.estop = estops.append  # type: ignore[method-assign]
@@ -76,16 +76,24 @@ async def test_bug3_space_types_in_a_text_field_and_a_second_key_stops(tmp_path:
         await pilot.press("ctrl+e")  # the key that never types: ESTOP, even here
         assert estops == ["operator (console)"] and app.view.estopped
         assert app.screen.query_one(Input).value == "save scr"
-        await pilot.press("escape")
-        await pilot.pause()
+
+
+async def test_bug3_space_types_in_the_log_filter_and_stops_once_out_of_it(
+    tmp_path: Path,
+) -> None:
+    session = unstarted_session(demo_creature())
+    estops: list[str] = []
+    session.estop = estops.append  # type: ignore[method-assign]
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=(120, 40)) as pilot:
         app.query_one("#log-filter", Input).focus()
         await pilot.press("a", "space", "b")
         assert app.query_one("#log-filter", Input).value == "a b"
-        assert len(estops) == 1
+        assert estops == []
         await pilot.press("escape")  # leaves the field
         assert not app.typing
         await pilot.press("space")  # anywhere else, space is ESTOP
-        assert len(estops) == 2
+        assert estops == ["operator (console)"]
 
 
 async def test_bug4_a_port_warning_goes_once_the_module_is_ready(tmp_path: Path) -> None:

@@ -132,7 +132,7 @@ async def test_flush_disconnect_and_connect_by_button_and_key(tmp_path: Path) ->
         await wait_until(lambda: _state(app) == "READY")
 
 
-async def test_estop_power_cycle_rearm_arm_and_disarm_buttons(tmp_path: Path) -> None:
+async def test_the_estop_button_then_a_power_cycle_and_the_rearm_button(tmp_path: Path) -> None:
     session = sim_session(demo_creature())
     app = make_app(session, tmp_path)
     async with running(session, app, SIZE) as pilot:
@@ -145,6 +145,14 @@ async def test_estop_power_cycle_rearm_arm_and_disarm_buttons(tmp_path: Path) ->
         await pilot.pause()
         await pilot.click("#rearm")
         await wait_until(lambda: not app.view.estopped)
+        assert not session.armed  # re-arm clears the stop; arming is the operator's next step
+
+
+async def test_the_arm_and_disarm_buttons(tmp_path: Path) -> None:
+    session = sim_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with running(session, app, SIZE) as pilot:
+        await wait_until(lambda: _state(app) == "READY")
         await pilot.click("#arm")
         await wait_until(lambda: session.armed)
         await pilot.click("#disarm")
