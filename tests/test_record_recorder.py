@@ -104,6 +104,13 @@ def test_unwritable_path_raises_recording_error(tmp_path: Path) -> None:
         Recorder(tmp_path / "no-such-dir" / "rec.jsonl")
 
 
+def test_a_refused_relative_path_names_its_folder(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    # ctrl+r records to a bare file name in the current folder: the message says which one
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(RecordingError, match=f"cannot record to {tmp_path}/no-such-dir/rec.jsonl"):
+        Recorder("no-such-dir/rec.jsonl")
+
+
 def test_a_write_failure_is_raised_once_then_recording_stops(tmp_path: Path) -> None:
     rec = Recorder(tmp_path / "rec.jsonl")
     rec._file.close()

@@ -53,7 +53,8 @@ class Recorder:
             self._file.write(head.encode("utf-8"))
             self._file.flush()
         except OSError as err:
-            raise RecordingError(f"cannot record to {self.path}: {err.strerror or err}") from err
+            where = self.path.absolute()  # a new file is named alone: say which folder refused it
+            raise RecordingError(f"cannot record to {where}: {err.strerror or err}") from err
         self._queue: deque[Event] = deque()
         self._closing = threading.Event()
         self._closed = False
@@ -158,7 +159,7 @@ class Recorder:
 
     def _fail(self, err: Exception) -> None:
         text = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
-        self.error = RecordingError(f"recording to {self.path} failed: {text}")
+        self.error = RecordingError(f"recording to {self.path.absolute()} failed: {text}")
         self._queue.clear()
 
 
