@@ -116,6 +116,23 @@ def test_a_refused_button_is_said_and_the_pad_reads_on() -> None:
     assert session.calls == [("set_fraction", ("A", "D1", 0.0))]
 
 
+async def test_the_console_closes_its_gamepad_when_it_ends(tmp_path: Any, monkeypatch: Any) -> None:
+    from test_ui_support import make_app, unstarted_session
+
+    from creature_tui.motion import gamepad
+
+    pad = PipePad([])
+    monkeypatch.setattr(gamepad, "available", lambda: True)
+    monkeypatch.setattr(gamepad, "find_device", lambda creature: pad)
+    app = make_app(unstarted_session(DEMO), tmp_path)
+    async with app.run_test(headless=True, size=(120, 40)):
+        reader = app._gamepad
+        assert isinstance(reader, GamepadReader) and reader._thread.is_alive()
+    assert not reader._thread.is_alive() and app._gamepad is None
+    with pytest.raises(OSError):
+        os.fstat(pad.fd)  # the device is closed with it
+
+
 NO_UINPUT = "no writable /dev/uinput here: the virtual controller needs it"
 
 

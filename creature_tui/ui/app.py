@@ -191,6 +191,9 @@ class CreatureApp(WorkshopActions):
             self.set_interval(1 / LOG_HZ, self.drain)
             self.set_timer(0.5 / LOG_HZ, self._start_telemetry_timer)
 
+    def on_unmount(self) -> None:
+        self.workshop_unmount()
+
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
         name = resolve_theme_name(name)

@@ -112,6 +112,12 @@ class WorkshopActions(ConsoleActions):
         if wants_show():
             self.action_workshop_show()
 
+    def workshop_unmount(self) -> None:
+        """Stop the gamepad's reader: no stick may reach a session the console has stopped."""
+        if self._gamepad is not None:
+            self._gamepad.close()
+            self._gamepad = None
+
     def workshop_refresh(self) -> None:
         """The panel's "what plays" line (called with the other periodic redraws); once a
         playback ends, the sliders show where it left the motors."""
