@@ -30,6 +30,8 @@ def _reference_plain(value: Any) -> Any:
         return value if math.isfinite(value) else None
     if is_dataclass(value) and not isinstance(value, type):
         return {f.name: _reference_plain(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, tuple) and hasattr(value, "_fields"):  # a DSENSE reading: by name
+        return {n: _reference_plain(v) for n, v in zip(value._fields, value, strict=True)}
     if isinstance(value, Mapping):
         return {str(k): _reference_plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):

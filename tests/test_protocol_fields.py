@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import pytest
@@ -187,8 +186,11 @@ def test_built_objects_are_ordinary() -> None:
     reading = msgs[1].servos["D1"]  # type: ignore[union-attr]
     assert type(reading) is DynamixelReading and reading.is_online
     assert hash(reading) == hash(DynamixelReading(1.5, -2, 3, 4, True))
-    with pytest.raises(dataclasses.FrozenInstanceError):
+    with pytest.raises(AttributeError):  # a tuple: as immutable as the frozen dataclasses
         reading.load = 7  # type: ignore[misc]
+    assert repr(reading) == (
+        "DynamixelReading(temperature_f=1.5, load=-2, voltage_mv=3, position=4, online=True)"
+    )
     assert repr(msgs[0]) == "Log(board_ms=1, level=<LogLevel.INFO: 2>, message='hi')"
 
 

@@ -50,8 +50,9 @@ def _log_message(text: str) -> bool:
 LOG_TEXT = st.lists(ASCII_TEXT, max_size=3).map("\t".join).filter(_log_message)
 RAILS = st.dictionaries(NAMES.filter(lambda n: n != "TEMP"), st.tuples(FLOATS, FLOATS, FLOATS))
 READING = st.one_of(
-    st.builds(DynamixelReading, FLOATS, st.integers(-2048, 2048), COUNT),
-    st.builds(DynamixelReading, FLOATS, st.integers(), COUNT, COUNT),
+    # every value given: builds() would fill the defaults of a NamedTuple too
+    st.builds(DynamixelReading, FLOATS, st.integers(-2048, 2048), COUNT, st.none(), st.none()),
+    st.builds(DynamixelReading, FLOATS, st.integers(), COUNT, COUNT, st.none()),
     st.builds(DynamixelReading, FLOATS, st.integers(), COUNT, COUNT, st.booleans()),
 )
 UNKNOWN_FIELD = ASCII_TEXT.filter(lambda f: f.strip(" ") == f and f and not CS_FIELD.fullmatch(f))

@@ -39,14 +39,12 @@ _VALUES: dict[str, _Spec] = {
 """Each value of a field, in order, as the reason for a bad one names it: (words, parser)."""
 
 
-# The objects built most (LOG lines, DSENSE readings) are filled through their slots'
-# descriptors, not the frozen __init__: the same object at half the cost (figure 1).
+# LOG messages, the commonest line, are filled through their slots' descriptors, not the
+# frozen __init__: the same object at half the cost; a DSENSE reading is one tuple.__new__
+# call, past the Python-level __new__ a NamedTuple adds (figure 1).
 _new = object.__new__
 _LOG_MS, _LOG_LEVEL, _LOG_TEXT = (getattr(Log, n).__set__ for n in ("board_ms", "level", "message"))
-_DX_T, _DX_LOAD, _DX_MV, _DX_POS, _DX_ON = (
-    getattr(DynamixelReading, n).__set__
-    for n in ("temperature_f", "load", "voltage_mv", "position", "online")
-)
+_tuple = tuple.__new__
 
 
 def _log(fields: list[str]) -> Log:
@@ -160,13 +158,9 @@ def _dsense(fields: list[str]) -> DynamixelSensors | BadLine:
             name = vals[0]
             if name[:1] != "D" or not 3 < n < 7:  # older firmware sends no position or flag
                 raise ValueError(name)
-            r = _new(DynamixelReading)
-            _DX_T(r, float(vals[1]))
-            _DX_LOAD(r, int(vals[2]))
-            _DX_MV(r, int(vals[3]))
-            _DX_POS(r, int(vals[4]) if n > 4 else None)
-            _DX_ON(r, _FLAG[vals[5]] if n > 5 else None)
-            servos[name] = r
+            servos[name] = _tuple(DynamixelReading, (
+                float(vals[1]), int(vals[2]), int(vals[3]),
+                int(vals[4]) if n > 4 else None, _FLAG[vals[5]] if n > 5 else None))  # fmt: skip
         except (ValueError, KeyError):
             bad.append(_bad_field("DSENSE", f))
     if not servos:

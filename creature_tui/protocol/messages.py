@@ -1,10 +1,12 @@
-"""One frozen dataclass per wire message, in both directions, plus the bad-line event."""
+"""One frozen dataclass per wire message, in both directions, plus the bad-line event; the
+readings inside a sensor line are tuples."""
 
 from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 # --------------------------------------------------------------------------- host -> board
 
@@ -161,9 +163,9 @@ class MotorSensors:
     bad_fields: tuple[BadField, ...] = ()
 
 
-@dataclass(frozen=True, slots=True)
-class DynamixelReading:
-    """One servo of a DSENSE line; position and online exist only on newer firmware."""
+class DynamixelReading(NamedTuple):
+    """One servo of a DSENSE line; position and online exist only on newer firmware. A tuple,
+    as a rail and a motor reading are: a DSENSE line builds six (figure 1)."""
 
     temperature_f: float
     load: int

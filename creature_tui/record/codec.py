@@ -106,6 +106,9 @@ class Codec:
         if is_dataclass(kind):
             names = tuple(f.name for f in fields(kind))
             return lambda v: {n: plain(getattr(v, n)) for n in names}
+        if issubclass(kind, tuple) and hasattr(kind, "_fields"):  # a NamedTuple: by name
+            keys = kind._fields
+            return lambda v: {n: plain(x) for n, x in zip(keys, v, strict=True)}
         if issubclass(kind, Mapping):
             return lambda v: {str(k): plain(x) for k, x in v.items()}
         if issubclass(kind, list | tuple):
