@@ -20,8 +20,6 @@ ALLOWED = {
     "safety": {"protocol", "session", "config"},
     "record": {"protocol", "session", "config", "motion"},
 }
-# `--check` is a command: it validates the animations a creature file names, too.
-EXCEPTIONS = {"config/check.py": {"motion"}}
 
 
 def _ours(path: Path) -> set[str]:
@@ -45,7 +43,7 @@ def test_imports_run_one_way() -> None:
     for package, allowed in ALLOWED.items():
         for path in (PACKAGE / package).rglob("*.py"):
             name = str(path.relative_to(PACKAGE))
-            wrong = _ours(path) - allowed - EXCEPTIONS.get(name, set()) - {package, "errors"}
+            wrong = _ours(path) - allowed - {package, "errors"}
             if wrong:
                 offenders.append(f"{name} imports {sorted(wrong)}")
     assert offenders == []

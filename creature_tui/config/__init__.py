@@ -1,11 +1,10 @@
-"""Creature files: the motor model, the loader for our YAML and the reference JSON, --check."""
+"""Creature files: the motor model, the loader for our YAML and the reference JSON."""
 
 from __future__ import annotations
 
 from importlib.resources import as_file, files
 from pathlib import Path
 
-from creature_tui.config.check import run_check
 from creature_tui.config.load import format_of, load_creature, parse_creature
 from creature_tui.config.model import (
     MODULES,
@@ -55,5 +54,4 @@ __all__ = [
     "format_of",
     "load_creature",
     "parse_creature",
-    "run_check",
 ]

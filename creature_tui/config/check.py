@@ -1,12 +1,8 @@
-"""`creature-tui --config FILE --check`: validate a creature file and show what would be sent."""
+"""What `--check` says of a creature file: its motors per module and each exact CONFIG line."""
 
 from __future__ import annotations
 
-from typing import TextIO
-
-from creature_tui.config.load import load_creature
 from creature_tui.config.model import Creature, MotorKind
-from creature_tui.errors import ConfigError, LocalProtocolError
 from creature_tui.protocol import encode
 
 
@@ -42,26 +38,3 @@ def summary(creature: Creature) -> list[str]:
     for module in creature.modules():
         lines.append(f"{module}  {visible(encode(creature.config_for(module)))}")
     return lines
-
-
-def run_check(path: str, out: TextIO, err: TextIO) -> int:
-    """Exit status 0 and a summary on `out` for a good file; 1 and the problems on `err`."""
-    try:
-        creature = load_creature(path)
-        lines = summary(creature)
-        from creature_tui.motion.summary import workshop_lines  # motion builds on config
-
-        lines += workshop_lines(creature)
-    except ConfigError as error:
-        for problem in error.problems:
-            print(problem, file=err)
-        count = len(error.problems)
-        print(f"{path}: {count} problem{'s' if count != 1 else ''}, not loaded", file=err)
-        return 1
-    except LocalProtocolError as error:  # the loader checks every CONFIG; this is a bug
-        print(f"{path}: cannot encode a CONFIG line: {error}", file=err)
-        return 1
-    for line in lines:
-        print(line, file=out)
-    print(f"{path}: OK", file=out)
-    return 0

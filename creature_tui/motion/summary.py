@@ -1,8 +1,14 @@
-"""What `--check` says about a creature's poses, animations and controls."""
+"""`creature-tui --config FILE --check`: validate a creature file, its poses, animations and
+controls too, and show what would be sent."""
 
 from __future__ import annotations
 
+from typing import TextIO
+
+from creature_tui.config.check import summary
+from creature_tui.config.load import load_creature
 from creature_tui.config.model import Creature
+from creature_tui.errors import ConfigError, LocalProtocolError
 from creature_tui.motion.files import load_animations
 
 
@@ -26,3 +32,24 @@ def workshop_lines(creature: Creature) -> list[str]:
         pad = [a.axis for a in ws.axes] + [b.button for b in ws.buttons]
         lines.append(f"gamepad: {', '.join(pad)}")
     return lines
+
+
+def run_check(path: str, out: TextIO, err: TextIO) -> int:
+    """Exit status 0 and a summary on `out` for a good file; 1 and the problems on `err`."""
+    try:
+        creature = load_creature(path)
+        lines = summary(creature)
+        lines += workshop_lines(creature)
+    except ConfigError as error:
+        for problem in error.problems:
+            print(problem, file=err)
+        count = len(error.problems)
+        print(f"{path}: {count} problem{'s' if count != 1 else ''}, not loaded", file=err)
+        return 1
+    except LocalProtocolError as error:  # the loader checks every CONFIG; this is a bug
+        print(f"{path}: cannot encode a CONFIG line: {error}", file=err)
+        return 1
+    for line in lines:
+        print(line, file=out)
+    print(f"{path}: OK", file=out)
+    return 0
