@@ -213,7 +213,7 @@ def frame_figures(log: list[tuple[int, str]], since: int, until: int) -> dict[st
     missed = sum(round(i / FRAME_PERIOD_NS) - 1 for i in intervals if i >= 1.5 * FRAME_PERIOD_NS)
     return {
         "frames": float(len(times)),
-        "expected": (until - since) / FRAME_PERIOD_NS,
+        "expected": (until - since) / FRAME_PERIOD_NS,  # periods: N of them hold N + 1 frames
         "p50_ms": median(errors),
         "p99_ms": percentile(errors, 99),
         "max_ms": max(errors, default=math.nan),
@@ -224,7 +224,7 @@ def frame_figures(log: list[tuple[int, str]], since: int, until: int) -> dict[st
 def describe_frames(f: dict[str, float]) -> str:
     return (
         f"p50 {f['p50_ms']:.3f} / p99 {f['p99_ms']:.3f} / max {f['max_ms']:.3f} ms, "
-        f"{f['frames']:.0f} of {f['expected']:.0f} frames, {f['missed']:.0f} missed"
+        f"{f['frames']:.0f} frames over {f['expected']:.0f} periods, {f['missed']:.0f} missed"
     )
 
 
