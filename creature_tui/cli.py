@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from creature_tui import __version__
@@ -17,24 +18,23 @@ LOG_LEVELS = tuple(level.name.lower() for level in LogLevel)  # verbose ... fata
 DEMO_PORT = "sim://?board-version=4&seed=1"
 
 
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        return float("nan")  # refused by the caller's test, with its words
+def _non_negative(refusal: str) -> Callable[[str], float]:
+    """An argparse type: a number, 0 or more (else argparse prints `refusal` and exits 2)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not value >= 0:  # nan too
+            raise argparse.ArgumentTypeError(f"{text!r}{refusal}")
+        return value
+
+    return parse
 
 
-def _seconds(text: str) -> float:
-    """A number of seconds, 0 or more (argparse prints the refusal and exits 2)."""
-    if not _number(text) >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds, 0 or more")
-    return float(text)
-
-
-def _speed(text: str) -> float:
-    if not _number(text) >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: a speed is 0 (fastest) or more")
-    return float(text)
+_seconds = _non_negative(" is not a number of seconds, 0 or more")
+_speed = _non_negative(": a speed is 0 (fastest) or more")
 
 
 def _parser() -> argparse.ArgumentParser:
