@@ -19,6 +19,7 @@ ALLOWED = {
     "session": {"protocol", "transport", "config", "motion"},
     "safety": {"protocol", "session", "config"},
     "record": {"protocol", "session", "config", "motion"},
+    "puppet": {"protocol", "session", "config", "motion"},
 }
 
 
