@@ -1,4 +1,4 @@
-"""install_safety and SafetyHandle: wiring, disarm on a lost module, the latch, the queries."""
+"""install_safety and SafetyHandle: wiring, the latch's arm guard, the queries."""
 
 from __future__ import annotations
 
@@ -42,6 +42,7 @@ class Recorder:
         self.timers: list[tuple[float, Callable[[float], None]]] = []
         self.events: list[Event] = []
         self.calls: list[tuple[str, str]] = []
+        self.guards: list[Callable[[], str | None]] = []
 
     def subscribe(self, listener: Listener) -> None:
         self.listeners.append(listener)
@@ -57,8 +58,8 @@ class Recorder:
     def estop(self, reason: str = "operator") -> None:
         self.calls.append(("estop", reason))
 
-    def disarm(self, reason: str = "operator") -> None:
-        self.calls.append(("disarm", reason))
+    def add_arm_guard(self, guard: Callable[[], str | None]) -> None:
+        self.guards.append(guard)
 
     def tick(self) -> None:
         for _, callback in self.timers:
@@ -116,34 +117,34 @@ def test_safety_defaults_to_the_creatures_then_protocols() -> None:
     assert bare.watchdog.safety == Safety()
 
 
-def test_a_lost_module_disarms_only_when_armed() -> None:
+def test_a_lost_module_is_the_engines_to_disarm() -> None:
     session, _, _ = rig()
-    session.emit(ModuleLost("A", 4.0, True, 3.0))
-    assert session.calls == []
     session.armed = True
     session.emit(ModuleLost("A", 5.0, True, 3.2))
-    assert session.calls == [("disarm", "module A lost: no PONG for 3.2 s")]
+    assert session.calls == []  # the engine disarms a lost link itself (test_session_live)
 
 
-def test_while_tripped_an_arm_is_undone_and_a_ready_module_is_stopped_again() -> None:
+def test_while_tripped_arming_is_refused_and_nothing_is_stopped_twice() -> None:
     session, handle, clock = rig(Safety(board_temp_f=Threshold(180, 200, 1.0)))
+    [guard] = session.guards
+    assert guard() is None
     hot(session, 0.0)
     hot(session, 1.0)
-    assert session.calls[0][0] == "estop"
-    latched = f"watchdog tripped ({handle.tripped}); reset it to run again"
-    session.emit(ArmedChanged(2.0, True, "operator"))
+    assert [c[0] for c in session.calls] == ["estop"]
+    assert guard() == f"watchdog tripped ({handle.tripped}); re-arm first"
+    # The board comes back from its power cycle, READY and disarmed: it needs no second
+    # ESTOP (another power cycle); the refusal to arm is what keeps it still.
     session.emit(LinkStateChanged("A", 3.0, LinkState.READY, "READY"))
-    assert session.calls[1:] == [("disarm", latched), ("estop", latched)]
-    assert [n.kind for n in session.events if isinstance(n, Notice)] == ["watchdog-latched"]
+    session.emit(ArmedChanged(3.5, True, "a stale arm"))
+    assert [c[0] for c in session.calls] == ["estop"]
+    assert not [n for n in session.events if isinstance(n, Notice)]
     clock.now = 4.0
     handle.reset()
-    assert handle.tripped is None
-    session.emit(ArmedChanged(4.5, True, "operator"))
-    assert len(session.calls) == 3  # arming stands now
+    assert handle.tripped is None and guard() is None
     hot(session, 4.9)  # still hot: the hold counts from the reset
-    assert len(session.calls) == 3
+    assert len(session.calls) == 1
     hot(session, 5.0)
-    assert session.calls[-1][0] == "estop"
+    assert [c[0] for c in session.calls] == ["estop", "estop"]
 
 
 def test_stale_and_readings_queries_use_the_clock() -> None:

@@ -27,6 +27,7 @@ from creature_tui.session import (
     LinkStateChanged,
     MessageReceived,
     Notice,
+    PingMeasured,
     SafetyAlert,
     Session,
     SessionOptions,
@@ -216,31 +217,60 @@ def readies(rig: Rig) -> int:
     return sum(e.state is LinkState.READY for e in rig.of(LinkStateChanged))
 
 
-def test_the_latch_stops_a_power_cycled_board_until_reset(make_rig: Any) -> None:
-    sim = SimOptions(seed=1, bsense_period=0.1, overheat_after=0.0)
+def tripped_and_power_cycled(rig: Rig) -> str:
+    """Wait for the watchdog's ESTOP to halt the board, power-cycle it, wait for READY."""
+    wait_until(lambda: rig.of(EstopSent), 10.0)
+    tripped = rig.safety.tripped
+    assert tripped is not None and rig.session.halted() == ["A"]
+    # the ESTOP must have reached the board: a power cycle before it would meet it at boot
+    wait_until(lambda: rig.server.board.state is BoardState.ESTOP)
+    rig.server.board.power_cycle()
+    wait_until(lambda: readies(rig) == 2, 10.0)
+    return tripped
+
+
+def test_one_estop_per_trip_and_the_latch_refuses_arming_until_reset(make_rig: Any) -> None:
+    # The real firmware's case (fwlive.py, kill -USR2 then -USR1): over-power trips the
+    # watchdog, the board halts, the operator power-cycles it and the reading is normal again.
+    c = creature(motor_power_w={"warning": 25, "limit": 30, "hold_s": HOLD_S})
+    rig = make_rig(SimOptions(seed=1, bsense_period=0.1), c, EngineOptions(ping_period=0.2))
+    rig.ready()
+    rig.session.arm("test")
+    wait_until(lambda: rig.session.armed)
+    rig.server.board.inject("overpower")
+    wait_until(lambda: rig.of(EstopSent), 10.0)
+    rig.server.board.clear_fault("overpower")
+    tripped = tripped_and_power_cycled(rig)
+    # Back and READY, disarmed: answering a PING shows the board was not halted again (a
+    # second ESTOP would have cost another power cycle).
+    back = rig.of(LinkStateChanged)[-1].t
+    wait_until(lambda: [p for p in rig.of(PingMeasured) if p.t > back], 10.0)
+    assert rig.server.board.state is BoardState.READY
+    assert len(rig.of(EstopSent)) == 1 and not rig.session.armed
+    refusal = f"watchdog tripped ({tripped}); re-arm first"
+    assert rig.session.arm("test") == refusal
+    wait_until(lambda: [n for n in rig.of(Notice) if n.text == f"cannot arm: {refusal}"])
+    assert not rig.session.armed
+    rig.safety.reset()  # the console's re-arm (r)
+    assert rig.session.arm("test") is None
+    wait_until(lambda: rig.session.armed)
+    frames = rig.server.board.counters["POS_PROC"]
+    wait_until(lambda: rig.server.board.counters["POS_PROC"] > frames)  # it moves again
+    assert len(rig.of(EstopSent)) == 1
+
+
+def test_a_limit_still_over_after_the_reset_holds_afresh(make_rig: Any) -> None:
+    sim = SimOptions(seed=1, bsense_period=0.1, overheat_after=0.0)  # hot for good
     c = creature(board_temp_f={"warning": 100, "limit": 110, "hold_s": HOLD_S})
     rig = make_rig(sim, c)
     rig.ready()
-    wait_until(lambda: rig.of(EstopSent), 10.0)
-    tripped = rig.safety.tripped
-    assert tripped is not None
-    assert rig.session.halted() == ["A"]
-    # the ESTOP must have reached the board: a power cycle before it would meet it at boot
-    wait_until(lambda: rig.server.board.state is BoardState.ESTOP)
-    rig.server.board.power_cycle()  # back and READY, but the watchdog has not been reset
-    wait_until(lambda: len(rig.of(EstopSent)) == 2, 10.0)
-    assert rig.of(EstopSent)[1].reason == f"watchdog tripped ({tripped}); reset it to run again"
-    wait_until(lambda: rig.server.board.state is BoardState.ESTOP)
+    tripped_and_power_cycled(rig)
     reset_at = time.monotonic()
     rig.safety.reset()
-    rig.server.board.power_cycle()
-    # The session sees the board back each time, however short its life (here 0.1 s: its
-    # clock cannot tell) or whatever it said before the power went (the sim drops that).
-    wait_until(lambda: readies(rig) == 3, 10.0)
-    wait_until(lambda: len(rig.of(EstopSent)) == 3, 10.0)  # still hot: it trips again, on time
-    third = rig.of(EstopSent)[2]
-    assert third.reason.startswith("watchdog: module A board temperature")
-    assert third.t - reset_at >= HOLD_S  # the hold ran again, from the reset
+    wait_until(lambda: len(rig.of(EstopSent)) == 2, 10.0)  # still hot: it trips again
+    second = rig.of(EstopSent)[1]
+    assert second.reason.startswith("watchdog: module A board temperature")
+    assert second.t - reset_at >= HOLD_S  # the hold ran again, from the reset
 
 
 class _EndAfterEstop:

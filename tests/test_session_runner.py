@@ -9,8 +9,17 @@ from collections.abc import Callable
 import pytest
 from conftest import BoardPeer, wait_until
 
+from creature_tui.config import demo_creature_path, load_creature
 from creature_tui.protocol.state import LinkState
-from creature_tui.session import EngineOptions, LinkStateChanged, ModulePlan, runner
+from creature_tui.session import (
+    ArmedChanged,
+    EngineOptions,
+    LinkStateChanged,
+    ModulePlan,
+    Notice,
+    build_plans,
+    runner,
+)
 from creature_tui.session.commands import Arm, PortOpened, Stop
 from creature_tui.session.runner import EngineHandle
 from creature_tui.sim import SimOptions
@@ -54,9 +63,6 @@ def test_the_engine_ends_when_the_session_goes_away(
 def test_a_session_that_stops_reading_never_holds_a_frame_or_an_estop(
     board_factory: Callable[..., BoardPeer],
 ) -> None:
-    from creature_tui.config import demo_creature_path, load_creature
-    from creature_tui.session import build_plans
-
     peer = board_factory("pty", SimOptions(init_period=0.2, flood=5000))
     plans = build_plans(load_creature(demo_creature_path()), {"A": peer.url}, (3, 4))
     handle = EngineHandle(plans, EngineOptions(), "thread")
@@ -81,6 +87,27 @@ def test_a_session_that_stops_reading_never_holds_a_frame_or_an_estop(
         with contextlib.suppress(queue.Empty):  # let the engine finish its end of stream
             while handle.events.get(timeout=1.0) is not None:
                 pass
+        handle.join(5.0)
+        handle.close()
+
+
+def test_an_arm_asked_before_an_estop_never_arms_after_it(
+    board_factory: Callable[..., BoardPeer],
+) -> None:
+    # ESTOP has its own channel and is read first: an arm asked (its guards passed) just
+    # before a watchdog's ESTOP can reach the engine after it.
+    peer = board_factory("pty", SimOptions(init_period=0.2))
+    plans = build_plans(load_creature(demo_creature_path()), {"A": peer.url}, (3, 4))
+    handle = EngineHandle(plans, EngineOptions(), "thread")
+    try:
+        _events_until(handle, LinkStateChanged, where=lambda i: i.state is LinkState.READY)  # type: ignore[attr-defined]
+        handle.estop("watchdog")
+        handle.send(Arm(True, "asked before the ESTOP", 0))
+        words = "cannot arm: an ESTOP came after the arm was asked"
+        seen = _events_until(handle, Notice, where=lambda i: i.text == words)  # type: ignore[attr-defined]
+        assert not [i for i in seen if isinstance(i, ArmedChanged) and i.armed]
+    finally:
+        handle.send(Stop())
         handle.join(5.0)
         handle.close()
 

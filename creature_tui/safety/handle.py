@@ -1,4 +1,4 @@
-"""Installing the safety listeners on a session: watchdog, stale data, reconciliation, disarming."""
+"""Installing the safety listeners on a session: watchdog, stale data, reconciliation."""
 
 from __future__ import annotations
 
@@ -8,21 +8,15 @@ from collections.abc import Callable, Mapping
 from typing import Protocol
 
 from creature_tui.config.model import Safety
-from creature_tui.protocol import LinkState
 from creature_tui.safety.reconcile import Reconciler, Reconciliation
 from creature_tui.safety.stale import StaleTracker
 from creature_tui.safety.watchdog import Reading, Watchdog
 from creature_tui.session.events import (
-    ArmedChanged,
     Direction,
     Event,
-    Level,
     LineIO,
-    LinkStateChanged,
     Listener,
     MessageReceived,
-    ModuleLost,
-    Notice,
 )
 from creature_tui.session.plan import ModulePlan
 
@@ -34,13 +28,11 @@ class SafetySession(Protocol):
     """What the safety listeners need of a session (creature_tui.session.Session has it)."""
 
     plans: list[ModulePlan]
-    armed: bool
 
     def subscribe(self, listener: Listener) -> None: ...
     def emit(self, event: Event) -> None: ...
     def every(self, period: float, callback: Callable[[float], None]) -> None: ...
     def estop(self, reason: str = ...) -> None: ...
-    def disarm(self, reason: str = ...) -> None: ...
 
 
 class _Part(Listener, Protocol):
@@ -53,10 +45,11 @@ class _Part(Listener, Protocol):
 class SafetyHandle:
     """The session's safety listeners behind one listener, and the queries the console needs.
 
-    Besides the watchdog, stale data and reconciliation it keeps two rules the engine
-    does not: a module that goes silent (ModuleLost) disarms, and while the watchdog is
-    tripped nothing may run: an arm is undone at once and a module that comes back READY
-    gets ESTOP again, until `reset()`.
+    It judges; it does not hold the creature still. The engine disarms on a lost link
+    (ModuleLost), and the watchdog's latch is kept by one arm guard (`install_safety`):
+    while `tripped`, `Session.arm` refuses until `reset()`. An ESTOP has already halted
+    every open board, and a board back from its power cycle comes back disarmed: it needs
+    no second ESTOP (each one costs the operator another power cycle).
 
     Events and the timer arrive on the dispatch thread; the queries and `reset()` come from
     the UI's: one re-entrant lock keeps them apart (re-entrant, since what the handle
@@ -89,7 +82,7 @@ class SafetyHandle:
         }
         self._parts = tuple(p for p in parts if MessageReceived in p.accepts)
         self._by_message: dict[type, tuple[Listener, ...]] = {}
-        self.accepts: frozenset[type] = frozenset(kinds | {ArmedChanged, ModuleLost})
+        self.accepts: frozenset[type] = frozenset(kinds)
         # Only sent lines as LineIO when the session counts received ones for the reconciler.
         self.received_lines = self.reconciler.received_lines
         self._lock = threading.RLock()
@@ -154,18 +147,11 @@ class SafetyHandle:
     def _on_event(self, event: Event) -> None:
         for part in self._routes.get(type(event), ()):
             part.on_event(event)
-        if isinstance(event, ModuleLost) and event.lost and self.session.armed:
-            self.session.disarm(f"module {event.module} lost: no PONG for {event.silent_for:.1f} s")
-        elif self.watchdog.tripped is not None:
-            self._hold_latch(event)
 
-    def _hold_latch(self, event: Event) -> None:
-        reason = f"watchdog tripped ({self.tripped}); reset it to run again"
-        if isinstance(event, ArmedChanged) and event.armed:
-            self.session.disarm(reason)
-            self.session.emit(Notice(None, event.t, Level.ERROR, reason, "watchdog-latched"))
-        elif isinstance(event, LinkStateChanged) and event.state is LinkState.READY:
-            self.session.estop(reason)
+    def arm_refusal(self) -> str | None:
+        """Why arming must wait: the watchdog's latch, until `reset()`; None when it may."""
+        tripped = self.tripped
+        return None if tripped is None else f"watchdog tripped ({tripped}); re-arm first"
 
 
 def install_safety(
@@ -187,8 +173,8 @@ def install_safety(
     handle = SafetyHandle(session, safety, clock, periods)
     session.subscribe(handle)
     add_guard = getattr(session, "add_arm_guard", None)
-    if add_guard is not None:  # no arm may pass a tripped latch, whoever asks
-        add_guard(lambda: f"watchdog tripped ({handle.tripped})" if handle.tripped else None)
+    if add_guard is not None:  # the latch's one keeper: no arm passes it, whoever asks
+        add_guard(handle.arm_refusal)
     # The session's timer passes its own now; we judge on our clock so that it is one clock.
     session.every(check_period, lambda _now: handle.check(clock()))
     return handle

@@ -22,10 +22,16 @@ class SetTarget:
 
 @dataclass(frozen=True, slots=True)
 class Arm:
-    """Allow frames (`armed`) or stop them and hold the last positions."""
+    """Allow frames (`armed`) or stop them and hold the last positions.
+
+    `estops` is how many ESTOPs the session had sent when it asked: ESTOP has its own
+    channel and is read first, so an arm asked just before one can arrive after it, and
+    must then not arm (the guards it passed were judged before the stop).
+    """
 
     armed: bool
     reason: str
+    estops: int = 0
 
 
 @dataclass(frozen=True, slots=True)

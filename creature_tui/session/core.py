@@ -115,6 +115,8 @@ class Session(Dispatcher):
         self._opened: dict[str, TransportError | None] = {}
         self._open_done = threading.Event()
         self._arm_guards: list[Callable[[], str | None]] = []
+        self._estops = 0  # ESTOPs sent: an arm asked before one never arms after it
+        self._estop_lock = threading.Lock()
         self._timers: list[list[Any]] = []  # [period, next due, callback]
         self._states: dict[str, LinkState] = {p.module: LinkState.DISCONNECTED for p in self.plans}
         self._tracker = MotionTracker(self._targets)  # where a playback left the motors
@@ -199,6 +201,8 @@ class Session(Dispatcher):
     # ------------------------------------------------------------------ intents
     def estop(self, reason: str = "operator") -> None:
         """ESTOP to every module at once, ahead of anything queued. Never blocks on a frame."""
+        with self._estop_lock:
+            self._estops += 1
         if self._handle is not None:
             self._handle.estop(reason)
 
@@ -228,13 +232,14 @@ class Session(Dispatcher):
 
     def arm(self, reason: str = "operator") -> str | None:
         """Allow frames (once a module is READY); returns why not, when a guard refuses."""
+        estops = self._estops  # before the guards: a stop after this undoes their yes
         for guard in self._arm_guards:
             refusal = guard()
             if refusal:
                 # Told through the engine so the notice takes its place in the event stream.
                 self._send(cmd.PostNotice(None, Level.WARNING, f"cannot arm: {refusal}", "arm"))
                 return refusal
-        self._send(cmd.Arm(True, reason))
+        self._send(cmd.Arm(True, reason, estops))
         return None
 
     def disarm(self, reason: str = "operator") -> None:

@@ -76,6 +76,7 @@ class Engine:
             m.link.events = self.outbox  # one ordered stream for every module
         self.commands, self.estop_conn, self.events = commands, estop, events
         self.armed = False
+        self.estops = 0  # ESTOPs received on the priority channel
         self.running = True
         self.player = Player()  # a pose or an animation, played into the targets while armed
         self.dropped = 0
@@ -202,7 +203,11 @@ class Engine:
             if cmd.module in self.modules:
                 self.modules[cmd.module].link.set_target(cmd.wire_pin, cmd.value)
         elif isinstance(cmd, Arm):
-            self._arm(cmd.armed, now, cmd.reason)
+            if cmd.armed and cmd.estops < self.estops:
+                text = "cannot arm: an ESTOP came after the arm was asked"
+                self.notice(Level.WARNING, text, "arm")
+            else:
+                self._arm(cmd.armed, now, cmd.reason)
         elif isinstance(cmd, Connect):
             for m in self._selected(cmd.module):
                 m.wanted, m.retry_at, m.attempts = True, now, 0
@@ -360,6 +365,7 @@ class Engine:
         except (EOFError, OSError):
             self.running = False
             reason = "session gone"
+        self.estops += 1
         self.estop_all(now, reason)
 
     def _tick(self, now: float) -> None:
