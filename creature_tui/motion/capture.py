@@ -64,13 +64,13 @@ class Capture:
     def start(self, now: float) -> None:
         self.attach()
         with self._lock:
-            self._samples = [(now, dict(self.session._targets))]
+            self._samples = [(now, self.session.targets())]
             self.active = True
 
     def _sample(self, now: float) -> None:
         if self.active:
             with self._lock:
-                self._samples.append((now, dict(self.session._targets)))
+                self._samples.append((now, self.session.targets()))
 
     def record(self, now: float, targets: dict[tuple[str, str], int]) -> None:
         """One sample by hand (tests, or a caller that samples itself)."""

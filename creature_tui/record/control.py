@@ -121,8 +121,8 @@ class RecordingControl:
             if rec is not None:
                 rec.on_event(event)
             return
-        # The state is kept from the events themselves, so it stays right when the console
-        # swaps in a new session (another port) and subscribes this control to it.
+        # The state is kept from the events themselves: a recording started mid-run opens
+        # with what the links and the arming are now.
         if isinstance(event, LinkStateChanged):
             with self._lock_state:
                 self._links[event.module] = event
@@ -144,9 +144,9 @@ class RecordingControl:
             )
             creature = getattr(self.session, "creature", None)
             creature = creature if isinstance(creature, Creature) else None
-            rec = Recorder(
-                target, creature_name=self.creature_name, ports=self.ports, creature=creature
-            )
+            # The ports of the moment: the operator may have put a module on another one.
+            ports = _session_ports(self.session) or self.ports
+            rec = Recorder(target, creature_name=self.creature_name, ports=ports, creature=creature)
             for event in self._current_state():
                 rec.on_event(event)
             self._recorder = rec

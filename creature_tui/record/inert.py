@@ -44,6 +44,11 @@ class InertIntents:
         motors = self.creature.motors if self.creature is not None else ()
         return next((m.default_value for m in motors if m.key == (module, wire_pin)), 0)
 
+    def targets(self) -> dict[tuple[str, str], int]:
+        """Every motor's `target()`, by (module, wire pin)."""
+        motors = self.creature.motors if self.creature is not None else ()
+        return {m.key: self.target(*m.key) for m in motors}
+
     def arm(self, reason: str = "operator") -> str | None:
         """Arming state in a replay follows the recording, never the user."""
         return None
@@ -81,6 +86,9 @@ class InertIntents:
         """A replay never opens a port."""
 
     def disconnect(self, module: str | None = None) -> None:
+        """A replay never opens a port."""
+
+    def set_port(self, module: str, url: str) -> None:
         """A replay never opens a port."""
 
     def flush(self, module: str | None = None) -> None:

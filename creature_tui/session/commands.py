@@ -49,6 +49,14 @@ class Disconnect:
 
 
 @dataclass(frozen=True, slots=True)
+class SetPort:
+    """Move `module` to the port at `url`: close the old one, disarm, open the new one."""
+
+    module: str
+    url: str
+
+
+@dataclass(frozen=True, slots=True)
 class Flush:
     """Send the bell: the board drops its partial input line."""
 
@@ -94,6 +102,7 @@ Command = (
     | Arm
     | Connect
     | Disconnect
+    | SetPort
     | Flush
     | PowerCycleSimulated
     | PostNotice

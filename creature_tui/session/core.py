@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import queue
 import threading
@@ -226,6 +227,11 @@ class Session(Dispatcher):
     def target(self, module: str, wire_pin: str) -> int:
         return self._targets[(module, wire_pin)]
 
+    def targets(self) -> dict[tuple[str, str], int]:
+        """Every motor's target, (module, wire pin) -> value in its own units: a copy, as
+        the session holds it now (what the operator and a playback last set)."""
+        return dict(self._targets)
+
     def add_arm_guard(self, guard: Callable[[], str | None]) -> None:
         """`guard()` returns why arming is not allowed now (e.g. a tripped watchdog), or None."""
         self._arm_guards.append(guard)
@@ -266,6 +272,20 @@ class Session(Dispatcher):
 
     def disconnect(self, module: str | None = None) -> None:
         self._send(cmd.Disconnect(module))
+
+    def set_port(self, module: str, url: str) -> None:
+        """Put `module` on the port at `url` (any pyserial URL) for the rest of the run.
+
+        The engine disarms (every module: frames stop), closes the module's old port and
+        opens the new one, where the handshake starts again; listeners hear each step as
+        an event, and `plans` names the new port at once. A port that fails to open keeps
+        retrying and says why, as at start. Raises KeyError for a module not driven here.
+        """
+        index = next((i for i, p in enumerate(self.plans) if p.module == module), None)
+        if index is None:
+            raise KeyError(module)
+        self.plans[index] = dataclasses.replace(self.plans[index], port=url, prefer_serial=None)
+        self._send(cmd.SetPort(module, url))
 
     def flush(self, module: str | None = None) -> None:
         """Send the bell: the board drops its partial input line."""

@@ -29,6 +29,7 @@ from creature_tui.session.commands import (
     PowerCycleSimulated,
     Received,
     Sent,
+    SetPort,
     SetTarget,
     Stop,
     StopMotion,
@@ -145,7 +146,10 @@ class Engine:
 
     def _opened(self, result: Opened, now: float) -> None:
         m = self.modules[result.key]
-        if result.port is None:
+        if result.url != m.link.plan.port:  # an open of a port the module has left (set_port)
+            if result.port is not None:
+                result.port.close()
+        elif result.port is None:
             assert result.error is not None
             self.outbox.append(OpenFailed(result.key, now, result.error))
             self._retry(m, now)
@@ -216,6 +220,8 @@ class Engine:
                 m.wanted = False
                 self._close(m, now, "disconnected by the operator")
             self._set_armed(False, now, "disconnected")
+        elif isinstance(cmd, SetPort):
+            self._set_port(cmd.module, cmd.url, now)
         elif isinstance(cmd, Flush):
             for m in self._selected(cmd.module):
                 self._write(m, limits.BELL, now)
@@ -232,6 +238,21 @@ class Engine:
             self.outbox += self.player.stop(now, "stopped by the operator")
         elif isinstance(cmd, Stop):
             self.running = False
+
+    def _set_port(self, module: str, url: str, now: float) -> None:
+        """Another port for `module`: disarm (frames stop), close the old port, forget the
+        board seen there, and open the new one at once; the handshake starts again there."""
+        m = self.modules.get(module)
+        if m is None:
+            return
+        old = m.link.plan.port
+        text = f"module {module}: now on {url} (was {old}); disarmed, connecting there"
+        self.notice(Level.INFO, text, "port-changed", module)
+        self._set_armed(False, now, f"module {module} moved to another port")
+        self._close(m, now, f"moved to {url}")
+        m.link.moved(url)
+        m.serial = None  # the old board's USB serial number must not find it again
+        m.wanted, m.retry_at, m.attempts = True, now, 0
 
     def _play(self, now: float) -> None:
         """The playing motion's targets for this frame, clamped by each link's set_target."""

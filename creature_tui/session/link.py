@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 
@@ -100,6 +101,13 @@ class ModuleLink:
     def closed(self, now: float, detail: str) -> None:
         """The port closed or vanished; the board forgets its configuration."""
         self._move(LinkEvent.CLOSED, now, detail)
+
+    def moved(self, url: str) -> None:
+        """The module's port is now `url` (the old one closed): nothing seen of the board
+        there says anything of the next. A module halted by ESTOP stays halted until the
+        board on the new port answers its CONFIG, as a power-cycled one does."""
+        self.plan = dataclasses.replace(self.plan, port=url, prefer_serial=None)
+        self._board_ms = None
 
     # ------------------------------------------------------------------ board -> host
     def on_message(self, msg: BoardMessage, now: float) -> bytes:

@@ -42,7 +42,7 @@ def _serve(
 
 def _context() -> SpawnContext | ForkServerContext:
     """On Linux a fork server: started once, with the engine's modules imported, it forks
-    each new engine, so choosing another port starts one in ~0.2 s, not ~0.45. Elsewhere
+    each new engine, which then starts in ~0.2 s, not ~0.45. Elsewhere
     spawn: macOS's system libraries (pyserial loads IOKit there) are not safe to fork."""
     if not sys.platform.startswith("linux"):
         return multiprocessing.get_context("spawn")
