@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from test_session_live import Events
 from test_ui_support import SIM_URL, demo_creature, make_app, running, sim_session, wait_until
 from textual.widgets import Input, Select
 
 from creature_tui.record import ReplaySession
 from creature_tui.record.control import RecordingControl
-from creature_tui.safety.handle import install_safety
-from creature_tui.session import Session, SessionOptions
+from creature_tui.session import Notice, Session, SessionOptions
 from creature_tui.ui.board import BoardBlock
 from creature_tui.ui.connection import ALL, ConnectionPanel, ModuleTable
 from creature_tui.ui.estop import Banner
@@ -161,6 +161,8 @@ async def test_the_arm_and_disarm_buttons(tmp_path: Path) -> None:
 
 async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
     session = sim_session(None, FAST_BSENSE)
+    events = Events()
+    session.subscribe(events)
     app = make_app(session, tmp_path)
     async with running(session, app, SIZE) as pilot:
         # Without a creature file the board waits for a CONFIG, yet telemetry flows.
@@ -170,9 +172,13 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
         await pilot.press("ctrl+o")  # the port dialog
         app.screen.query_one("#port-url", Input).value = other
         await pilot.click("#use-port")
-        await wait_until(lambda: app.session is not session, timeout=10)
-        assert not session.running and app.ports() == {"A": other}
-        await wait_until(lambda: app.session.telemetry.snapshot("A").board is not None)
+        assert app.session is session and app.ports() == {"A": other}
+        await wait_until(lambda: any(n.kind == "port-changed" for n in events.of(Notice)))
+        moved = next(n for n in events.of(Notice) if n.kind == "port-changed").t
+        # the old port closed with that notice: a reading after it is the new board's
+        seen = session.telemetry.snapshot
+        await wait_until(lambda: seen("A").last_seen.get("BoardSensors", 0.0) > moved)
+        assert session.running
         app.refresh_now()
         assert app.query_one(ConnectionPanel).ports == {"A": other}
 
@@ -240,9 +246,8 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
             assert "temp" in app.query_one(BoardBlock).rows["A"]
             assert all(s.disabled for s in app.query(MotorSlider))
             assert "REPLAY" in str(app.query_one("#state-text").render())
-            app.switch_port("A", "sim://?seed=3")  # refused: a replay has no ports
-            await app.workers.wait_for_complete()
-            assert app.session is replay
+            app.action_ports()  # refused: a replay has no ports
+            assert app.session is replay and app.screen is app.main
     finally:
         replay.stop()
 
@@ -276,30 +281,3 @@ async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> 
         app.refresh_now()
         table = app.query_one(ModuleTable)
         assert [table.get_row(m)[:2] for m in "AB"] == [(m, "waiting for INIT") for m in "AB"]
-
-
-async def test_a_new_port_keeps_the_watchdog_and_the_recorder(tmp_path: Path) -> None:
-    session = sim_session(demo_creature())
-    handle = install_safety(session)
-    recorder = RecordingControl(session, directory=tmp_path)
-    app = make_app(session, tmp_path, watchdog=handle, recorder=recorder)
-    session.start()
-    try:
-        async with app.run_test(headless=True, size=SIZE) as pilot:
-            await wait_until(lambda: _state(app) == "READY")
-            jaw = app.query_one(SlidersPanel).slider("A", "0")
-            await wait_until(lambda: not jaw.disabled)  # READY drawn: a busy host lags it
-            jaw.focus()
-            await pilot.press("end")
-            assert session.target("A", "0") == 1900
-            app.switch_port("A", "sim://?board-version=4&seed=7&init-delay=0.05")
-            await wait_until(lambda: app.session is not session, timeout=10)
-            await wait_until(lambda: _state(app) == "READY", timeout=10)
-            assert app.watchdog is not handle and app.watchdog.session is app.session
-            assert recorder.session is app.session
-            await pilot.pause()
-            assert jaw.value == app.session.target("A", "0") == 1100  # the jaw's default
-    finally:
-        app.session.stop()
-        session.stop()
-        recorder.close()

@@ -57,14 +57,12 @@ def sim_session(creature: Creature | None = None, url: str = SIM_URL) -> Session
 async def running(
     session: Session, app: CreatureApp, size: tuple[int, int]
 ) -> AsyncIterator[Pilot[int]]:
-    """Start `session`, run `app` headless at `size`; however the test ends, stop the session
-    the app has then (choosing another port replaces it) and `session`."""
+    """Start `session`, run `app` headless at `size`; however the test ends, stop `session`."""
     session.start()
     try:
         async with app.run_test(headless=True, size=size) as pilot:
             yield pilot
     finally:
-        app.session.stop()
         session.stop()
 
 

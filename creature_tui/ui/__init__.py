@@ -75,8 +75,7 @@ def run_console(
     """Run the console over `session` until the operator quits; returns the exit status.
 
     Starts the session unless it is already running (`session.running`), and always
-    stops it on the way out, however the app ends (and the session that replaced it,
-    if the operator chose another port). A port that cannot be opened at start is
+    stops it on the way out, however the app ends. A port that cannot be opened at start is
     reported on stderr as one line and gives status 1. `settings_dir` holds the
     remembered theme (default `$XDG_CONFIG_HOME/creature-tui`); tests must pass one.
     A console with no terminal refuses at once (status 2, one line pointing to --headless).
@@ -114,7 +113,6 @@ def run_console(
     try:
         result = app.run()
     finally:
-        app.session.stop()  # the one running now: choosing another port replaces it
         session.stop()
     if isinstance(result, int):
         return result

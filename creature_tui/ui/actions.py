@@ -24,7 +24,6 @@ from creature_tui.ui.estop import (
 )
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
-from creature_tui.ui.port_actions import PortActions
 from creature_tui.ui.replay_actions import ReplayActions
 from creature_tui.ui.replaybar import REPLAY_PALETTE
 from creature_tui.ui.slider import MotorSlider
@@ -41,7 +40,7 @@ if TYPE_CHECKING:
 OPERATOR = "operator (console)"
 
 
-class ConsoleActions(PortActions, ReplayActions):
+class ConsoleActions(ReplayActions):
     """CreatureApp's actions, kept apart so that app.py stays composition and refreshing."""
 
     session: SessionLike
@@ -214,9 +213,11 @@ class ConsoleActions(PortActions, ReplayActions):
             return
 
         def chosen(result: tuple[str, str] | None) -> None:
-            if result is not None:
-                self.main.query_one(ConnectionPanel).chosen_module = result[0]
-                self.switch_port(*result)
+            if result is not None:  # the same session, the module on another port
+                module, url = result
+                self.main.query_one(ConnectionPanel).chosen_module = module
+                self.session.set_port(module, url)
+                self.notify(f"module {module} now on {url}")
 
         self.push_screen(PortScreen(self.ports(), self._chosen()), chosen)
 

@@ -145,16 +145,11 @@ class WorkshopActions(ConsoleActions):
         device = gamepad.find_device(self.creature)
         if device is None:
             return
-        app = self
-
-        class Live:  # the session of the moment: a port switch replaces it
-            def __getattr__(self, name: str) -> Any:
-                return getattr(app.session, name)
 
         def failed(text: str) -> None:
             self.call_from_thread(self.notify, text, severity="error")
 
-        self._gamepad = gamepad.GamepadReader(Live(), self.creature, device, failed)
+        self._gamepad = gamepad.GamepadReader(self.session, self.creature, device, failed)
         self.notify(f"gamepad: {device.name}")
 
     # ------------------------------------------------------------------ intents
