@@ -55,6 +55,7 @@ async def test_a_new_port_keeps_the_one_session_and_everyone_on_it(
             recorder.start(tmp_path / "run.jsonl")
             await pilot.press("m", "m")  # a capture made before the switch (nothing moved)
             await pilot.press("ctrl+o")
+            await wait_until(lambda: bool(app.screen.query("#use-port")))  # the dialog, composed
             app.screen.query_one("#module-choice", Select).value = "A"
             app.screen.query_one("#port-url", Input).value = new.url
             await pilot.click("#use-port")

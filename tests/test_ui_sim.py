@@ -170,6 +170,7 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
         assert _state(app) == "waiting for INIT"
         other = "sim://?board-version=3&seed=2&bsense-period=0.1"
         await pilot.press("ctrl+o")  # the port dialog
+        await wait_until(lambda: bool(app.screen.query("#use-port")))  # composed: a busy host lags
         app.screen.query_one("#port-url", Input).value = other
         await pilot.click("#use-port")
         assert app.session is session and app.ports() == {"A": other}
