@@ -683,3 +683,61 @@ def test_power_cycle_uses_the_board_clock_when_given_no_time() -> None:
     board.clock = lambda: 50.0
     board.power_cycle()
     assert board.board_ms(50.25) == 250 and board.power_cycles == 1
+
+
+def test_a_resent_config_releases_the_dynamixels_until_the_port_closes() -> None:
+    # The firmware's resetDynamixelMotorMap: torque off first, and back only with a
+    # connection's first frame; after frames on this connection, not before a reopen.
+    board = ready_board()
+    board.feed(frame("POS\t0 1500\t1 1300\tD5 2000"), 0.02)
+    assert board.body.torque
+    board.poll(0.02)
+    board.feed(CONFIG, 0.03)
+    said = logs(decode(board.poll(0.03)), LogLevel.INFO)
+    assert said[:2] == [
+        "disabling torque on 1 Dynamixel servos",
+        "torque disabled on all 1 Dynamixel servos",
+    ]
+    board.feed(frame("POS\t0 1500\t1 1300\tD5 2000"), 0.04)
+    assert board.state is BoardState.READY and not board.body.torque, "READY, and limp"
+    board.close(0.05)
+    board.open(0.5)
+    board.feed(CONFIG, 0.6)
+    board.feed(frame("POS\t0 1500\t1 1300\tD5 2000"), 0.61)
+    assert board.body.torque, "a new connection's first frame"
+
+
+def test_a_config_with_no_dynamixels_configured_says_nothing_of_torque() -> None:
+    board = SimBoard()
+    board.open(0.0)
+    board.feed(CONFIG, 0.01)
+    assert not [m for m in logs(decode(board.poll(0.01))) if "torque" in m]
+
+
+def test_a_reset_request_asks_again_on_the_open_port_and_keeps_the_rest() -> None:
+    board = ready_board(init_period=0.5)
+    board.feed(frame("POS\t0 1500\t1 1300\tD5 2000"), 0.02)
+    board.poll(0.1)
+    board.inject("reset_request", 1.0)
+    assert board.state is BoardState.WAITING_CONFIG and board.body.torque and board.first_frame
+    msgs = decode(board.poll(1.5))
+    assert of(msgs, Init) == [Init(4)], "one timer period after the request"
+    assert "Controller reset request received" in logs(msgs, LogLevel.INFO)
+    assert board.board_ms(1.5) == 1500, "the clock goes on: no power cycle"
+    board.inject("reset_request", 1.6)  # still configuring: nothing to do
+    assert "doing nothing since we're in the configuring state" in logs(decode(board.poll(1.6)))
+    assert SimOptions(reset_request_after=2.0).reset_request_after == 2.0
+
+
+def test_log_level_leaves_out_the_lower_levels() -> None:
+    board = SimBoard(SimOptions(log_level="info", init_delay=0.05))
+    board.open(0.0)
+    msgs = decode(board.poll(0.05))
+    assert of(msgs, Init) == [Init(4)] and logs(msgs) == [], "no [D] lines at info"
+    board.feed(CONFIG, 0.1)
+    assert logs(decode(board.poll(0.1)))[-1] == (
+        "We've received a valid configuration from the controller!"
+    )
+    assert options_from_query("log-level=WARNING").log_level == "warning"
+    with pytest.raises(ValueError, match="log-level must be one of"):
+        SimOptions(log_level="loud")

@@ -229,7 +229,14 @@ def test_config_accepts_what_the_firmware_accepts(connect: Connect) -> None:
     [
         ("DYNAMIXEL 5 0 4095 100\tDYNAMIXEL 5 0 4095 100", b"Dynamixel ID 5 already configured"),
         ("SERVO 0 70000 2000", b"min_us can't be parsed to u16: 70000"),
-        ("DYNAMIXEL 65536 0 4095 100", b"invalid Dynamixel ID: 0"),
+        ("DYNAMIXEL 65536 0 4095 100", b"DYNAMIXEL id 0 out of range [1-253]"),
+        ("DYNAMIXEL 261 0 4095 100", b"DYNAMIXEL id 261 out of range [1-253]"),  # not id 5
+        ("DYNAMIXEL 5 4096 4095 100", b"DYNAMIXEL 5 min_position 4096 out of range [0-4095]"),
+        ("DYNAMIXEL 5 0 5000 100", b"DYNAMIXEL 5 max_position 5000 out of range [0-4095]"),
+        (
+            "DYNAMIXEL 5 3000 1000 100",
+            b"DYNAMIXEL 5 min_position 3000 greater than max_position 1000",
+        ),
         ("SERVO 9 1000 2000", b"unable to configure servo: 9"),
         ("STEPPER 1 2 3", b"unknown motor type: STEPPER"),
     ],

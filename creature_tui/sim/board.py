@@ -17,7 +17,7 @@ from creature_tui.sim.physics import Body
 from creature_tui.sim.receive import COUNTERS, ESTOP_WAITING, FirmwareReceiver
 
 FAULTS = (
-    "garble", "drop", "overlong", "reset", "silent", "hangup",
+    "garble", "drop", "overlong", "reset", "reset_request", "silent", "hangup",
     "dxl_offline", "overpower", "overheat",
 )  # fmt: skip
 MAX_CATCH_UP = 1000  # events of one kind per poll, so a long stall cannot hang the thread
@@ -276,6 +276,8 @@ class SimBoard(FirmwareReceiver):
             self.out.send_raw(overlong_line(self.board_ms(now)))
         elif fault == "reset":
             self.power_cycle(now)  # a reboot: the clock and every counter start again
+        elif fault == "reset_request":
+            self._reset_requested(now)
         elif fault == "silent":
             self.out.silent = True
         elif fault == "hangup":
@@ -286,6 +288,17 @@ class SimBoard(FirmwareReceiver):
             self.body.set_dxl_offline(True)
         else:
             setattr(self.body, fault, True)  # overpower, overheat
+
+    def _reset_requested(self, now: float) -> None:
+        """The firmware's reset-request path (CONTROLLER_RESET_PIN): not safe to run, INIT
+        again; the port, the clock, the motor map, the first frame and torque are kept."""
+        self._log(now, "I", "Controller reset request received")
+        if not self.connected or not self.safe_to_run:  # the firmware is still configuring
+            self._log(now, "D", "doing nothing since we're in the configuring state")
+            return
+        self.safe_to_run = False
+        self._due["init"] = now + self.options.init_period  # xTimerStart: one period on
+        self._log(now, "D", "started asking the computer for our configuration")
 
     def _stats_message(self) -> Stats:
         return stats_message(

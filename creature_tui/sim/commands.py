@@ -54,19 +54,30 @@ def _servo(words: list[str], body: Body, say: Say) -> bool:
 
 
 def _dynamixel(words: list[str], body: Body, say: Say) -> bool:
+    # handleConfigMessage's order: each value is read and checked before the next is read.
     if len(words) < 2:
         say("E", "no dxl_id specified for DYNAMIXEL")
         return False
-    ident = to_u16(words[1], say) & 0xFF  # the firmware keeps the id in a u8
+    raw_id = to_u16(words[1], say)
+    if not 1 <= raw_id <= DXL_MAX_ID:  # checked before the id is cut to a u8: 261 is refused
+        say("E", f"DYNAMIXEL id {raw_id} out of range [1-{DXL_MAX_ID}]")
+        return False
+    ident = raw_id
     values: list[int] = []
     for n, name in enumerate(("min_position", "max_position", "profile_velocity")):
         if len(words) < 3 + n:
             say("E", f"no {name} specified for DYNAMIXEL {ident}")
             return False
         values.append(to_u16(words[2 + n], say))
+        if n < 2 and values[-1] > DXL_POSITION_MAX:
+            say("E", f"DYNAMIXEL {ident} {name} {values[-1]} out of range "
+                     f"[0-{DXL_POSITION_MAX}]")  # fmt: skip
+            return False
+        if n == 1 and values[0] > values[1]:
+            say("E", f"DYNAMIXEL {ident} min_position {values[0]} greater than max_position "
+                     f"{values[1]}")  # fmt: skip
+            return False
     lo, hi, velocity = values
-    if not 1 <= ident <= DXL_MAX_ID:
-        return _dxl_refused(ident, f"invalid Dynamixel ID: {ident}", say)
     if velocity > limits.DYNAMIXEL_MAX_PROFILE_VELOCITY:
         say("W", f"Profile Velocity {velocity} for Dynamixel {ident} exceeds the maximum of "
                  f"{limits.DYNAMIXEL_MAX_PROFILE_VELOCITY}, clamping")  # fmt: skip
@@ -75,7 +86,7 @@ def _dynamixel(words: list[str], body: Body, say: Say) -> bool:
         return _dxl_refused(ident, f"Dynamixel motor map full ({MAX_DYNAMIXELS} max)", say)
     if ident in body.dxl:
         return _dxl_refused(ident, f"Dynamixel ID {ident} already configured", say)
-    center = (lo + hi) // 2  # positions are not range-checked here, nor min <= max
+    center = (lo + hi) // 2
     body.add_dxl(DxlMotor(ident, lo, hi, velocity, position=center, target=center))
     say("I", f"configured Dynamixel servo {ident}: pos range [{lo}-{hi}], profile velocity "
              f"{velocity} (confirmed)")  # fmt: skip

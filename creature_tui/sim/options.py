@@ -10,6 +10,8 @@ from urllib.parse import parse_qsl, urlsplit
 
 from creature_tui.protocol import limits
 
+LOG_LEVELS = ("verbose", "debug", "info", "warning", "error", "fatal")  # as LogLevel orders them
+
 
 def _opt(default: Any, parse: Callable[[str], Any], help_text: str) -> Any:
     # One place per option for its default, its parser and its help, so that the CLI,
@@ -57,6 +59,10 @@ class SimOptions:
     reset_after: float | None = _opt(
         None, _maybe_float, "when to reset the board: INIT again while configured, config lost"
     )
+    reset_request_after: float | None = _opt(
+        None, _maybe_float, "when the board's reset request fires (its reset pin): INIT again "
+        "on the open port; the clock, the first frame and Dynamixel torque are kept"
+    )  # fmt: skip
     silent_after: float | None = _opt(
         None, _maybe_float, "when the link goes silent: the board stops sending"
     )
@@ -72,6 +78,10 @@ class SimOptions:
     overheat_after: float | None = _opt(
         None, _maybe_float, "when the board temperature goes over 200 F"
     )
+    log_level: str = _opt(
+        "debug", str.lower, "the lowest level of LOG line the board sends: verbose, debug (the "
+        "firmware's default), info, warning, error or fatal"
+    )  # fmt: skip
     flood: float = _opt(0.0, float, "extra mixed lines per second, spread evenly (benchmarks)")
     timing_log: str | None = _opt(
         None, _maybe_str, "append '<monotonic_ns>\\t<type>' per host line received to FILE"
@@ -92,8 +102,15 @@ class SimOptions:
         for name in ("garble_rate", "drop_rate"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{option_name(name)} must be between 0 and 1")
+        if self.log_level not in LOG_LEVELS:
+            raise ValueError(f"log-level must be one of {', '.join(LOG_LEVELS)}")
         if self.flood < 0:
             raise ValueError("flood must be 0 or more lines per second")
+
+    @property
+    def lowest_log(self) -> int:
+        """The LogLevel value of the lowest level sent."""
+        return LOG_LEVELS.index(self.log_level)
 
     @property
     def first_init_delay(self) -> float:

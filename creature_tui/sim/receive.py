@@ -106,6 +106,13 @@ class FirmwareReceiver:
 
     def _config(self, msg: fi.Fields, now: float, say: fi.Say) -> bool:
         self._due.pop("init", None)
+        if self.body.dxl:  # resetDynamixelMotorMap lets go of the old map's servos first
+            count = len(self.body.dxl)
+            say("I", f"disabling torque on {count} Dynamixel servos")
+            say("I", f"torque disabled on all {count} Dynamixel servos")
+            # Torque comes back with a connection's first frame only: after frames on this
+            # connection the servos stay limp, READY or not, until the port closes.
+            self.body.torque = False
         self.body.reset_map()  # motors before a bad field stay configured, and movable
         if not configure(msg.data, self.options.board_version, self.body, say):
             self._due["init"] = now + self.options.init_period  # the INIT timer restarts
@@ -155,4 +162,6 @@ class FirmwareReceiver:
 
     # ------------------------------------------------------------------ output
     def _log(self, now: float, level: str, message: str) -> None:
-        self.out.send(Log(self.board_ms(now), LogLevel.from_letter(level), message))
+        log_level = LogLevel.from_letter(level)
+        if log_level >= self.options.lowest_log:  # the firmware's configured_logging_level
+            self.out.send(Log(self.board_ms(now), log_level, message))
