@@ -302,9 +302,7 @@ def test_estop_halts_until_the_board_is_power_cycled() -> None:
     assert link.state is LinkState.ESTOPPED, "nor does reopening it"
     assert link.on_message(Init(4), 5.0) == CONFIG, "one CONFIG per connection asks"
     assert link.on_message(Init(4), 6.0) == b"", "and only one: no CONFIG loop at a halted board"
-    assert link.on_message(Ready(), 6.5) == CONFIG, "it answered: power-cycled, configure it"
-    assert link.state is LinkState.CONFIGURING
-    link.on_message(Ready(), 6.6)
+    assert link.on_message(Ready(), 6.5) == b"", "it answered: power-cycled, and has our CONFIG"
     assert link.state is LinkState.READY and link.targets["0"] == 1500
 
 
@@ -318,8 +316,7 @@ def test_a_board_that_restarts_on_the_same_connection_is_asked_once() -> None:
     assert link.state is LinkState.ESTOPPED, "0 ms after 60: within the two tasks' jitter"
     assert link.on_message(Init(4), 0.45) == CONFIG, "one CONFIG asks"
     assert link.on_message(Init(4), 1.45) == b"", "and only one"
-    assert link.on_message(Ready(), 1.5) == CONFIG, "it answered: power-cycled, configure it"
-    link.on_message(Ready(), 1.6)
+    assert link.on_message(Ready(), 1.5) == b"", "it answered: power-cycled, and has our CONFIG"
     assert link.state is LinkState.READY
     assert [e.kind for e in link.events if isinstance(e, Notice)][-1] == "power-cycled"
 

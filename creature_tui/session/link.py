@@ -40,6 +40,10 @@ WRAP_MS = 1 << 32
 # Logs from the board's tasks can come a little out of time order: a clock that goes back by
 # less than this is not read as a restart.
 JITTER_MS = 100
+# A halted board takes no CONFIG; one the host sent it was lost. After a power cycle it may say
+# nothing with a time on it before its INIT (a board that logs at info or above), so a halted
+# module asks again with its next INIT this long after the last ask.
+PROBE_AGAIN_S = 5.0
 HALTED = (
     "board halted by ESTOP — power-cycle it (unplug its power, or press the board's reset); "
     "it takes nothing until then"
@@ -133,9 +137,9 @@ class ModuleLink:
             # the board cannot have read our CONFIG yet, so this READY answers none of ours.
             return b""
         if self.state is LinkState.ESTOPPED and self._probe_sent:
-            # a halted board answers nothing: this one has been power-cycled
+            # a halted board answers nothing: this one has been power-cycled, and this READY
+            # answers our CONFIG (it now waits for its READY, below)
             self._power_cycled(now, "it answered a CONFIG")
-            return self._send_config(now, "sending CONFIG again")
         if self.state is LinkState.CONFIGURING:
             self._move(LinkEvent.READY, now, "READY: the board loaded our CONFIG")
             self._next_ping = now
@@ -153,6 +157,11 @@ class ModuleLink:
         text = f"module {module}: the board is back from a power cycle ({how}); arm again to move"
         self._notice(now, Level.INFO, text, "power-cycled")
         self._move(LinkEvent.POWER_CYCLED, now, "the board was power-cycled")
+        if self._probe_sent:
+            # Our CONFIG went out before we knew: a board that read it is configured and sends
+            # no more INIT, so waiting for one would wait for ever. Wait for its READY instead
+            # (CONFIGURING resends the CONFIG if none comes, and answers an INIT with one).
+            self._move(LinkEvent.INIT, now, "the board may have our CONFIG: waiting for READY")
 
     def _send_config(self, now: float, detail: str) -> bytes:
         self._move(LinkEvent.INIT, now, detail)
@@ -161,10 +170,11 @@ class ModuleLink:
 
     def _on_init(self, version: int, now: float) -> bytes:
         if self.state is LinkState.ESTOPPED:
-            if self._probe_sent or not self.plan.config_line:
+            asked = self._probe_sent and now - self._config_sent_at < PROBE_AGAIN_S
+            if asked or not self.plan.config_line:
                 return b""
-            # One CONFIG per connection and per ESTOP: a halted board ignores it, a board that
-            # answers it was power-cycled.
+            # One CONFIG per connection and per ESTOP (and one each PROBE_AGAIN_S after): a
+            # halted board ignores it, a board that answers it was power-cycled.
             self._probe_sent = True
             self._config_sent_at = now
             return self.plan.config_line
