@@ -46,9 +46,30 @@ def test_a_power_cycled_board_that_logs_at_info_comes_back_ready(
     session, events, peer = armed_demo(SimOptions(init_delay=0.05, log_level="info"))
     wait_until(lambda: len(peer.lines(b"POS")) >= 5)
     session.estop("test")
-    wait_until(lambda: session.halted() == ["A"])
+    wait_until(lambda: session.halted() == ["A"] and peer.board.halted)  # the board has it
     peer.board.power_cycle()  # the operator unplugs the board's power
     wait_until(lambda: events.states().count(LinkState.READY) >= 2)
     assert session.halted() == [] and not session.armed, "back, READY, and not armed"
     assert notices(events, "power-cycled")
     assert peer.board.state.value == "ready"
+
+
+def test_a_reset_request_reopens_the_port_so_the_dynamixels_get_torque(
+    armed_demo: Callable[..., Any],
+) -> None:
+    session, events, peer = armed_demo(SimOptions(init_delay=0.05, init_period=0.2))
+    wait_until(lambda: len(peer.lines(b"POS")) >= 5 and peer.board.body.torque)
+    configs = len(peer.lines(b"CONFIG"))
+    peer.board.inject("reset_request")  # INIT again on the open port, the first frame kept
+    wait_until(lambda: events.states().count(LinkState.READY) >= 2)
+    assert not session.armed, "a board reset disarms"
+    session.arm("again")
+    session.set_target("A", "D1", 1500)
+    frames = len(peer.lines(b"POS"))
+    wait_until(lambda: len(peer.lines(b"POS")) >= frames + 10)
+    assert peer.board.body.torque, "torque back with the first frame of a new connection"
+    wait_until(lambda: abs(peer.board.body.dxl[1].position - 1500) < 50)
+    assert notices(events, "reopen"), "the port was closed and opened before the CONFIG"
+    after_reset = events.states()[events.states().index(LinkState.READY) + 1 :]
+    assert after_reset[:2] == [LinkState.CONFIGURING, LinkState.DISCONNECTED]
+    assert len(peer.lines(b"CONFIG")) == configs + 1, "one CONFIG, after the reopen"

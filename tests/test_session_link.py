@@ -373,6 +373,37 @@ def test_a_board_reset_puts_every_target_back_to_its_default() -> None:
     assert link.targets["0"] == 1500 and link.positions()["0"] == 1500
 
 
+def test_a_version_4_board_that_had_frames_is_reopened_before_a_config() -> None:
+    # Its resent CONFIG would release the Dynamixels, and only a connection's first frame
+    # gives their torque back: the port is closed and reopened, then configured.
+    link = ready_link(needs_dxl=True)
+    assert link.frame().startswith(b"POS")
+    assert link.on_message(Init(4), 5.0) == b"", "no CONFIG on this connection"
+    assert "torque-off" in link.wants_reopen
+    link.closed(5.0, "reopened")
+    link.opened(5.3)
+    assert link.wants_reopen == "" and link.on_message(Init(4), 6.3) == CONFIG
+    link.on_message(Ready(), 6.4)
+    assert link.state is LinkState.READY
+
+
+def test_a_config_timeout_after_frames_reopens_too() -> None:
+    link = ready_link(needs_dxl=True)
+    link.frame()
+    link.on_message(Init(4), 5.0)
+    link.wants_reopen = ""  # as if the engine had not acted yet: the next CONFIG asks again
+    assert link.due(7.0, 0.0) == b"" and link.wants_reopen
+
+
+def test_no_reopen_without_frames_or_dynamixels() -> None:
+    unframed = ready_link(needs_dxl=True)
+    assert unframed.on_message(Init(4), 5.0) == CONFIG, "no frame yet: torque comes with one"
+    servos = ready_link()
+    servos.frame()
+    assert servos.on_message(Init(4), 5.0) == CONFIG, "PWM servos keep their relay on"
+    assert unframed.wants_reopen == servos.wants_reopen == ""
+
+
 # ---------------------------------------------------------------- property: never out of range
 HERON = load_creature(example_path("heron.yaml"))
 HERON_PLANS = build_plans(HERON, {"A": "a", "B": "b"}, (3, 4))

@@ -171,6 +171,15 @@ class Engine:
         m.close()
         m.link.closed(now, detail)
 
+    def _reopen(self, m: ModulePort, now: float) -> None:
+        """Close the port and open it again after `reopen_gap`: long enough for the board to
+        see it closed (the firmware looks at the USB connection every 100 ms)."""
+        why = m.link.wants_reopen
+        self.notice(Level.INFO, f"module {m.module}: {why}", "reopen", m.module)
+        self._close(m, now, f"reopened: {why}")
+        self._set_armed(False, now, f"module {m.module} reopened")
+        m.retry_at, m.attempts = now + self.options.reopen_gap, 0
+
     def _lose(self, m: ModulePort, now: float, detail: str) -> None:
         self._close(m, now, f"link lost: {detail}")
         self._retry(m, now)
@@ -302,6 +311,9 @@ class Engine:
             self._write(m, link.on_message(msg, now), now)
             if before is LinkState.READY and link.state is not LinkState.READY:
                 self._set_armed(False, now, f"module {m.module} reset")
+            if link.wants_reopen:
+                self._reopen(m, now)
+                return
 
     # ------------------------------------------------------------------ the loop
     def run(self) -> None:
@@ -406,6 +418,9 @@ class Engine:
             elif self.armed:
                 self._write(m, m.link.frame(), now)
             self._write(m, m.link.due(now, epoch), now)
+            if m.link.wants_reopen:
+                self._reopen(m, now)
+                continue
             if self.armed and m.link.lost:
                 # A board that answers no PING may not be moving what we send: stop, hold.
                 lost_after = self.options.lost_after

@@ -73,6 +73,11 @@ class ModuleLink:
         self._lost = False
         self._probe_sent = False  # a halted module's one CONFIG (per connection, per ESTOP)
         self._board_ms: int | None = None  # the last board time seen (LOG, PONG)
+        # The board has had a frame on this connection (its has_first_frame_been_received):
+        # a version-4 board then keeps its Dynamixels torque-off after any CONFIG until the
+        # port closes, so a CONFIG it must get goes through a reopen (`wants_reopen`).
+        self._board_framed = False
+        self.wants_reopen = ""  # why the engine should close and reopen the port; "" if not
 
     # ------------------------------------------------------------------ state
     def _move(self, event: LinkEvent, now: float, detail: str = "") -> bool:
@@ -97,6 +102,8 @@ class ModuleLink:
         self._pings.clear()
         self._lost = False
         self._probe_sent = False
+        self._board_framed = False  # a closed port cleared the board's first frame
+        self.wants_reopen = ""
         self._move(LinkEvent.OPENED, now, f"port {self.plan.port} open")
         if self.state is LinkState.ESTOPPED:
             self._notice(now, Level.ERROR, f"module {self.plan.module}: {HALTED}", "halted")
@@ -157,6 +164,7 @@ class ModuleLink:
         text = f"module {module}: the board is back from a power cycle ({how}); arm again to move"
         self._notice(now, Level.INFO, text, "power-cycled")
         self._move(LinkEvent.POWER_CYCLED, now, "the board was power-cycled")
+        self._board_framed = False  # a board just powered on has had no frame
         if self._probe_sent:
             # Our CONFIG went out before we knew: a board that read it is configured and sends
             # no more INIT, so waiting for one would wait for ever. Wait for its READY instead
@@ -165,8 +173,26 @@ class ModuleLink:
 
     def _send_config(self, now: float, detail: str) -> bytes:
         self._move(LinkEvent.INIT, now, detail)
+        if self._reopen_first():
+            return b""
         self._config_sent_at = now
         return self.plan.config_line
+
+    def _reopen_first(self) -> bool:
+        """Whether a CONFIG must wait for a reopen of the port (`wants_reopen` says why).
+
+        A version-4 board releases every Dynamixel's torque on a CONFIG and gives it back only
+        with a connection's first frame: once this connection has had frames, a resent CONFIG
+        would leave them limp while the board says READY. Closing the port clears its first
+        frame; the CONFIG goes after the reopen's INIT."""
+        if not (self._board_framed and self.plan.needs_dynamixel):
+            return False
+        if (self.version or 0) < limits.DYNAMIXEL_MIN_BOARD_VERSION:
+            return False
+        self.wants_reopen = (
+            "a CONFIG now would leave the Dynamixels torque-off: reopening the port first"
+        )
+        return True
 
     def _on_init(self, version: int, now: float) -> bytes:
         if self.state is LinkState.ESTOPPED:
@@ -234,6 +260,8 @@ class ModuleLink:
                     now, Level.WARNING, "no READY in time: resending CONFIG", "config-resent"
                 )
                 self._move(LinkEvent.CONFIG_TIMEOUT, now)
+                if self._reopen_first():
+                    return b""
                 self._config_sent_at = now
                 return self.plan.config_line
             return b""
@@ -283,6 +311,7 @@ class ModuleLink:
             cur = m.clamp(_lround(targets[m.wire_pin] * (1.0 - s) + current[m.wire_pin] * s))
             current[m.wire_pin] = cur
             positions.append((m.wire_pin, cur))
+        self._board_framed = True
         return encode(Pos(tuple(positions)))
 
     def positions(self) -> dict[str, int]:

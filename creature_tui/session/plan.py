@@ -64,7 +64,9 @@ class EngineOptions:
     ready_timeout: float = 2.0  # resend CONFIG if READY does not follow
     reconnect: bool = True
     reconnect_backoff: tuple[float, ...] = (0.1, 0.25, 0.5, 1.0, 2.0)
-    reopen_gap: float = 0.25  # re-arm keeps the port closed this long: the board must see it
+    # A reopen (ModuleLink.wants_reopen) keeps the port closed this long: the board must see
+    # it closed, and the firmware looks at its USB connection every 100 ms.
+    reopen_gap: float = 0.25
     flush_every: float = 0.01  # batch events to the session this often
     send_bell_on_open: bool = True
     # Ask for SCHED_FIFO (else a negative nice) for the engine's thread where the OS lets
