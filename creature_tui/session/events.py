@@ -126,8 +126,9 @@ class Notice:
 class MotionChanged:
     """A pose or animation started, played on, looped, finished, was stopped or refused.
 
-    `at` is how far in it was at `t` (seconds), `duration` its length; `targets` (on the
-    last event of a playback) where it left each motor: (module, pin, value) triples.
+    `at` is where in it it was at `t` (seconds, 0 to `duration`, its length; a loop starts
+    again at 0) and `loops` how many times it had looped; `targets` (on the last event of a
+    playback) where it left each motor: (module, pin, value) triples.
     """
 
     module: str | None
@@ -142,6 +143,7 @@ class MotionChanged:
     duration: float = 0.0
     loop: bool = False
     targets: tuple[tuple[str, str, int], ...] = field(default=())
+    loops: int = 0
 
 
 @dataclass(frozen=True, slots=True)

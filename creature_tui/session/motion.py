@@ -31,12 +31,20 @@ class Player:
         level = {"refused": Level.WARNING, "playing": Level.DEBUG if at else Level.INFO}.get(
             state, Level.INFO
         )
+        # `at` is time since the start; what is told is where in the animation that is.
+        loops = 0
+        if pb.loop and pb.duration > 0:
+            loops, at = int(at // pb.duration), at % pb.duration
+        else:
+            at = min(at, pb.duration)
         where = f" at {at:.1f} of {pb.duration:.1f} s" if pb.kind == "animation" else ""
+        if loops:
+            where += f" after {loops} loop{'s' if loops > 1 else ''}"
         text = f"{pb.kind} {pb.name}: {state}{where}{f' ({why})' if why else ''}"
         last = self._last if state in ("finished", "stopped") else {}
         targets = tuple((m, p, round(v)) for (m, p), v in sorted(last.items()))
         return MotionChanged(None, now, level, text, "motion", pb.name, pb.kind, state, at,
-                             pb.duration, pb.loop, targets)  # fmt: skip
+                             pb.duration, pb.loop, targets, loops)  # fmt: skip
 
     def start(
         self, playback: Playback, now: float, current: Mapping[MotorKey, float], armed: bool
@@ -80,7 +88,7 @@ class Player:
         cycle = int(at // pb.duration) if pb.loop and pb.duration > 0 else 0
         if cycle != self._cycle:
             self._cycle, self._told = cycle, now
-            events.append(self._event(now, "looped", at % pb.duration))
+            events.append(self._event(now, "looped", at))
         elif now - self._told >= PROGRESS_EVERY:
             self._told = now
             events.append(self._event(now, "playing", at))
