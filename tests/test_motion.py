@@ -14,7 +14,7 @@ from creature_tui.motion.capture import simplify
 from creature_tui.motion.files import animation_paths, load_animation, load_animations
 from creature_tui.motion.playback import Playback, animation_playback, pose_playback
 from creature_tui.session.events import MotionChanged
-from creature_tui.session.motion import Player
+from creature_tui.session.player import Player
 
 DEMO = load_creature(demo_creature_path())
 MOTORS = [

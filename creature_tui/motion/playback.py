@@ -1,7 +1,7 @@
 """Playback: a pose or an animation as targets over time, for the engine to sample each frame.
 
 Plain picklable data and pure arithmetic: the engine (a thread or a child process) is handed
-a `Playback` and its player (session/motion.py) asks it for the targets of each frame.
+a `Playback` and its player (session/player.py) asks it for the targets of each frame.
 """
 
 from __future__ import annotations

@@ -26,8 +26,8 @@ from creature_tui.session.events import (
 )
 from creature_tui.session.ingest import Ingest, LineCounts
 from creature_tui.session.link import HALTED
-from creature_tui.session.motion import MotionTracker
 from creature_tui.session.plan import EngineOptions, ModulePlan, MotorPlan
+from creature_tui.session.player import MotionTracker
 from creature_tui.session.runner import EngineHandle, Mode
 from creature_tui.session.telemetry import TelemetryStore
 

@@ -37,8 +37,8 @@ from creature_tui.session.commands import (
 from creature_tui.session.events import ArmedChanged, EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ModuleLink
 from creature_tui.session.modport import ModulePort
-from creature_tui.session.motion import Player
 from creature_tui.session.plan import EngineOptions, ModulePlan
+from creature_tui.session.player import Player
 from creature_tui.transport.opener import Opened, PortOpener
 
 _READ, _WRITE = selectors.EVENT_READ, selectors.EVENT_WRITE
