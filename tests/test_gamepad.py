@@ -14,7 +14,7 @@ from creature_tui.errors import ConfigError
 evdev = pytest.importorskip("evdev", reason="the gamepad extra (evdev) is not installed")
 from evdev import InputEvent, ecodes  # noqa: E402
 
-from creature_tui.motion.gamepad import GamepadMap, GamepadReader, apply  # noqa: E402
+from creature_tui.puppet.gamepad import GamepadMap, GamepadReader, apply  # noqa: E402
 
 DEMO = load_creature(demo_creature_path())
 RANGES = {ecodes.ABS_X: (0, 255), ecodes.ABS_Y: (0, 255), ecodes.ABS_RZ: (0, 1023)}
@@ -116,10 +116,33 @@ def test_a_refused_button_is_said_and_the_pad_reads_on() -> None:
     assert session.calls == [("set_fraction", ("A", "D1", 0.0))]
 
 
+@pytest.mark.usefixtures("no_leaks")
+def test_the_pad_drives_the_one_session_before_and_after_a_port_switch() -> None:
+    from conftest import wait_until
+
+    from creature_tui.session import Session, SessionOptions
+
+    url = "sim://?board-version=4&seed={}&init-delay=0.05"
+    session = Session(DEMO, {"A": url.format(1)}, SessionOptions(mode="thread"))
+    pad = PipePad([event(ecodes.EV_ABS, ecodes.ABS_X, v) for v in (-32768, 32767)])
+    pan = session.motors[("A", "D1")]
+    session.start()
+    reader = GamepadReader(session, DEMO, pad)
+    try:
+        pad.send(1)  # the stick to one end
+        wait_until(lambda: session.targets()[("A", "D1")] == pan.from_fraction(0.0))
+        session.set_port("A", url.format(2))
+        pad.send(1)  # and to the other, on the same session
+        wait_until(lambda: session.targets()[("A", "D1")] == pan.from_fraction(1.0))
+    finally:
+        reader.close()
+        session.stop()
+
+
 async def test_the_console_closes_its_gamepad_when_it_ends(tmp_path: Any, monkeypatch: Any) -> None:
     from test_ui_support import make_app, unstarted_session
 
-    from creature_tui.motion import gamepad
+    from creature_tui.puppet import gamepad
 
     pad = PipePad([])
     monkeypatch.setattr(gamepad, "available", lambda: True)

@@ -137,7 +137,7 @@ class WorkshopActions(ConsoleActions):
 
     def _start_gamepad(self) -> None:
         """The creature's gamepad, when it maps one and the `gamepad` extra is installed."""
-        from creature_tui.motion import gamepad
+        from creature_tui.puppet import gamepad
 
         ws = self.creature.workshop
         if not (ws.axes or ws.buttons) or not gamepad.available():

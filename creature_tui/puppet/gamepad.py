@@ -2,7 +2,8 @@
 
 Optional: `pip install 'creature-tui[gamepad]'` brings `evdev`. The mapping is pure (an
 `evdev.InputEvent` and the axis ranges in, session intents out); `GamepadReader` is the
-one thread that reads a device and hands its intents to the session.
+one thread that reads a device and hands its intents to the session, through the session's
+public intents only (`set_fraction`, `go_pose`, `play`, `stop_motion`, `estop`).
 """
 
 from __future__ import annotations
@@ -10,9 +11,13 @@ from __future__ import annotations
 import selectors
 import threading
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from creature_tui.errors import CreatureError
+
+if TYPE_CHECKING:
+    from creature_tui.config.model import Creature
+    from creature_tui.session.api import SessionLike
 
 Intent = tuple[str, tuple[Any, ...]]  # (session method, its arguments)
 EV_KEY, EV_ABS = 1, 3  # linux/input-event-codes.h: fixed by the kernel ABI
@@ -31,7 +36,7 @@ def available() -> bool:
 class GamepadMap:
     """The creature's `controls: gamepad:` by evdev event code."""
 
-    def __init__(self, creature: Any) -> None:
+    def __init__(self, creature: Creature) -> None:
         from evdev import ecodes  # type: ignore[import-not-found,unused-ignore]
 
         ws = creature.workshop
@@ -56,7 +61,8 @@ class GamepadMap:
         return []
 
 
-def apply(session: Any, intents: list[Intent]) -> None:
+def apply(session: SessionLike, intents: list[Intent]) -> None:
+    """Call each intent's session method (one of the names `GamepadMap.intents` gives)."""
     for name, args in intents:
         getattr(session, name)(*args)
 
@@ -68,7 +74,7 @@ class GamepadReader:
     session refuses (an animation whose file is bad) goes to `on_error` too; reading goes on.
     """
 
-    def __init__(self, session: Any, creature: Any, device: Any,
+    def __init__(self, session: SessionLike, creature: Creature, device: Any,
                  on_error: Callable[[str], None] | None = None) -> None:  # fmt: skip
         self.session, self.device = session, device
         self.mapping = GamepadMap(creature)
@@ -107,7 +113,7 @@ class GamepadReader:
         self.device.close()
 
 
-def find_device(creature: Any) -> Any:
+def find_device(creature: Creature) -> Any:
     """The first input device with a button or axis the creature maps, or None."""
     import evdev  # type: ignore[import-not-found,unused-ignore]
 
