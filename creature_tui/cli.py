@@ -161,7 +161,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.check:
         if not args.config:
             raise CreatureError("--check needs --config FILE")
-        from creature_tui.motion.summary import run_check
+        from creature_tui.check import run_check
 
         return run_check(args.config, sys.stdout, sys.stderr)
     if args.export:

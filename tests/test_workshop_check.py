@@ -5,8 +5,8 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+from creature_tui.check import run_check
 from creature_tui.config import demo_creature_path
-from creature_tui.motion.summary import run_check
 
 
 def check(path: Path | str) -> tuple[int, str, str]:
