@@ -75,8 +75,9 @@ async def test_a_new_port_keeps_the_one_session_and_everyone_on_it(
             await wait_until(lambda: session.armed and app.view.armed)
             await pilot.press("m")
             jaw.focus()
+            await wait_until(lambda: jaw.has_focus)  # focus comes later: a busy host lags it
             await pilot.press("end")
-            assert session.targets()[("A", "0")] == 1900  # the jaw's max
+            await wait_until(lambda: session.targets()[("A", "0")] == 1900)  # the jaw's max
             await wait_until(lambda: any(pos_of(p).get("0") == 1900 for p in new.lines(b"POS")))
             await pilot.press("m")
             said = [n.message for n in app._notifications]
