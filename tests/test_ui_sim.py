@@ -173,7 +173,8 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
         await wait_until(lambda: bool(app.screen.query("#use-port")))  # composed: a busy host lags
         app.screen.query_one("#port-url", Input).value = other
         await pilot.click("#use-port")
-        assert app.session is session and app.ports() == {"A": other}
+        await wait_until(lambda: app.ports() == {"A": other})  # the dialog's answer, taken
+        assert app.session is session
         await wait_until(lambda: any(n.kind == "port-changed" for n in events.of(Notice)))
         moved = next(n for n in events.of(Notice) if n.kind == "port-changed").t
         # the old port closed with that notice: a reading after it is the new board's
