@@ -183,6 +183,67 @@ def test_looping_playback_wraps_without_its_lead_in() -> None:
     assert started.targets_at(100.0) is not None
 
 
+def long_animation(keys: int, even: bool) -> Animation:
+    """`keys` keys a track on two tracks: evenly spaced (a creature server's frames) or not."""
+    times = [i * 0.02 if even else i * 0.02 + (i % 3) * 0.005 for i in range(keys)]
+    jaw = tuple((t, 1000.0 + i % 1000) for i, t in enumerate(times))
+    eye = tuple((t, 2000.0 - i % 1000) for i, t in enumerate(times))
+    return Animation("long", (Track("jaw", jaw), Track("eye", eye)), loop=True)
+
+
+@pytest.mark.parametrize("even", [True, False])
+def test_a_frame_of_a_long_animation_is_a_bisection_not_a_pass_over_its_keys(
+    even: bool,
+) -> None:
+    # Memory is the measure that is not a clock: a pass over the keys builds their list of
+    # times (1.6 MB here) on the engine's thread every frame, a bisection nothing.
+    import tracemalloc
+
+    pb = animation_playback(creature(), long_animation(200_000, even))
+    tracemalloc.start()
+    try:
+        started = pb.begin({("A", "0"): 1500.0, ("A", "1"): 1500.0})
+        targets = [started.targets_at(t) for t in (0.01, 1234.567, 3999.99, 5000.0)]
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 20_000, f"{peak:,} bytes allocated to sample a frame"
+    assert targets[1] is not None and 1000.0 <= targets[1][("A", "0")] <= 2000.0
+
+
+@pytest.mark.parametrize("even", [True, False])
+def test_a_long_animation_crosses_to_the_engine_in_a_few_bytes_a_key(even: bool) -> None:
+    # Sent on each play, and unpickled on the engine's thread: flat arrays, not a tuple a key.
+    from creature_tui.session.commands import Play
+
+    anim = long_animation(100_000, even)
+    sent = pickle.dumps(Play(animation_playback(creature(), anim)))
+    per_key = (4 if even else 12) + 0.1  # a float32 value, and a float64 time if uneven
+    assert len(sent) <= 200_000 * per_key
+    played = pickle.loads(sent).playback
+    for t in (0.0, 0.013, 777.7, 1999.98):
+        assert played.targets_at(t) == {
+            ("A", "0"): pytest.approx(curve(anim.tracks[0].keys, t)),
+            ("A", "1"): pytest.approx(curve(anim.tracks[1].keys, t)),
+        }
+
+
+def test_even_and_uneven_curves_agree_with_a_scan_of_the_keys() -> None:
+    even = ((0.0, 1.0), (0.5, 3.0), (1.0, 2.0), (1.5, 2.0))
+    uneven = ((0.1, 1.0), (0.2, 3.0), (1.0, 2.0), (1.5, 7.0))
+    for keys in (even, uneven, ((0.4, 5.0),)):
+        for i in range(-10, 200):
+            t = i / 100
+            before = [k for k in keys if k[0] <= t]
+            after = [k for k in keys if k[0] > t]
+            if not before or not after:
+                expected = (before or after)[-1 if before else 0][1]
+            else:
+                (t0, v0), (t1, v1) = before[-1], after[0]
+                expected = v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+            assert Track("m", keys).curve.at(t) == pytest.approx(expected), (keys, t)
+
+
 def test_player_refuses_unarmed_stops_and_reports() -> None:
     player = Player()
     pb = animation_playback(DEMO, load_animations(DEMO)[1])  # Nod, 2.4 s
