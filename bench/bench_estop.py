@@ -17,7 +17,7 @@ from typing import Any
 
 from bench_console import LOAD
 from common import arrival_ms, demo_config, percentile, row, spawn_sim, spread, standalone
-from peers import Watcher
+from peers import Watcher, estop_round
 
 FULL_ROUNDS, QUICK_ROUNDS = 20, 3
 TARGET_MS = 5.0
@@ -36,19 +36,11 @@ def session_rounds(count: int) -> tuple[list[float], int]:
         session.start()
         try:
             for _ in range(count):
-                if not watcher.ready.wait(10.0):
+                called = estop_round(session, watcher, sim, random.uniform(0.2, 0.4))
+                if called is None:
                     stuck += 1
-                    continue
-                time.sleep(random.uniform(0.2, 0.4))
-                watcher.estopped.clear()
-                calls.append(time.monotonic_ns())
-                session.estop("bench")
-                watcher.estopped.wait(2.0)
-                time.sleep(0.1)
-                if not sim.power_cycle():  # an older simulator: a reopened port clears it
-                    session.disconnect()
-                    time.sleep(0.3)
-                    session.connect()
+                else:
+                    calls.append(called)
         finally:
             with contextlib.suppress(Exception):
                 session.stop()

@@ -136,6 +136,24 @@ class Watcher:
             self.estopped.set()
 
 
+def estop_round(session: Any, watcher: Watcher, sim: Any, pause: float) -> int | None:
+    """One ESTOP round on an armed session: wait for READY, `pause`, `estop()`, then a power
+    cycle for the next. The call's monotonic ns, or None when the board never came READY."""
+    if not watcher.ready.wait(10.0):
+        return None
+    time.sleep(pause)
+    watcher.estopped.clear()
+    called = time.monotonic_ns()
+    session.estop("bench")
+    watcher.estopped.wait(2.0)
+    time.sleep(0.1)
+    if not sim.power_cycle():  # an older simulator: a reopened port clears it
+        session.disconnect()
+        time.sleep(0.3)
+        session.connect()
+    return called
+
+
 class SleepLoopSender:
     """The frame baseline: a thread that writes CONFIG once, then POS and `sleep(0.02)`."""
 

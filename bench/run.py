@@ -26,7 +26,7 @@ sys.path.insert(0, str(BENCH))
 import common  # noqa: E402  (bench/ is not a package: its modules import each other flat)
 
 # In figure order; the suite last, since it is the slowest and disturbs nothing after it.
-ORDER = ["decoder", "ingest", "console", "estop", "startup", "record", "cpu", "suite"]
+ORDER = ["decoder", "ingest", "console", "estop", "heavy", "startup", "record", "cpu", "suite"]
 TIMEOUT_S = {"quick": 150.0, "full": 1500.0}
 
 
