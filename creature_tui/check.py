@@ -8,7 +8,7 @@ from typing import TextIO
 from creature_tui.config.load import load_creature
 from creature_tui.config.model import Creature, MotorKind
 from creature_tui.errors import ConfigError, LocalProtocolError
-from creature_tui.motion.files import load_animations
+from creature_tui.motion.files import read_animations
 from creature_tui.protocol import encode
 
 
@@ -46,13 +46,16 @@ def summary(creature: Creature) -> list[str]:
     return lines
 
 
-def workshop_lines(creature: Creature) -> list[str]:
+def workshop_lines(creature: Creature, problems: list[str]) -> list[str]:
     """One line per pose, animation and control group; none for a creature without them.
 
-    Reads every animation file. Raises ConfigError listing the problems of every file.
+    Reads every animation file: those that do not read are left out, and why goes into
+    `problems` (each naming its file), as the console leaves them out.
     """
     ws = creature.workshop
-    animations = load_animations(creature)
+    read = read_animations(creature)
+    animations = read.found
+    problems += read.problems
     lines = []
     if ws.poses:
         lines.append(f"poses (ramp {ws.pose_time:g} s): " + ", ".join(ws.pose_names))
@@ -69,11 +72,15 @@ def workshop_lines(creature: Creature) -> list[str]:
 
 
 def run_check(path: str, out: TextIO, err: TextIO) -> int:
-    """Exit status 0 and a summary on `out` for a good file; 1 and the problems on `err`."""
+    """Exit status 0 and a summary on `out` for a good file; 1 and the problems on `err`.
+
+    A bad animation file is listed (status 1), and what does load is summed up as well.
+    """
+    problems: list[str] = []
     try:
         creature = load_creature(path)
         lines = summary(creature)
-        lines += workshop_lines(creature)
+        lines += workshop_lines(creature, problems)
     except ConfigError as error:
         for problem in error.problems:
             print(problem, file=err)
@@ -85,5 +92,12 @@ def run_check(path: str, out: TextIO, err: TextIO) -> int:
         return 1
     for line in lines:
         print(line, file=out)
+    if problems:
+        for problem in problems:
+            print(problem, file=err)
+        count = len(problems)
+        print(f"{path}: {count} problem{'s' if count != 1 else ''} with its animations: "
+              "the creature loads without those", file=err)  # fmt: skip
+        return 1
     print(f"{path}: OK", file=out)
     return 0

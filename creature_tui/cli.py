@@ -236,6 +236,9 @@ def _motion(args: argparse.Namespace, creature: Any, session: Any) -> Any:
     if args.disarmed or args.replay:
         raise CreatureError("--pose and --play move motors: not with --disarmed or --replay")
     pose, animation = resolve_motion(creature, session, args.pose, args.play)
+    if args.play:  # the creature's files were read: one that did not load is said once
+        for problem in session.animation_problems:
+            print(f"creature-tui: animation left out: {problem}", file=sys.stderr)
     return MotionStarter(session, pose, animation, True if args.loop else None)
 
 

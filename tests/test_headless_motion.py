@@ -48,6 +48,34 @@ def test_play_by_name_with_loop_runs_until_a_signal(sim: str, tmp_path: Path) ->
     assert (code, err) == (0, "")
 
 
+def test_an_empty_capture_beside_the_creature_stops_nothing_else(
+    sim: str,  # noqa: F811
+    tmp_path: Path,
+) -> None:
+    # What a full disk left before captures were written whole: an empty animation file.
+    for path in demo_creature_path().parent.glob("demo-creature.*"):
+        shutil.copy(path, tmp_path)
+    shutil.copy(QUICK_NOD, tmp_path / "demo-creature.quick.anim.yaml")
+    empty = tmp_path / "demo-creature.capture-20261224-235959.anim.yaml"
+    empty.write_text("")
+    creature = str(tmp_path / "demo-creature.yaml")
+    code, out, err = Program("creature-tui", "--check", "--config", creature).finish(timeout=20)
+    assert code == 1 and "animation Quick nod: 0.6 s" in out and "animation Nod" in out
+    assert err.splitlines() == [
+        f"{empty}: an animation file is a mapping with keyframes",
+        f"{creature}: 1 problem with its animations: the creature loads without those",
+    ]
+    prog = Program("creature-tui", "--headless", sim, "--config", creature, "--play", "Quick nod")
+    code, out, err = prog.finish(timeout=30)
+    assert (
+        code == 0
+        and err
+        == f"creature-tui: animation left out: {empty}: an animation "
+        "file is a mapping with keyframes\n"
+    )
+    assert [e["state"] for e in events(out) if e["event"] == "motion"][-1] == "finished"
+
+
 def test_pose_goes_there_and_holds() -> None:
     prog = Program("creature-tui", "--headless", *FAST_DEMO, "--pose", "mouth_open",
                    "--duration", "1.5", "--raw-lines")  # fmt: skip

@@ -138,7 +138,10 @@ def test_listed_animations_and_play_controls_are_checked(tmp_path: Path) -> None
     c = load_creature(write(tmp_path, "t.yaml", text))
     with pytest.raises(ConfigError) as err:
         load_animations(c)
-    assert err.value.problems == [f"{c.source}: animations: missing.anim.yaml: no such file"]
+    assert err.value.problems == [  # the missing file stops neither Wave nor the next check
+        f"{c.source}: animations: missing.anim.yaml: no such file",
+        f"{c.source}: controls.keys.q: no animation 'Nope' (Wave)",
+    ]
     c2 = load_creature(write(tmp_path, "t2.yaml", text.replace(", missing.anim.yaml", "")))
     with pytest.raises(ConfigError) as err:
         load_animations(c2)

@@ -240,20 +240,23 @@ def _creature_with_a_bad_animation(tmp_path: Path) -> Any:
     return load_creature(tmp_path / demo.name)
 
 
-async def test_a_bad_animation_file_is_said_at_a_play_key_and_the_console_runs_on(
-    tmp_path: Path,
-) -> None:
+async def test_a_bad_animation_file_is_said_once_and_the_others_play(tmp_path: Path) -> None:
     session = unstarted_session(_creature_with_a_bad_animation(tmp_path))
     app = make_app(session, tmp_path, live=False)
     script(session)
     session.armed = True
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        await pilot.press("n", "h")  # Nod (the bad file), Look around (good, yet none loaded)
+        await pilot.press("n", "h")  # Nod (the bad file), Look around (a good file)
         await pilot.pause()
         said = [n.message for n in app._notifications]
-        assert any(m.startswith("cannot play Nod:") and "not valid YAML" in m for m in said)
-        assert any(m.startswith("cannot play Look around:") for m in said)
-        assert app.is_running  # it raised ConfigError out of the key's action: a traceback
+        left_out = [m for m in said if m.startswith("animations left out:")]
+        assert len(left_out) == 1 and "demo-creature.nod.anim.yaml" in left_out[0]
+        assert "not valid YAML" in left_out[0]
+        assert any(m.startswith("cannot play Nod: no animation 'Nod' (not loaded: ")
+                   and "not valid YAML" in m for m in said)  # fmt: skip
+        assert not any(m.startswith("cannot play Look around") for m in said)
+        assert app.is_running
+        assert app.query_one(WorkshopPanel).animations == ("Look around",)
 
 
 async def test_a_capture_beside_a_bad_animation_file_is_saved_and_the_console_runs_on(

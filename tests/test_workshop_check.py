@@ -29,9 +29,12 @@ def test_a_bad_animation_file_fails_the_check(tmp_path: Path) -> None:
     creature = tmp_path / "t.yaml"
     creature.write_text("name: T\nmotors:\n  - {id: jaw, pin: 0, min: 1000, max: 2000}\n"
                         "poses: {open: {jaw: max}}\n")  # fmt: skip
+    (tmp_path / "t.nod.anim.yaml").write_text("keyframes:\n  - {t: 0, jaw: 1500}\n")
     code, out, err = check(creature)
-    assert code == 1 and out == ""
+    assert code == 1
+    assert "poses (ramp 0.5 s): open" in out and "animation nod: 0 s" in out, "the rest load"
+    assert "wave" not in out and "OK" not in out
     assert err.splitlines() == [
         f"{tmp_path}/t.wave.anim.yaml: keyframes[0]: jaw: 5000 is outside jaw's range 1000-2000",
-        f"{creature}: 1 problem, not loaded",
+        f"{creature}: 1 problem with its animations: the creature loads without those",
     ]

@@ -29,5 +29,9 @@ def resolve_motion(
     animations = session.animations  # the creature's own, by name
     if play not in animations:
         known = ", ".join(animations) or "none"
-        raise CreatureError(f"--play {play!r}: no such file or animation (animations: {known})")
+        problems = session.animation_problems
+        why = f"; not loaded: {'; '.join(problems)}" if problems else ""
+        raise CreatureError(
+            f"--play {play!r}: no such file or animation (animations: {known}{why})"
+        )
     return None, animations[play]

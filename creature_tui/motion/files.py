@@ -5,6 +5,7 @@ from __future__ import annotations
 import glob
 from collections.abc import Mapping
 from pathlib import Path
+from typing import NamedTuple
 
 from creature_tui.config._fields import Reader, show
 from creature_tui.config._workshop import motor_value
@@ -21,11 +22,19 @@ def animation_paths(creature: Creature) -> list[Path]:
     """The creature's animation files: those it lists (globs allowed, relative to the file),
     else those beside it named after it (`heron.yaml`: `heron.*.anim.yaml`), so that two
     creatures can share a folder. Raises ConfigError for a listed file that is missing."""
+    paths, problems = _paths(creature)
+    if problems:
+        raise ConfigError(problems)
+    return paths
+
+
+def _paths(creature: Creature) -> tuple[list[Path], list[str]]:
     base = Path(creature.source).parent if creature.source else Path()
     ws = creature.workshop
     if not ws.animations_listed:
         stem = glob.escape(Path(creature.source).name.rsplit(".", 1)[0])
-        return sorted(base.glob(f"{stem}.*{ANIMATION_SUFFIX}")) if creature.source else []
+        found = sorted(base.glob(f"{stem}.*{ANIMATION_SUFFIX}")) if creature.source else []
+        return found, []
     paths: list[Path] = []
     problems = []
     for entry in ws.animations:
@@ -36,9 +45,7 @@ def animation_paths(creature: Creature) -> list[Path]:
             paths.append(Path(pattern))
         else:
             problems.append(f"{creature.source}: animations: {entry}: no such file")
-    if problems:
-        raise ConfigError(problems)
-    return paths
+    return paths, problems
 
 
 Tracks = dict[str, list[tuple[float, float]]]
@@ -115,14 +122,24 @@ def load_animation(path: str | Path, creature: Creature) -> Animation:
     return parse_animation(_parse_yaml(text, source), source, creature)
 
 
-def load_animations(creature: Creature) -> tuple[Animation, ...]:
-    """Every animation of the creature, names unique, every `play:` control resolved.
+class Animations(NamedTuple):
+    """A creature's animations as read: those that loaded, and why the others did not."""
 
-    Raises ConfigError listing the problems of every file.
-    """
-    problems: list[str] = []
+    found: tuple[Animation, ...]
+    file_problems: tuple[str, ...]  # each names its animation file (or the listing's)
+    control_problems: tuple[str, ...]  # a control that names an animation not found
+
+    @property
+    def problems(self) -> list[str]:
+        return [*self.file_problems, *self.control_problems]
+
+
+def read_animations(creature: Creature) -> Animations:
+    """Every animation of the creature that reads, names unique, and the problems of the
+    rest: one bad file never stops the others (nor the creature) from loading."""
+    paths, problems = _paths(creature)
     found: dict[str, Animation] = {}
-    for path in animation_paths(creature):
+    for path in paths:
         try:
             anim = load_animation(path, creature)
         except ConfigError as err:
@@ -130,15 +147,33 @@ def load_animations(creature: Creature) -> tuple[Animation, ...]:
             continue
         if anim.name in found:
             problems.append(f"{path}: animation {anim.name!r} is also {found[anim.name].source}")
+            continue
         found[anim.name] = anim
     ws = creature.workshop
     wanted = [(f"controls.keys.{k.key}", k.target) for k in ws.keys if k.action == "play"]
     wanted += [(f"controls.gamepad.buttons.{b.button}", b.target) for b in ws.buttons
                if b.action == "play"]  # fmt: skip
+    unplayable = []
     for where, target in wanted:
         if target not in found:
             names = ", ".join(found) or "none"
-            problems.append(f"{creature.source}: {where}: no animation {target!r} ({names})")
-    if problems:
-        raise ConfigError(problems)
-    return tuple(found.values())
+            unplayable.append(f"{creature.source}: {where}: no animation {target!r} ({names})")
+    return Animations(tuple(found.values()), tuple(problems), tuple(unplayable))
+
+
+def no_animation(name: str, file_problems: tuple[str, ...]) -> str:
+    """`no animation 'Nod'`, and what did not load, when something did not."""
+    if not file_problems:
+        return f"no animation {name!r}"
+    return f"no animation {name!r} (not loaded: {'; '.join(file_problems)})"
+
+
+def load_animations(creature: Creature) -> tuple[Animation, ...]:
+    """Every animation of the creature, names unique, every `play:` control resolved.
+
+    Raises ConfigError listing the problems of every file.
+    """
+    animations = read_animations(creature)
+    if animations.problems:
+        raise ConfigError(animations.problems)
+    return animations.found

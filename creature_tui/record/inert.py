@@ -73,6 +73,10 @@ class InertIntents:
     def animations(self) -> dict[str, Animation]:
         return {}
 
+    @property
+    def animation_problems(self) -> list[str]:
+        return []
+
     def go_pose(self, name: str) -> None:
         """A replay moves no motor."""
 

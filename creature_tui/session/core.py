@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from creature_tui.errors import CreatureError, TransportError
+from creature_tui.errors import ConfigError, CreatureError, TransportError
 from creature_tui.protocol import LinkState, encode, limits
 from creature_tui.session import commands as cmd
 from creature_tui.session.dispatch import Dispatcher
@@ -34,6 +34,7 @@ from creature_tui.session.telemetry import TelemetryStore
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.motion.animation import Animation
+    from creature_tui.motion.files import Animations
 
 
 @dataclass(frozen=True, slots=True)
@@ -367,12 +368,22 @@ class Session(Dispatcher):
         return self._tracker.latest
 
     @functools.cached_property
-    def animations(self) -> dict[str, Animation]:
-        """The creature's animations by name, read once. Raises ConfigError for a bad file."""
-        from creature_tui.motion.files import load_animations
+    def _animation_files(self) -> Animations:
+        from creature_tui.motion.files import Animations, read_animations
 
-        found = load_animations(self.creature) if self.creature is not None else ()
-        return {a.name: a for a in found}
+        return read_animations(self.creature) if self.creature else Animations((), (), ())
+
+    @functools.cached_property
+    def animations(self) -> dict[str, Animation]:
+        """The creature's animations by name, read once. A file that does not read is left
+        out (`animation_problems` says why); the others load."""
+        return {a.name: a for a in self._animation_files.found}
+
+    @property
+    def animation_problems(self) -> list[str]:
+        """Why animation files were left out or a control plays nothing, each naming its
+        file: to be said once. Empty when every file loaded."""
+        return self._animation_files.problems
 
     def go_pose(self, name: str) -> None:
         """Ramp to pose `name` over the creature's pose_time, only while armed (KeyError:
@@ -384,12 +395,17 @@ class Session(Dispatcher):
         self._send(cmd.Play(pose_playback(self.creature, name)))
 
     def play(self, animation: Animation | str, loop: bool | None = None) -> None:
-        """Play an animation (or the creature's animation of that name; KeyError if none),
-        once or looping (None: as its file says), only while armed."""
+        """Play an animation (or the creature's animation of that name), once or looping
+        (None: as its file says), only while armed. Raises ConfigError for a name the
+        creature has no animation of (saying which files did not load)."""
         from creature_tui.motion.playback import animation_playback
 
         if self.creature is None:
             raise KeyError(animation)
+        if isinstance(animation, str) and animation not in self.animations:
+            from creature_tui.motion.files import no_animation
+
+            raise ConfigError([no_animation(animation, self._animation_files.file_problems)])
         anim = self.animations[animation] if isinstance(animation, str) else animation
         self._send(cmd.Play(animation_playback(self.creature, anim, loop)))
 

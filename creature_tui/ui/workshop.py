@@ -90,12 +90,7 @@ class WorkshopActions(ConsoleActions):
     def workshop_names(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         if self.creature is None or self.replay:
             return (), ()
-        try:
-            anims = tuple(self.session.animations)
-        except CreatureError as err:  # a bad animation file: the console still runs
-            self.notify(f"animations not loaded: {err}", severity="error")
-            anims = ()
-        return self.creature.workshop.pose_names, anims
+        return self.creature.workshop.pose_names, tuple(self.session.animations)
 
     def workshop_mount(self) -> None:
         """Bind the creature's control keys, start the hold timer and the panel's clock."""
@@ -104,6 +99,10 @@ class WorkshopActions(ConsoleActions):
             return
         for control in self.creature.workshop.keys:
             self.bind(control.key, f"workshop_key('{control.key}')", show=False)
+        problems = self.session.animation_problems
+        if problems:  # said once, here; the animations that did load play
+            self.notify("\n".join(["animations left out:", *problems]), severity="error",
+                        timeout=15)  # fmt: skip
         # Paused until a control key is held: a 25 Hz timer at rest costs a loop wake-up each.
         self._hold_timer = self.set_interval(1 / STEP_HZ, self._step_held, pause=True)
         self._start_gamepad()
