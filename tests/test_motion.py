@@ -10,9 +10,9 @@ import pytest
 
 from creature_tui.config import ConfigError, demo_creature_path, load_creature, parse_creature
 from creature_tui.motion.animation import Animation, Track, curve, sample
-from creature_tui.motion.capture import simplify
 from creature_tui.motion.files import animation_paths, load_animation, load_animations
 from creature_tui.motion.playback import Playback, animation_playback, pose_playback
+from creature_tui.puppet.capture import simplify
 from creature_tui.session.events import MotionChanged
 from creature_tui.session.player import Player
 

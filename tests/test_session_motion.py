@@ -16,10 +16,10 @@ from test_session_live import Events as LiveEvents
 
 from creature_tui.config import demo_creature_path, load_creature
 from creature_tui.motion.animation import curve
-from creature_tui.motion.capture import DEFAULT_TOLERANCE, Capture, save_animation
 from creature_tui.motion.files import load_animation
 from creature_tui.motion.playback import Playback
 from creature_tui.protocol import LinkState, Pos, parse_host_line
+from creature_tui.puppet.capture import DEFAULT_TOLERANCE, Capture, save_animation
 from creature_tui.session import (
     Direction,
     EngineOptions,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from pathlib import Path
 from typing import Any
@@ -265,21 +264,18 @@ async def test_a_capture_beside_a_bad_animation_file_is_saved_and_the_console_ru
     from creature_tui.motion.files import load_animation
 
     creature = _creature_with_a_bad_animation(tmp_path)
-    take = load_animation(tmp_path / "demo-creature.look-around.anim.yaml", creature)
-
-    class Done:  # a capture that has just been stopped with a take
-        active = True
-
-        def stop(self, now: float, name: str) -> Any:
-            return dataclasses.replace(take, name=name)
-
     session = unstarted_session(creature)
     app = make_app(session, tmp_path, live=False)
     script(session)
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        app._capture = Done()
-        app.action_workshop_capture()  # it raised ConfigError after saving the take
-        await pilot.pause()
-        assert any(m.startswith("captured ") for m in (n.message for n in app._notifications))
-        assert list(tmp_path.glob("demo-creature.capture-*.anim.yaml"))
-        assert app.is_running
+        app.action_workshop_capture()  # started; the samples come by hand (nothing runs)
+        targets = session.targets()
+        for i in range(50):
+            app._capture.record(time.monotonic(), {**targets, ("A", "0"): 1100 + 10 * i})
+        await pilot.press("m")
+        await wait_until(lambda: any(n.message.startswith("captured ")
+                                     for n in app._notifications))  # fmt: skip
+        [path] = tmp_path.glob("demo-creature.capture-*.anim.yaml")
+        name = load_animation(path, creature).name
+        assert name.startswith("Capture ") and name in session.animations
+        assert "Look around" in session.animations and app.is_running

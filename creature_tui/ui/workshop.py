@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -211,7 +212,7 @@ class WorkshopActions(ConsoleActions):
             self._hold_timer.pause()
 
     def action_workshop_capture(self) -> None:
-        from creature_tui.motion.capture import Capture, save_animation
+        from creature_tui.puppet.capture import Capture
 
         if self.replay or self.creature is None:
             return
@@ -221,22 +222,34 @@ class WorkshopActions(ConsoleActions):
             self._capture.start(time.monotonic())
             self.notify("capturing: move the sliders, m again to stop")
             return
+        samples = self._capture.take(time.monotonic())
         name = f"Capture {time.strftime('%H:%M:%S')}"
-        animation = self._capture.stop(time.monotonic(), name)
-        if animation is None:
+        # An hour of samples is seconds of simplifying: off the loop, which takes space too.
+        self.run_worker(lambda: self._save_capture(samples, name), name="capture",
+                        group="capture", thread=True, exit_on_error=False)  # fmt: skip
+
+    def _save_capture(self, samples: list[Any], name: str) -> None:
+        """In a worker thread: simplify and write the take, then tell the loop."""
+        from creature_tui.puppet.capture import save_take
+
+        try:
+            saved = save_take(samples, self.creature, name)
+        except OSError as err:
+            text = f"capture not saved: {err.strerror or err}"
+            with contextlib.suppress(RuntimeError):  # the console closed meanwhile
+                self.call_from_thread(self.notify, text, severity="error")
+            return
+        with contextlib.suppress(RuntimeError):
+            self.call_from_thread(self._capture_saved, name, saved)
+
+    def _capture_saved(self, name: str, saved: Any) -> None:
+        if saved is None:
             self.notify("capture stopped: nothing moved", severity="warning")
             return
-        try:
-            path = save_animation(animation, self.creature)
-        except OSError as err:
-            self.notify(f"capture not saved: {err.strerror or err}", severity="error")
-        else:
-            self.notify(f"captured {name}: {path}")
-        try:
-            animations = self.session.animations
-        except CreatureError:  # a bad animation file (said at start): none plays, nor this one
-            return
-        animations[name] = animation
+        gave_up = saved.describe()
+        self.notify(f"captured {name}: {saved.path}" + (f" ({gave_up})" if gave_up else ""))
+        animations = self.session.animations
+        animations[name] = saved.animation
         for panel in self.screen_stack[0].query(WorkshopPanel):
             panel.animations = tuple(animations)
             panel.refresh()
