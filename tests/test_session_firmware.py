@@ -73,3 +73,7 @@ def test_a_reset_request_reopens_the_port_so_the_dynamixels_get_torque(
     after_reset = events.states()[events.states().index(LinkState.READY) + 1 :]
     assert after_reset[:2] == [LinkState.CONFIGURING, LinkState.DISCONNECTED]
     assert len(peer.lines(b"CONFIG")) == configs + 1, "one CONFIG, after the reopen"
+    # The board's log said it at once: it dropped the frames of a moment, not of its INIT's
+    # timer period (0.2 s here: ten frames).
+    dropped = [line for line in events.board_logs() if "dropping position message" in line]
+    assert len(dropped) <= 3, dropped

@@ -373,6 +373,27 @@ def test_a_board_reset_puts_every_target_back_to_its_default() -> None:
     assert link.targets["0"] == 1500 and link.positions()["0"] == 1500
 
 
+@pytest.mark.parametrize(
+    "words",
+    ["started asking the computer for our configuration", "Controller reset request received"],
+)
+def test_a_board_that_asks_again_in_its_log_is_configured_at_once(words: str) -> None:
+    # The firmware logs it as it stops taking frames; its INIT comes a second later.
+    link = ready_link()
+    assert link.on_message(Log(9_000, LogLevel.DEBUG, words), 5.0) == CONFIG
+    assert link.state is LinkState.CONFIGURING and link.frame() == b""
+    assert f"'{words}' while READY" in notices(link, "board-reset")[0].text
+    assert link.on_message(Init(4), 6.0) == CONFIG, "an INIT after all: CONFIG again"
+    link.on_message(Ready(), 6.1)
+    assert link.on_message(Log(9_500, LogLevel.DEBUG, words), 7.0) == CONFIG
+
+
+def test_other_logs_while_ready_change_nothing() -> None:
+    link = ready_link()
+    assert link.on_message(Log(9_000, LogLevel.DEBUG, "received ping with time: 1"), 5.0) == b""
+    assert link.state is LinkState.READY
+
+
 def test_a_version_4_board_that_had_frames_is_reopened_before_a_config() -> None:
     # Its resent CONFIG would release the Dynamixels, and only a connection's first frame
     # gives their torque back: the port is closed and reopened, then configured.

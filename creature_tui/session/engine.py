@@ -35,15 +35,17 @@ from creature_tui.session.commands import (
     StopMotion,
 )
 from creature_tui.session.events import ArmedChanged, EstopSent, Level, Notice, SessionError
-from creature_tui.session.link import ModuleLink
+from creature_tui.session.link import ASKING_AGAIN, ModuleLink
 from creature_tui.session.modport import ModulePort
 from creature_tui.session.plan import EngineOptions, ModulePlan
 from creature_tui.session.player import Player
 from creature_tui.transport.opener import Opened, PortOpener
 
 _READ, _WRITE = selectors.EVENT_READ, selectors.EVENT_WRITE
-_HANDSHAKE = (b"INIT", b"READY", b"PONG")
-_HALTED = (*_HANDSHAKE, b"LOG")  # a halted module: board times tell of a power cycle
+_HANDSHAKE = (b"INIT", b"READY", b"PONG", b"LOG")
+# A ready module reads the LOG lines that say the board asks for a CONFIG again; a halted one
+# reads every LOG line: board times tell of a power cycle.
+_ASKING = tuple(text.encode() for text in ASKING_AGAIN)
 WAKE_EARLY = 0.002  # a frame wait's last stretch, on a microsecond timer and ESTOP alone (_wait)
 POLL_NO_FD = 0.002  # how often a port without a descriptor (loop://) is read
 # Batches the session has not taken yet, at most (~20 s): past it the engine drops them
@@ -302,8 +304,13 @@ class Engine:
         self.outbox.append(Received(m.module, now, data))
         # Only the handshake concerns the engine; the session decodes everything.
         link = m.link
-        kinds = _HALTED if link.state is LinkState.ESTOPPED else _HANDSHAKE
-        for line in m.lines(data, kinds):
+        for line in m.lines(data, _HANDSHAKE):
+            if (
+                line.startswith(b"LOG")
+                and link.state is not LinkState.ESTOPPED
+                and not any(text in line for text in _ASKING)
+            ):
+                continue
             msg = decode_line(line)
             if msg is None or isinstance(msg, BadLine):
                 continue

@@ -40,6 +40,13 @@ WRAP_MS = 1 << 32
 # Logs from the board's tasks can come a little out of time order: a clock that goes back by
 # less than this is not read as a restart.
 JITTER_MS = 100
+# What the firmware logs the moment it stops taking frames and starts asking for a CONFIG
+# again (controller_connected, and its reset-request path); its INIT comes a timer period
+# (1 s) later, and every frame sent in between is dropped.
+ASKING_AGAIN = (
+    "started asking the computer for our configuration",
+    "Controller reset request received",
+)
 # A halted board takes no CONFIG; one the host sent it was lost. After a power cycle it may say
 # nothing with a time on it before its INIT (a board that logs at info or above), so a halted
 # module asks again with its next INIT this long after the last ask.
@@ -127,6 +134,13 @@ class ModuleLink:
             return self._on_init(msg.version, now)
         if isinstance(msg, Ready):
             return self._on_ready(now)
+        if (
+            isinstance(msg, Log)
+            and self.state is LinkState.READY
+            and self.version is not None
+            and msg.message in ASKING_AGAIN
+        ):
+            return self._on_init(self.version, now, f"'{msg.message}'")  # its INIT is 1 s on
         if isinstance(msg, Log | Pong) and msg.board_ms is not None:
             self._on_board_time(msg.board_ms, now)
         if isinstance(msg, Pong) and self._pings:
@@ -194,7 +208,7 @@ class ModuleLink:
         )
         return True
 
-    def _on_init(self, version: int, now: float) -> bytes:
+    def _on_init(self, version: int, now: float, said: str = "INIT") -> bytes:
         if self.state is LinkState.ESTOPPED:
             asked = self._probe_sent and now - self._config_sent_at < PROBE_AGAIN_S
             if asked or not self.plan.config_line:
@@ -224,7 +238,7 @@ class ModuleLink:
                 )
             return b""
         if self.state is LinkState.READY:
-            self._notice(now, Level.WARNING, "INIT while READY: the board reset", "board-reset")
+            self._notice(now, Level.WARNING, f"{said} while READY: the board reset", "board-reset")
             self._reset_targets(now)
         elif self.state is LinkState.CONFIGURING:
             self._notice(now, Level.INFO, "INIT again: resending CONFIG", "config-resent")
