@@ -42,9 +42,11 @@ from creature_tui.session.player import Player
 from creature_tui.transport.opener import Opened, PortOpener
 
 _READ, _WRITE = selectors.EVENT_READ, selectors.EVENT_WRITE
-_HANDSHAKE = (b"INIT", b"READY", b"PONG", b"LOG")
-# A ready module reads the LOG lines that say the board asks for a CONFIG again; a halted one
-# reads every LOG line: board times tell of a power cycle.
+_HANDSHAKE = (b"INIT", b"READY", b"PONG")
+_WITH_LOG = (*_HANDSHAKE, b"LOG")
+# A halted module reads every LOG line (board times tell of a power cycle); a ready one only
+# those that say the board asks for a CONFIG again, and only in a chunk that holds one: a
+# search of the chunk costs far less than splitting out every LOG line of a flood.
 _ASKING = tuple(text.encode() for text in ASKING_AGAIN)
 WAKE_EARLY = 0.002  # a frame wait's last stretch, on a microsecond timer and ESTOP alone (_wait)
 POLL_NO_FD = 0.002  # how often a port without a descriptor (loop://) is read
@@ -304,12 +306,10 @@ class Engine:
         self.outbox.append(Received(m.module, now, data))
         # Only the handshake concerns the engine; the session decodes everything.
         link = m.link
-        for line in m.lines(data, _HANDSHAKE):
-            if (
-                line.startswith(b"LOG")
-                and link.state is not LinkState.ESTOPPED
-                and not any(text in line for text in _ASKING)
-            ):
+        halted = link.state is LinkState.ESTOPPED
+        asking = not halted and any(text in m.partial + data for text in _ASKING)
+        for line in m.lines(data, _WITH_LOG if halted or asking else _HANDSHAKE):
+            if asking and line.startswith(b"LOG") and not any(t in line for t in _ASKING):
                 continue
             msg = decode_line(line)
             if msg is None or isinstance(msg, BadLine):
