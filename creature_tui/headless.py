@@ -117,19 +117,22 @@ class MotionStarter:
 def run_headless(
     session: SessionLike, *, duration: float | None, out: IO[str] = sys.stdout, arm: bool = True,
     raw_lines: bool = False, motion: MotionStarter | None = None,
+    stop: threading.Event | None = None,
 ) -> int:  # fmt: skip
-    """Run until SIGINT, SIGTERM, the end of `duration`, (replay) the end of the file, or
-    the end of the animation `motion` plays when there is no `duration` and it does not loop.
+    """Run until `stop` is set (SIGINT and SIGTERM set it), the end of `duration`, (replay)
+    the end of the file, or the end of the animation `motion` plays when there is no
+    `duration` and it does not loop.
 
     Raises the session's CreatureError when it cannot start.
     """
-    stop = threading.Event()
+    stop = threading.Event() if stop is None else stop
     printer = HeadlessPrinter(session, out, arm=arm, raw_lines=raw_lines)
     session.subscribe(printer)
+    ends = None
     if motion is not None:
         session.subscribe(motion)  # after the printer: its events print before it acts
         if duration is None and motion.ends:
-            stop = motion.done
+            ends = motion.done
     previous = {
         sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)
     }
@@ -138,6 +141,8 @@ def run_headless(
         end = None if duration is None else time.monotonic() + duration
         replay = session if isinstance(session, ReplayControls) else None  # asked once
         while not stop.is_set():
+            if ends is not None and ends.is_set():
+                break
             if end is not None and time.monotonic() >= end:
                 break
             if replay is not None and replay.finished:

@@ -321,21 +321,23 @@ def test_after_an_estop_it_says_power_cycle_and_does_not_arm_again() -> None:
     server = PtyBoardServer(SimOptions(seed=1, init_delay=0.05)).start()
     session = Session(load_creature(demo_creature_path()), {"A": server.path})
 
+    out = io.StringIO()
+    stop = threading.Event()
+
     def operator() -> None:
         wait_until(lambda: session.armed)
         session.estop("operator")
         wait_until(lambda: server.board.state is BoardState.ESTOP)
-        time.sleep(0.3)
+        wait_until(lambda: '"kind":"halted"' in out.getvalue())  # the run says what to do
         server.board.power_cycle()  # the operator unplugs the board's power
         wait_until(lambda: session.telemetry.snapshot("A").state == "READY")
         time.sleep(0.3)  # long enough to see that nothing arms again
-        os.kill(os.getpid(), signal.SIGINT)  # the operator ends the run (its handler stops it)
+        stop.set()  # the operator ends the run, as Ctrl+C does
 
     thread = threading.Thread(target=operator)
     thread.start()
-    out = io.StringIO()
     try:
-        assert run_headless(session, duration=20, out=out) == 0
+        assert run_headless(session, duration=20, out=out, stop=stop) == 0
     finally:
         thread.join()
         server.stop()

@@ -5,8 +5,6 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
-import os
-import signal
 import threading
 import time
 from collections.abc import Iterator
@@ -273,14 +271,21 @@ def test_a_limit_still_over_after_the_reset_holds_afresh(make_rig: Any) -> None:
     assert second.t - reset_at >= HOLD_S  # the hold ran again, from the reset
 
 
-class _EndAfterEstop:
-    """Ends a headless run (as Ctrl+C would) a moment after the session's ESTOP."""
+class _EndAfterTheDisarm:
+    """Ends a headless run (as Ctrl+C would) once the session has sent its ESTOP and
+    disarmed: the last two events the test looks for."""
 
-    accepts = frozenset({EstopSent})
+    accepts = frozenset({EstopSent, ArmedChanged})
+
+    def __init__(self) -> None:
+        self.stop = threading.Event()
+        self._seen: set[type] = set()
 
     def on_event(self, event: object) -> None:
-        threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
-        self.accepts = frozenset()  # once
+        if isinstance(event, EstopSent) or (isinstance(event, ArmedChanged) and not event.armed):
+            self._seen.add(type(event))
+        if len(self._seen) == 2:
+            self.stop.set()  # the printer, subscribed after us, still prints this event
 
 
 def test_headless_arms_on_ready_and_prints_the_watchdogs_events(no_leaks: None) -> None:
@@ -290,9 +295,10 @@ def test_headless_arms_on_ready_and_prints_the_watchdogs_events(no_leaks: None) 
         c = creature(motor_power_w={"warning": 25, "limit": 30, "hold_s": HOLD_S})
         session = Session(c, {"A": server.path}, SessionOptions(mode="thread"))
         install_safety(session)
-        session.subscribe(_EndAfterEstop())
+        ending = _EndAfterTheDisarm()
+        session.subscribe(ending)
         out = io.StringIO()
-        run_headless(session, duration=10.0, out=out)
+        run_headless(session, duration=10.0, out=out, stop=ending.stop)
     finally:
         server.stop()
     rows = [json.loads(line) for line in out.getvalue().splitlines()]
