@@ -39,7 +39,9 @@ from creature_tui.protocol import (
 )
 
 HERE = Path(__file__).parent
-SHARED = Path("/work/shared/protocol/vectors.json")
+# The protocol's shared folder sits beside the repository (CI's clone has it; a lone clone
+# does not): found from here, never by one machine's path.
+SHARED = HERE.parent.parent / "shared" / "protocol" / "vectors.json"
 VECTORS: dict[str, Any] = json.loads((HERE / "vectors.json").read_text(encoding="utf-8"))
 
 
@@ -67,7 +69,9 @@ def host_message(command: dict[str, Any]) -> HostMessage:
     return Config(tuple(_motor(m) for m in command["motors"]))
 
 
-@pytest.mark.skipif(not SHARED.exists(), reason="the shared vectors are not on this machine")
+@pytest.mark.skipif(
+    not SHARED.exists(), reason=f"no shared vectors beside the repository ({SHARED})"
+)
 def test_vectors_are_the_shared_copy() -> None:
     assert (HERE / "vectors.json").read_bytes() == SHARED.read_bytes()
 
