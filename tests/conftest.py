@@ -1,8 +1,8 @@
-"""Shared test fixtures: the leak check (threads, fds, child processes) and wait_until."""
+"""Shared test fixtures: the leak check (threads, fds, child processes), wait_until,
+the simulated board on a pty or TCP, and the scripted console."""
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import gc
 import multiprocessing
@@ -11,30 +11,9 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from multiprocessing import forkserver, resource_tracker
+from pathlib import Path
 
 import pytest
-import textual.app
-import textual.pilot
-
-# Pilot waits for the app to go idle (under 5 % CPU over a 20 ms window) twice per key
-# press. Our console is never quite idle (live telemetry), so those windows add up; the
-# same rule over 2 ms windows waits for the same quiet.
-IDLE_WINDOW_S = 0.002
-
-
-async def _wait_for_idle(min_sleep: float = 0.02, max_sleep: float = 1.0) -> None:
-    start = time.monotonic()
-    while True:
-        cpu = time.process_time()
-        await asyncio.sleep(IDLE_WINDOW_S)
-        busy = time.process_time() - cpu
-        elapsed = time.monotonic() - start
-        if elapsed >= max_sleep or (elapsed > min_sleep and busy < IDLE_WINDOW_S / 20):
-            return
-
-
-textual.app.wait_for_idle = _wait_for_idle  # type: ignore[attr-defined]
-textual.pilot.wait_for_idle = _wait_for_idle  # type: ignore[attr-defined]
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
@@ -116,6 +95,14 @@ def _leak_check(request: pytest.FixtureRequest) -> Iterator[None]:
     if name.startswith(_CHECKED_PREFIXES):
         request.getfixturevalue("no_leaks")
     yield
+
+
+@pytest.fixture
+def scripted(tmp_path: Path) -> object:
+    """The console on a session the test feeds by hand (test_ui_support.ScriptedConsole)."""
+    from test_ui_support import ScriptedConsole
+
+    return ScriptedConsole(tmp_path)
 
 
 class BoardPeer:

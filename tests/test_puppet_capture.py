@@ -16,7 +16,7 @@ from typing import Any
 
 import pytest
 from takes import take
-from test_ui_support import make_app, running, sim_session, wait_until
+from test_ui_support import make_app, running, said, sim_session, until
 from textual import events
 
 from creature_tui.check import run_check
@@ -143,21 +143,22 @@ async def test_estop_by_key_goes_out_while_a_big_capture_is_being_saved(
     session = sim_session(creature)
     app = make_app(session, tmp_path, clock=time.monotonic)
     async with running(session, app, SIZE) as pilot:
-        await wait_until(lambda: session.telemetry.snapshot("A").state == "READY", timeout=10)
+        await until(pilot, lambda: session.telemetry.snapshot("A").state == "READY", timeout=10)
         await pilot.press("a")
-        await wait_until(lambda: session.armed)
+        await until(pilot, lambda: session.armed)
         await pilot.press("m")  # capturing
+        await until(pilot, lambda: any(m.startswith("capturing") for m in said(app)))
         for t, targets in take(creature, 10 * 60, noise=0.01):  # ten busy minutes
             app._capture.record(t, targets)
         send_key(app, "m", "m")  # stop: the save starts
-        await wait_until(lambda: not app._capture.active)
+        await until(pilot, lambda: not app._capture.active)
         send_key(app, "space", " ")  # ESTOP at once
-        await wait_until(lambda: peer_estopped(app), timeout=5)
+        await until(pilot, lambda: peer_estopped(app), timeout=5)
         saving = [w for w in app.workers if w.group == "capture" and not w.is_finished]
         assert saving, "the ESTOP went out after the save, not while it ran"
         assert not list(tmp_path.glob("demo-creature.capture-*.anim.yaml"))
-        await wait_until(lambda: any(n.message.startswith("captured Capture ")
-                                     for n in app._notifications), timeout=60)  # fmt: skip
+        await until(pilot, lambda: any(m.startswith("captured Capture ") for m in said(app)),
+                    timeout=60)  # fmt: skip
         assert list(tmp_path.glob("demo-creature.capture-*.anim.yaml"))
 
 

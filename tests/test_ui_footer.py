@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, TypeVar
 
-from test_ui_support import wait_until
+from test_ui_support import until
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.widgets import Button
@@ -51,8 +51,7 @@ def _keys(app: App[Any]) -> dict[str, bool]:
 async def _built(app: App[Any], pilot: Any, kind: type[_F]) -> _F:
     """The app's footer once it has shown its first keys."""
     footer = app.query_one(kind)
-    await wait_until(lambda: footer.rebuilds > 0 and bool(_keys(app)))
-    await pilot.pause()
+    await until(pilot, lambda: footer.rebuilds > 0 and bool(_keys(app)))
     return footer
 
 
@@ -63,7 +62,7 @@ async def test_a_focus_change_with_the_same_keys_does_not_rebuild_it() -> None:
         before = footer.rebuilds
         for target in ("#one", "#two", "#one"):
             app.set_focus(app.query_one(target))
-            await pilot.pause()
+            await until(pilot, lambda: app.focused is app.query_one(target))  # noqa: B023
         assert footer.rebuilds == before
         assert _keys(app) == {"a": False, "z": True}
 
@@ -72,10 +71,10 @@ async def test_a_key_that_changes_state_rebuilds_it() -> None:
     app = _App()
     async with app.run_test(size=(60, 6)) as pilot:
         footer = app.query_one(_Footer)
-        await wait_until(lambda: _keys(app) == {"a": False, "z": True})
+        await until(pilot, lambda: _keys(app) == {"a": False, "z": True})
         before = footer.rebuilds
         await pilot.press("a")
-        await wait_until(lambda: _keys(app) == {"a": True, "z": False})
+        await until(pilot, lambda: _keys(app) == {"a": True, "z": False})
         assert footer.rebuilds > before
 
 
@@ -106,9 +105,8 @@ async def test_keys_that_change_between_the_ask_and_the_build_are_rebuilt_later(
         footer.after_ask = lambda: setattr(app, "armed", False)
         app.armed = True
         app.refresh_bindings()  # the ask sees the armed keys; the build, the disarmed ones
-        await wait_until(lambda: footer.after_ask is None)
-        await pilot.pause()
-        assert _keys(app) == {"a": False, "z": True}
+        await until(pilot, lambda: footer.after_ask is None)
+        await until(pilot, lambda: _keys(app) == {"a": False, "z": True})
         app.armed = True
         app.refresh_bindings()
-        await wait_until(lambda: _keys(app) == {"a": True, "z": False})
+        await until(pilot, lambda: _keys(app) == {"a": True, "z": False})

@@ -13,7 +13,7 @@ import pytest
 import yaml
 from conftest import BoardPeer
 from test_session_live import Events, pos_of
-from test_ui_support import make_app, running, wait_until
+from test_ui_support import make_app, running, said, screen_of, shown, until
 from textual.widgets import Input, Select
 
 from creature_tui.config import demo_creature_path, load_creature
@@ -22,6 +22,7 @@ from creature_tui.record.control import RecordingControl
 from creature_tui.safety.handle import install_safety
 from creature_tui.session import Notice, Session, SessionOptions
 from creature_tui.sim import SimOptions
+from creature_tui.ui.connection import PortScreen
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.sliders import SlidersPanel
 
@@ -51,37 +52,38 @@ async def test_a_new_port_keeps_the_one_session_and_everyone_on_it(
     app = make_app(session, tmp_path, watchdog=watchdog, recorder=recorder, clock=time.monotonic)
     try:
         async with running(session, app, SIZE) as pilot:
-            await wait_until(lambda: events.states().count(LinkState.READY) == 1)
+            await until(pilot, lambda: events.states().count(LinkState.READY) == 1)
             recorder.start(tmp_path / "run.jsonl")
             await pilot.press("m", "m")  # a capture made before the switch (nothing moved)
+            await until(pilot, lambda: any(m.startswith("capture stopped") for m in said(app)))
             await pilot.press("ctrl+o")
-            await wait_until(lambda: bool(app.screen.query("#use-port")))  # the dialog, composed
-            app.screen.query_one("#module-choice", Select).value = "A"
-            app.screen.query_one("#port-url", Input).value = new.url
-            await pilot.click("#use-port")
-            await wait_until(lambda: events.states().count(LinkState.READY) == 2, timeout=10)
+            dialog = await screen_of(pilot, PortScreen)
+            dialog.query_one("#module-choice", Select).value = "A"
+            dialog.query_one("#port-url", Input).value = new.url
+            assert await pilot.click(await shown(pilot, "#use-port"))
+            await until(pilot, lambda: events.states().count(LinkState.READY) == 2, timeout=10)
             moved = next(n for n in events.of(Notice) if n.kind == "port-changed")
             assert app.session is session and app.ports() == {"A": new.url}
 
             # The bridge: the console's log says so, its state follows the new board.
             log = app.query_one(LogPane)
-            await wait_until(lambda: any(new.url in line.text for line in log.lines))
+            await until(pilot, lambda: any(new.url in line.text for line in log.lines))
             jaw = app.query_one(SlidersPanel).slider("A", "0")
-            await wait_until(lambda: not jaw.disabled)
+            await until(pilot, lambda: not jaw.disabled)
             heard = len(old.lines())
 
             # Capture: moves made after the switch are what it records.
             await pilot.press("a")
-            await wait_until(lambda: session.armed and app.view.armed)
+            await until(pilot, lambda: session.armed and app.view.armed)
             await pilot.press("m")
+            await until(pilot, lambda: sum(m.startswith("capturing") for m in said(app)) == 2)
             jaw.focus()
-            await wait_until(lambda: jaw.has_focus)  # focus comes later: a busy host lags it
+            await until(pilot, lambda: jaw.has_focus)  # focus comes later: a busy host lags it
             await pilot.press("end")
-            await wait_until(lambda: session.targets()[("A", "0")] == 1900)  # the jaw's max
-            await wait_until(lambda: any(pos_of(p).get("0") == 1900 for p in new.lines(b"POS")))
+            await until(pilot, lambda: session.targets()[("A", "0")] == 1900)  # the jaw's max
+            await until(pilot, lambda: any(pos_of(p).get("0") == 1900 for p in new.lines(b"POS")))
             await pilot.press("m")
-            said = [n.message for n in app._notifications]
-            assert said[-1].startswith("captured "), said
+            await until(pilot, lambda: any(m.startswith("captured ") for m in said(app)))
             saved = list(tmp_path.glob("demo-creature.capture-*.anim.yaml"))
             assert len(saved) == 1
             keys = yaml.safe_load(saved[0].read_text())["keyframes"]
@@ -92,7 +94,7 @@ async def test_a_new_port_keeps_the_one_session_and_everyone_on_it(
                 return any(r.module == "A" and r.value is not None and r.t > moved.t
                            for r in watchdog.readings())  # fmt: skip
 
-            await wait_until(fresh)
+            await until(pilot, fresh)
             # Frames went to the new port only.
             assert len(old.lines()) == heard
             assert not any(pos_of(p).get("0") == 1900 for p in old.lines(b"POS"))

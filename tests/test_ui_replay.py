@@ -7,7 +7,7 @@ from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 
 import pytest
-from test_ui_support import demo_creature, unstarted_session, wait_until
+from test_ui_support import demo_creature, unstarted_session, until
 from textual.pilot import Pilot
 from textual.widgets import Footer
 
@@ -104,21 +104,21 @@ async def test_keys_pause_and_seek(replay: ReplaySession, tmp_path: Path) -> Non
     assert app.clock == replay.now and app.bridge.t0 == T0
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        await wait_until(lambda: _bar(app).startswith("PLAYING") and "/ 00:59.0" in _bar(app))
+        await until(pilot, lambda: _bar(app).startswith("PLAYING") and "/ 00:59.0" in _bar(app))
         await pilot.press("k")
-        assert replay.paused
-        await wait_until(lambda: _bar(app).startswith("PAUSED"))
+        await until(pilot, lambda: replay.paused)
+        await until(pilot, lambda: _bar(app).startswith("PAUSED"))
         start = replay.position
         await pilot.press("right_square_bracket")
-        await wait_until(lambda: abs(replay.position - (start + 5)) < 1e-6)
+        await until(pilot, lambda: abs(replay.position - (start + 5)) < 1e-6)
         await pilot.press("right_curly_bracket")
-        await wait_until(lambda: abs(replay.position - (start + 35)) < 1e-6)
-        await wait_until(lambda: clock_text(start + 35) + " / 00:59.0" in _bar(app))
+        await until(pilot, lambda: abs(replay.position - (start + 35)) < 1e-6)
+        await until(pilot, lambda: clock_text(start + 35) + " / 00:59.0" in _bar(app))
         await pilot.press("left_square_bracket")  # back: replays from the start, up to it
-        await wait_until(lambda: abs(replay.position - (start + 30)) < 1e-6)
+        await until(pilot, lambda: abs(replay.position - (start + 30)) < 1e-6)
         await pilot.press("0")
-        await wait_until(lambda: replay.position == 0.0)
-        await wait_until(lambda: "PAUSED    00:00.0 / 00:59.0  ░░░" in _bar(app))
+        await until(pilot, lambda: replay.position == 0.0)
+        await until(pilot, lambda: "PAUSED    00:00.0 / 00:59.0  ░░░" in _bar(app))
 
 
 async def test_keys_change_speed_and_play_on_to_the_end(
@@ -128,17 +128,17 @@ async def test_keys_change_speed_and_play_on_to_the_end(
     replay.pause()  # from the start, as after `k`: speeds change while nothing plays
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        await wait_until(lambda: "PAUSED    00:00.0 / 00:59.0  ░░░" in _bar(app))
+        await until(pilot, lambda: "PAUSED    00:00.0 / 00:59.0  ░░░" in _bar(app))
         for key, speed in [("minus", 0.5), ("plus", 1.0), ("equals_sign", 2.0), ("1", 1.0),
                            ("f", 0.0), ("minus", 64.0)]:  # fmt: skip
             await pilot.press(key)
-            assert replay.speed == speed, key
-        await wait_until(lambda: _bar(app).endswith("speed 64x"))
+            await until(pilot, lambda: replay.speed == speed, f"speed {speed} after {key}")  # noqa: B023
+        await until(pilot, lambda: _bar(app).endswith("speed 64x"))
         await pilot.press("right_curly_bracket")  # from 30 s: half a second to the end at 64x
-        await wait_until(lambda: abs(replay.position - 30.0) < 1e-6)
+        await until(pilot, lambda: abs(replay.position - 30.0) < 1e-6)
         await pilot.press("k")
-        assert not replay.paused
-        await wait_until(lambda: replay.finished and _bar(app).startswith("FINISHED"))
+        await until(pilot, lambda: not replay.paused)
+        await until(pilot, lambda: replay.finished and _bar(app).startswith("FINISHED"))
         assert "00:59.0 / 00:59.0  " + "█" * 30 in _bar(app)
 
 
@@ -151,10 +151,10 @@ async def _finished_on_stats(
     app = _app(replay, tmp_path)
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        await wait_until(lambda: replay.finished and len(_ticks(app)) == SECONDS)
+        await until(pilot, lambda: replay.finished and len(_ticks(app)) == SECONDS)
         await pilot.press("t")
-        stats = app.screen.query_one(StatsTable)
-        await wait_until(lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
+        stats = await until(pilot, lambda: app.screen.query_one(StatsTable))
+        await until(pilot, lambda: stats.row_count == 2)  # HEAP_FREE and CHKFAIL from 30 s
         yield app, pilot, stats
 
 
@@ -163,18 +163,20 @@ async def test_the_stats_screen_of_a_finished_replay_is_modal(
 ) -> None:
     async with _finished_on_stats(replay, tmp_path) as (app, pilot, _):
         assert isinstance(app.screen, StatsScreen)
-        await pilot.press("escape", "k")  # the STATS screen is modal: the replay keys are not
-        assert not isinstance(app.screen, StatsScreen) and replay.paused
+        await pilot.press("escape")  # the STATS screen is modal: the replay keys are not
+        await until(pilot, lambda: not isinstance(app.screen, StatsScreen))
+        await pilot.press("k")
+        await until(pilot, lambda: replay.paused)
 
 
 async def test_backward_seek_clears_the_log_and_the_views(
     replay: ReplaySession, tmp_path: Path
 ) -> None:
-    async with _finished_on_stats(replay, tmp_path) as (app, _, stats):
+    async with _finished_on_stats(replay, tmp_path) as (app, pilot, stats):
         replay.pause()  # as `k` does above: the seek then stays at 10 s
         replay.seek(10.0)
-        await wait_until(lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)
-        await wait_until(lambda: _ticks(app) == [f"tick {i}" for i in range(11)])
+        await until(pilot, lambda: abs(replay.position - 10.0) < 1e-6 and not replay.finished)
+        await until(pilot, lambda: _ticks(app) == [f"tick {i}" for i in range(11)])
         pane = app.main.query_one(LogPane)
         assert pane.lines[0].text.startswith("replay: back to the start")
         assert "tick 59" not in "\n".join(pane.log_widget.lines)
@@ -182,7 +184,9 @@ async def test_backward_seek_clears_the_log_and_the_views(
         # Ages on the recorded clock: the reading of 10 s is fresh at 10 s, not days old.
         board = app.main.query_one(BoardBlock)
         # (waited for: a draw during the replay's refill up to 10 s may see an older reading)
-        await wait_until(lambda: "temp" in board.rows["A"] and board.level("A", "temp") != "stale")
+        await until(
+            pilot, lambda: "temp" in board.rows["A"] and board.level("A", "temp") != "stale"
+        )
         # Log times count from the recording's start.
         tick3 = next(line for line in pane.lines if line.text == "tick 3")
         assert tick3.render().startswith("3.000 A    [I] tick 3")
@@ -190,21 +194,23 @@ async def test_backward_seek_clears_the_log_and_the_views(
 
 
 async def test_a_paused_replay_draws_what_a_seek_brings_at_once(
-    replay: ReplaySession, tmp_path: Path
+    replay: ReplaySession, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Disarmed, the console redraws telemetry every 3 s (figure 9: CPU at rest). A paused
     # replay streams nothing, so what a seek brings waits for no such tick.
     app = _app(replay, tmp_path)
     replay.pause()
     replay.start()
-    async with app.run_test(headless=True, size=(200, 55)):  # wide: STATS beside the board
+    async with app.run_test(headless=True, size=(200, 55)) as pilot:  # wide: STATS inline
         replay.seek(10.0)
         inline = app.main.query_one("#stats-inline", StatsTable)
-        await wait_until(lambda: len(_ticks(app)) == 11)
+        await until(pilot, lambda: len(_ticks(app)) == 11)
         app.refresh_now()  # a draw has just been made
         assert inline.row_count == 0
+        # The resting redraw an hour away: only the paused replay's own redraw can bring it.
+        monkeypatch.setattr("creature_tui.ui.app.REST_S", 3600.0)
         replay.seek(40.0)  # past STATS at 30 s
-        await wait_until(lambda: inline.row_count == 2, timeout=1.5)
+        await until(pilot, lambda: inline.row_count == 2)
 
 
 async def test_sliders_stay_locked_and_space_estops_harmlessly(
@@ -215,16 +221,18 @@ async def test_sliders_stay_locked_and_space_estops_harmlessly(
     app = _app(replay, tmp_path)
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        await wait_until(lambda: app.view.states.get("A") == "READY")
+        await until(pilot, lambda: app.view.states.get("A") == "READY")
         await pilot.press("k")
+        await until(pilot, lambda: replay.paused)
         start = replay.position
         await pilot.press("right_square_bracket", "space")
-        assert app.query_one("#estop-banner", Banner).shown
-        await wait_until(lambda: abs(replay.position - (start + 5)) < 1e-6)
+        await until(pilot, lambda: app.query_one("#estop-banner", Banner).shown)
+        await until(pilot, lambda: abs(replay.position - (start + 5)) < 1e-6)
         assert all(s.disabled for s in app.query(MotorSlider))
         assert not replay.armed and replay.paused  # ESTOP does not touch the replay
         await pilot.press("a", "k")
-        assert not replay.armed and not replay.paused
+        await until(pilot, lambda: not replay.paused)  # after the a: it came first
+        assert not replay.armed
         assert all(s.disabled for s in app.query(MotorSlider))
     assert not [e for e in sent if e.direction is Direction.OUT]  # nothing was ever sent
 
@@ -250,7 +258,7 @@ async def test_help_and_palette_list_the_replay_keys(replay: ReplaySession, tmp_
         assert {"estop", "rearm", "toggle_follow"} <= shown
         assert not shown & {"arm", "disarm", "connect", "disconnect", "flush"}  # inert: room
         await pilot.press("question_mark")
-        await wait_until(lambda: isinstance(app.screen, HelpScreen))
+        await until(pilot, lambda: isinstance(app.screen, HelpScreen))
         assert "replay: pause / resume" in str(app.screen.query_one("#help-text").content)
 
 
@@ -266,8 +274,8 @@ async def test_a_live_session_has_no_bar_and_no_replay_keys(tmp_path: Path) -> N
         assert not [t for t in titles if t.startswith("Replay")]
         await pilot.press("k", "0", "f")  # no replay: nothing happens, nothing fails
         assert app.query_one(Footer)
-        await pilot.press("question_mark")
-        await wait_until(lambda: isinstance(app.screen, HelpScreen))
+        await pilot.press("question_mark")  # after those three
+        await until(pilot, lambda: isinstance(app.screen, HelpScreen))
         assert "replay:" not in str(app.screen.query_one("#help-text").content)
 
 
@@ -301,10 +309,9 @@ async def test_bug5_replay_sliders_show_the_recorded_targets(
     app = _app(replay, tmp_path)
     replay.start()
     async with app.run_test(headless=True, size=SIZE) as pilot:
-        await wait_until(lambda: app.view.states.get("A") == "READY")
+        await until(pilot, lambda: app.view.states.get("A") == "READY")
         app.refresh_now()
-        await pilot.pause()
         panel = app.query_one(SlidersPanel)
-        assert panel.slider("A", "0").value == 1800
+        await until(pilot, lambda: panel.slider("A", "0").value == 1800)
         eyes = panel.slider("A", "1")
         assert eyes.value == eyes.spec.default  # nothing recorded: the default

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from test_ui_support import make_app, unstarted_session
+from test_ui_support import make_app, said, unstarted_session, until
 
 from creature_tui.ui.themes import (
     DEFAULT_THEME,
@@ -62,9 +62,10 @@ def test_settings_survive_a_damaged_file(tmp_path: Path) -> None:
 
 async def test_theme_flag_then_remembered_between_runs(tmp_path: Path) -> None:
     app = make_app(unstarted_session(), tmp_path, theme="creature-contrast")
-    async with app.run_test(headless=True, size=(80, 24)):
+    async with app.run_test(headless=True, size=(80, 24)) as pilot:
         assert app.theme == "creature-contrast"
         app.theme = "creature-light"  # what the palette's theme picker does
+        await until(pilot, lambda: Settings(tmp_path / "settings").theme == "creature-light")
     again = make_app(unstarted_session(), tmp_path)
     async with again.run_test(headless=True, size=(80, 24)):
         assert again.theme == "creature-light"
@@ -73,17 +74,16 @@ async def test_theme_flag_then_remembered_between_runs(tmp_path: Path) -> None:
 async def test_unknown_theme_falls_back_with_a_notice(tmp_path: Path) -> None:
     app = make_app(unstarted_session(), tmp_path, theme="no-such-theme")
     async with app.run_test(headless=True, size=(80, 24)) as pilot:
-        await pilot.pause()
         assert app.theme == DEFAULT_THEME
-        assert any("no-such-theme" in n.message for n in app._notifications)
+        await until(pilot, lambda: any("no-such-theme" in m for m in said(app)))
 
 
 async def test_builtin_textual_theme_still_renders(tmp_path: Path) -> None:
     # Our TCSS uses variables Textual's own themes lack; the app supplies defaults.
     app = make_app(unstarted_session(), tmp_path, theme="textual-light")
-    async with app.run_test(headless=True, size=(80, 24)) as pilot:
-        await pilot.pause()
+    async with app.run_test(headless=True, size=(80, 24)):
         assert app.theme == "textual-light"
+        assert "ESTOP" in app.export_screenshot()  # the whole screen, drawn in that theme
 
 
 async def test_theme_short_names(tmp_path: Path) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_ui_support import demo_creature, make_app, script, unstarted_session, wait_until
+from test_ui_support import ScriptedConsole, said, script, shown, until
 from textual.command import CommandPalette
 from textual.widgets._footer import FooterKey
 
@@ -40,42 +40,58 @@ class Spy:
         return [n for n, _ in self.calls]
 
 
-def armed_app(tmp_path: Path) -> tuple[CreatureApp, Spy]:
-    session = unstarted_session(demo_creature())
-    spy = Spy(session)
-    app = make_app(session, tmp_path, live=False)
-    script(session)
-    session.armed = True
+def armed_app(scripted: ScriptedConsole) -> tuple[CreatureApp, Spy]:
+    """The scripted console, armed, its session's intents recorded (run it with feed=False)."""
+    spy = Spy(scripted.session)
+    app = scripted.make(live=False)
+    script(scripted.session)
+    scripted.session.armed = True
     return app, spy
 
 
-async def test_number_keys_go_to_the_first_nine_poses(tmp_path: Path) -> None:
-    app, spy = armed_app(tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
+async def test_number_keys_go_to_the_first_nine_poses(scripted: ScriptedConsole) -> None:
+    app, spy = armed_app(scripted)
+    async with scripted.run(SIZE, feed=False) as pilot:
         await pilot.press("2", "1", "9", "s")
-        assert spy.calls == [("go_pose", ("mouth_open",)), ("go_pose", ("rest",)),
-                             ("stop_motion", ())]  # fmt: skip
+        poses = [("go_pose", ("mouth_open",)), ("go_pose", ("rest",)), ("stop_motion", ())]
+        await until(pilot, lambda: spy.calls == poses)
         app.session.armed = False
         await pilot.press("3")
+        await until(pilot, lambda: "not armed: arm (a) first" in said(app))
         assert len(spy.calls) == 3, "nothing is asked of an unarmed session"
 
 
-async def test_control_keys_play_and_hold_to_move(tmp_path: Path) -> None:
-    app, spy = armed_app(tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
+# A held key repeats in the terminal; one press holds for HOLD_S. Tests that do not test its
+# release hold it for a minute: a busy host can take longer than HOLD_S to look.
+HELD_S = 60.0
+
+
+async def test_control_keys_play_and_hold_to_move(
+    scripted: ScriptedConsole, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("creature_tui.ui.workshop.HOLD_S", HELD_S)
+    _, spy = armed_app(scripted)
+    async with scripted.run(SIZE, feed=False) as pilot:
         await pilot.press("n", "o")
-        assert spy.calls[:2] == [("play", ("Nod", None)), ("go_pose", ("mouth_open",))]
+        await until(pilot, lambda: spy.calls[:2] == [("play", ("Nod", None)),
+                                                     ("go_pose", ("mouth_open",))])  # fmt: skip
         await pilot.press("l")  # neck_pan, +60 % of travel a second while held
-        app._step_held()
-        assert spy.calls[-1][0] == "set_target" and spy.calls[-1][1][:2] == ("A", "D1")
+        # the hold timer steps it
+        await until(pilot, lambda: ("set_target", "A", "D1") in _steps(spy))
+
+
+def _steps(spy: Spy) -> list[tuple[str, str, str]]:
+    return [(name, *args[:2]) for name, args in spy.calls if name == "set_target"]
 
 
 async def test_a_key_held_while_the_console_closes_moves_nothing_and_raises_nothing(
-    tmp_path: Path,
+    scripted: ScriptedConsole, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    app, spy = armed_app(tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
+    monkeypatch.setattr("creature_tui.ui.workshop.HOLD_S", HELD_S)
+    app, spy = armed_app(scripted)
+    async with scripted.run(SIZE, feed=False) as pilot:
         await pilot.press("l")  # held: the hold timer steps neck_pan
+        await until(pilot, lambda: "l" in app._held)
     assert not app.screen_stack
     app._held = {"l": time.monotonic() + 60}  # still held at the tick (a slow host lets go)
     calls = len(spy.calls)
@@ -89,11 +105,12 @@ def _hold_timer_runs(app: CreatureApp) -> bool:
     return timer._active.is_set()  # Textual's Timer says "paused" only through this event
 
 
-async def test_the_hold_timer_runs_only_while_a_control_key_is_held(tmp_path: Path) -> None:
-    app, spy = armed_app(tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
+async def test_the_hold_timer_runs_only_while_a_control_key_is_held(
+    scripted: ScriptedConsole,
+) -> None:
+    app, spy = armed_app(scripted)
+    async with scripted.run(SIZE, feed=False):
         assert not _hold_timer_runs(app), "at rest nothing is held: no 25 Hz wake-ups"
-        await pilot.pause()
         app.action_workshop_key("l")  # as the key does, with no wait in which a hold could end
         assert _hold_timer_runs(app)
         app._step_held()
@@ -103,8 +120,8 @@ async def test_the_hold_timer_runs_only_while_a_control_key_is_held(tmp_path: Pa
         assert not _hold_timer_runs(app)
 
 
-async def test_every_pose_and_animation_is_in_the_palette(tmp_path: Path) -> None:
-    app, _spy = armed_app(tmp_path)
+async def test_every_pose_and_animation_is_in_the_palette(scripted: ScriptedConsole) -> None:
+    app, _spy = armed_app(scripted)
     async with app.run_test(headless=True, size=SIZE) as pilot:
         titles = [c.title for c in app.get_system_commands(app.screen)]
         for name in app.creature.workshop.pose_names:
@@ -113,11 +130,11 @@ async def test_every_pose_and_animation_is_in_the_palette(tmp_path: Path) -> Non
             assert f"Play: {name}" in titles and f"Loop: {name}" in titles
         assert {"Stop motion", "Capture", "Show mode"} <= set(titles)
         await pilot.press("ctrl+p")
-        assert isinstance(app.screen, CommandPalette)
+        await until(pilot, lambda: isinstance(app.screen, CommandPalette))
 
 
-async def test_the_panel_shows_poses_animations_and_what_plays(tmp_path: Path) -> None:
-    app, _ = armed_app(tmp_path)
+async def test_the_panel_shows_poses_animations_and_what_plays(scripted: ScriptedConsole) -> None:
+    app, _ = armed_app(scripted)
     async with app.run_test(headless=True, size=SIZE) as pilot:
         panel = app.query_one(WorkshopPanel)
         text = panel.render()
@@ -126,8 +143,8 @@ async def test_the_panel_shows_poses_animations_and_what_plays(tmp_path: Path) -
                             0.0, 2.4)  # fmt: skip
         app.session._tracker.on_event(nod)
         app.workshop_refresh()
-        await pilot.pause()
-        assert panel.playing.startswith("▶ Nod  ") and panel.playing.endswith(" / 2.4 s")
+        await until(pilot, lambda: panel.playing.startswith("▶ Nod  "))
+        assert panel.playing.endswith(" / 2.4 s")
 
 
 def test_motion_line() -> None:
@@ -142,90 +159,89 @@ def test_motion_line() -> None:
 # Every other inert key per test, each half from a fresh console: one sweep of all 31 took
 # 4 s beside three other workers.
 @pytest.mark.parametrize("half", [0, 1])
-async def test_show_mode_refuses_every_inert_key(tmp_path: Path, half: int) -> None:
-    app, spy = armed_app(tmp_path)
+async def test_show_mode_refuses_every_inert_key(scripted: ScriptedConsole, half: int) -> None:
+    app, spy = armed_app(scripted)
     live = {str(i) for i in range(1, 10)} | {c.key for c in app.creature.workshop.keys}
     extra = {"ctrl+c", "ctrl+z", "ctrl+p", "tab", "escape"}
     inert = sorted({key.strip() for b in CreatureApp.BINDINGS
                     if b.action.split("(")[0] not in SHOW_ALLOWED and b.key != "space"
                     for key in b.key.split(",")} - live | extra)  # fmt: skip
     assert {"x", "b", "c", "ctrl+q", "r", "ctrl+r", "question_mark"} <= set(inert)
-    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+    async with scripted.run((100, 30), feed=False) as pilot:
         await pilot.press("ctrl+g")
-        assert isinstance(app.screen, ShowScreen) and app.show_mode
+        await until(pilot, lambda: isinstance(app.screen, ShowScreen) and app.show_mode)
         for key in inert[half::2]:
             await pilot.press(key)
-            assert isinstance(app.screen, ShowScreen), f"{key} left show mode"
-            assert app.is_running, f"{key} quit"
+        # each key reached show mode before this one, which it allows: then look
+        await pilot.press("2")
+        await until(pilot, lambda: spy.calls and spy.calls[-1] == ("go_pose", ("mouth_open",)))
+        assert isinstance(app.screen, ShowScreen) and app.is_running, "a key left or quit"
         assert [n for n in spy.names() if n not in ("go_pose", "stop_motion")] == [], spy.calls
         assert list(app.get_system_commands(app.screen)) == []
 
 
-async def test_show_mode_keeps_arm_estop_poses_and_asks_before_leaving(tmp_path: Path) -> None:
-    app, spy = armed_app(tmp_path)
-    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+async def test_show_mode_keeps_arm_estop_poses_and_asks_before_leaving(
+    scripted: ScriptedConsole,
+) -> None:
+    app, spy = armed_app(scripted)
+    async with scripted.run((100, 30), feed=False) as pilot:
         await pilot.press("ctrl+g")
-        assert isinstance(app.screen, ShowScreen) and app.show_mode
+        await until(pilot, lambda: isinstance(app.screen, ShowScreen) and app.show_mode)
         await pilot.press("z", "a")  # a show may start disarmed: arm and disarm stay
-        assert spy.names()[-2:] == ["disarm", "arm"]
+        await until(pilot, lambda: spy.names()[-2:] == ["disarm", "arm"])
         await pilot.press("space")
-        assert app.view.estopped, "ESTOP stays live in show mode"
+        await until(pilot, lambda: app.view.estopped, "ESTOP, which stays live in show mode")
         await pilot.press("2")
-        assert ("go_pose", ("mouth_open",)) in spy.calls
+        await until(pilot, lambda: ("go_pose", ("mouth_open",)) in spy.calls)
         await pilot.press(LEAVE_KEY)
-        assert isinstance(app.screen, LeaveShow)
+        await until(pilot, lambda: isinstance(app.screen, LeaveShow))
         await pilot.press("n")  # anything but y stays
-        assert isinstance(app.screen, ShowScreen)
+        await until(pilot, lambda: isinstance(app.screen, ShowScreen))
         await pilot.press(LEAVE_KEY, "y")
-        assert not isinstance(app.screen, ShowScreen | LeaveShow) and not app.show_mode
+        await until(pilot, lambda: not isinstance(app.screen, ShowScreen | LeaveShow))
+        assert not app.show_mode
 
 
 @pytest.mark.parametrize("button", ["pose-1", "anim-1", "stop"])
-async def test_show_mode_buttons(tmp_path: Path, button: str) -> None:
-    app, spy = armed_app(tmp_path)
-    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+async def test_show_mode_buttons(scripted: ScriptedConsole, button: str) -> None:
+    app, spy = armed_app(scripted)
+    async with scripted.run((100, 30), feed=False) as pilot:
         app.action_workshop_show()
-        await pilot.pause()
-        await pilot.click(f"#{button}")
+        assert await pilot.click(await shown(pilot, f"#{button}"))
         expected = {"pose-1": ("go_pose", ("mouth_open",)), "anim-1": ("play", ("Nod", None)),
                     "stop": ("stop_motion", ())}  # fmt: skip
-        assert spy.calls[-1] == expected[button]
+        await until(pilot, lambda: spy.calls and spy.calls[-1] == expected[button])
 
 
-async def test_sliders_show_where_a_playback_left_the_motors(tmp_path: Path) -> None:
-    app, _ = armed_app(tmp_path)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
+async def test_sliders_show_where_a_playback_left_the_motors(scripted: ScriptedConsole) -> None:
+    app, _ = armed_app(scripted)
+    async with scripted.run(SIZE, feed=False) as pilot:
         done = MotionChanged(None, 5.0, Level.INFO, "", "motion", "mouth_open", "pose",
                              "finished", 0.5, 0.5, False, (("A", "0", 1900),))  # fmt: skip
         app.session._tracker.on_event(done)
         assert app.session.target("A", "0") == 1900
         app.workshop_refresh()
-        await pilot.pause()
-        assert app.query_one(SlidersPanel).slider("A", "0").value == 1900
+        await until(pilot, lambda: app.query_one(SlidersPanel).slider("A", "0").value == 1900)
 
 
-async def test_leaving_show_mode_brings_back_every_key_in_the_footer(tmp_path: Path) -> None:
-    app, _ = armed_app(tmp_path)
+async def test_leaving_show_mode_brings_back_every_key_in_the_footer(
+    scripted: ScriptedConsole,
+) -> None:
+    app, _ = armed_app(scripted)
 
     def keys() -> set[str]:
         return {k.key for k in app.screen.query(FooterKey)}
 
-    async with app.run_test(headless=True, size=(160, 30)) as pilot:
+    async with scripted.run((160, 30), feed=False) as pilot:
         # the reference once the console's footer is whole (a busy host builds it late)
-        await wait_until(lambda: {"v", "t", "ctrl+o"} <= keys())
-        await pilot.pause()
+        await until(pilot, lambda: {"v", "t", "ctrl+o"} <= keys())
         before = keys()
         await pilot.press("ctrl+g")
-        assert isinstance(app.screen, ShowScreen)
-        await pilot.pause()
+        await until(pilot, lambda: isinstance(app.screen, ShowScreen) and app.show_mode)  # mounted
         shown = keys()
+        assert before > shown  # show mode shows fewer: only what it allows
         await pilot.press(LEAVE_KEY, "y")
-        try:
-            await wait_until(lambda: keys() == before)
-        except AssertionError:  # say which keys, for the next one who meets it
-            why = f"footer {sorted(keys())}, before show mode {sorted(before)}"
-            raise AssertionError(why) from None
-        assert before > shown  # show mode showed fewer: only what it allows
+        await until(pilot, lambda: keys() == before, f"the footer's keys {sorted(before)} back")
 
 
 def _creature_with_a_bad_animation(tmp_path: Path) -> Any:
@@ -239,42 +255,51 @@ def _creature_with_a_bad_animation(tmp_path: Path) -> Any:
     return load_creature(tmp_path / demo.name)
 
 
-async def test_a_bad_animation_file_is_said_once_and_the_others_play(tmp_path: Path) -> None:
-    session = unstarted_session(_creature_with_a_bad_animation(tmp_path))
-    app = make_app(session, tmp_path, live=False)
+async def test_a_bad_animation_file_is_said_once_and_the_others_play(
+    tmp_path: Path, scripted: ScriptedConsole
+) -> None:
+    scripted.creature = _creature_with_a_bad_animation(tmp_path)
+    session = scripted.session
+    played: list[str] = []
+    play = session.play
+
+    def playing(name: str, loop: bool | None = None) -> None:
+        played.append(name)
+        play(name, loop)
+
+    session.play = playing  # type: ignore[method-assign]
+    app = scripted.make(live=False)
     script(session)
     session.armed = True
-    async with app.run_test(headless=True, size=SIZE) as pilot:
+    async with scripted.run(SIZE, feed=False) as pilot:
         await pilot.press("n", "h")  # Nod (the bad file), Look around (a good file)
-        await pilot.pause()
-        said = [n.message for n in app._notifications]
-        left_out = [m for m in said if m.startswith("animations left out:")]
+        await until(pilot, lambda: played == ["Nod", "Look around"])
+        left_out = [m for m in said(app) if m.startswith("animations left out:")]
         assert len(left_out) == 1 and "demo-creature.nod.anim.yaml" in left_out[0]
         assert "not valid YAML" in left_out[0]
         assert any(m.startswith("cannot play Nod: no animation 'Nod' (not loaded: ")
-                   and "not valid YAML" in m for m in said)  # fmt: skip
-        assert not any(m.startswith("cannot play Look around") for m in said)
+                   and "not valid YAML" in m for m in said(app))  # fmt: skip
+        assert not any(m.startswith("cannot play Look around") for m in said(app))
         assert app.is_running
         assert app.query_one(WorkshopPanel).animations == ("Look around",)
 
 
 async def test_a_capture_beside_a_bad_animation_file_is_saved_and_the_console_runs_on(
-    tmp_path: Path,
+    tmp_path: Path, scripted: ScriptedConsole
 ) -> None:
     from creature_tui.motion.files import load_animation
 
     creature = _creature_with_a_bad_animation(tmp_path)
-    session = unstarted_session(creature)
-    app = make_app(session, tmp_path, live=False)
-    script(session)
-    async with app.run_test(headless=True, size=SIZE) as pilot:
+    scripted.creature = creature
+    session = scripted.session
+    app = scripted.make(live=False)
+    async with scripted.run(SIZE) as pilot:
         app.action_workshop_capture()  # started; the samples come by hand (nothing runs)
         targets = session.targets()
         for i in range(50):
             app._capture.record(time.monotonic(), {**targets, ("A", "0"): 1100 + 10 * i})
         await pilot.press("m")
-        await wait_until(lambda: any(n.message.startswith("captured ")
-                                     for n in app._notifications))  # fmt: skip
+        await until(pilot, lambda: any(m.startswith("captured ") for m in said(app)))
         [path] = tmp_path.glob("demo-creature.capture-*.anim.yaml")
         name = load_animation(path, creature).name
         assert name.startswith("Capture ") and name in session.animations
