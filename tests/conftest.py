@@ -1,5 +1,5 @@
-"""Shared test fixtures: the leak check (threads, fds, child processes), wait_until,
-the simulated board on a pty or TCP, and the scripted console."""
+"""Shared test fixtures: the leak check (threads, fds, child processes) on every test,
+wait_until, the simulated board on a pty or TCP, and the scripted console."""
 
 from __future__ import annotations
 
@@ -23,9 +23,6 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     gc.set_threshold(20_000, 10, 10)
 
 
-# Modules whose every test must leave no thread, descriptor or child process behind.
-# Other modules may opt in by asking for the `no_leaks` fixture.
-_CHECKED_PREFIXES = ("test_session_", "test_headless", "test_cli", "test_transport")
 LEAK_GRACE_S = 3.0  # threads and children get this long to finish after a test
 
 
@@ -90,11 +87,8 @@ def no_leaks() -> Iterator[None]:
 
 
 @pytest.fixture(autouse=True)
-def _leak_check(request: pytest.FixtureRequest) -> Iterator[None]:
-    name = request.node.module.__name__.rpartition(".")[2] if request.node.module else ""
-    if name.startswith(_CHECKED_PREFIXES):
-        request.getfixturevalue("no_leaks")
-    yield
+def _leak_check(no_leaks: None) -> None:
+    """Every test: a board, an engine, a console or a CLI run leaves nothing behind."""
 
 
 @pytest.fixture

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from conftest import wait_until
 from test_session_live import Events
 from test_ui_support import (
@@ -293,3 +294,8 @@ async def test_two_modules_connect_and_disconnect_one_or_all(tmp_path: Path) -> 
         app.refresh_now()
         table = app.query_one(ModuleTable)
         assert [table.get_row(m)[:2] for m in "AB"] == [(m, "waiting for INIT") for m in "AB"]
+
+
+def test_the_console_s_tests_are_leak_checked(request: pytest.FixtureRequest) -> None:
+    # The console starts boards and engines as the session does: the check covers it too.
+    assert "no_leaks" in request.fixturenames
