@@ -386,8 +386,8 @@ def test_checksum_failure_counts_as_parsed_and_unknown_type_is_silent(connect: C
 
 # ---------------------------------------------------------------- 2.8: debug logs, board time
 def test_ping_debug_log_and_pong_counts_from_power_on(connect: Connect) -> None:
-    started = time.monotonic()
     reader = connect()
+    started = time.monotonic()  # the board was powered on before this (the server's start)
     reader.wait_for(lambda ms: Init(4) in ms)
     reader.port.close()
     time.sleep(0.3)
