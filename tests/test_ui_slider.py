@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from test_ui_support import until
 from textual import events
 from textual.app import App, ComposeResult
 from textual.pilot import Pilot
@@ -34,20 +35,19 @@ async def test_keys_fine_coarse_ends_and_default() -> None:
         slider.focus()
         assert slider.value == 1200
         await pilot.press("right", "up", "left")
-        assert slider.value == 1210  # 1 % of a 1000 µs range is 10 µs
+        await until(pilot, lambda: slider.value == 1210)  # 1 % of a 1000 µs range is 10 µs
         await pilot.press("pageup")
-        assert slider.value == 1310
+        await until(pilot, lambda: slider.value == 1310)
         await pilot.press("pagedown", "pagedown", "pagedown")
-        assert slider.value == 1010
+        await until(pilot, lambda: slider.value == 1010)
         await pilot.press("end")
-        assert slider.value == 2000
-        await pilot.press("pageup")  # clamped: never past max
-        assert slider.value == 2000
-        await pilot.press("home")
-        assert slider.value == 1000
+        await until(pilot, lambda: slider.value == 2000)
+        await pilot.press("pageup", "home")  # clamped: never past max, then the min
+        await until(pilot, lambda: app.changes[-1:] == [1000])
+        assert app.changes[-2:] == [2000, 1000], "pageup at max moved nothing"
         await pilot.press("d")
-        assert slider.value == 1200
-        await pilot.pause()
+        await until(pilot, lambda: slider.value == 1200)
+        await until(pilot, lambda: len(app.changes) == 10, "one Changed per moving key")
         assert app.changes == [1210, 1220, 1210, 1310, 1210, 1110, 1010, 2000, 1000, 1200]
 
 
@@ -57,17 +57,20 @@ async def test_inverted_motor_right_is_more_percent() -> None:
         slider = app.query_one(MotorSlider)
         slider.focus()
         await pilot.press("right")
-        assert slider.value == 2039  # toward min: "0 %" is the max end
+        await until(pilot, lambda: slider.value == 2039)  # toward min: "0 %" is the max end
         await pilot.press("home")
-        assert slider.value == 2600 and INVERTED.fraction(slider.value) == 0.0
+        await until(pilot, lambda: slider.value == 2600)
+        assert INVERTED.fraction(slider.value) == 0.0
         await pilot.press("end")
-        assert slider.value == 1500
+        await until(pilot, lambda: slider.value == 1500)
 
 
-async def _wheel(pilot: Pilot[None], slider: MotorSlider, kind: type[events.MouseEvent]) -> None:
+async def _wheel(
+    pilot: Pilot[None], slider: MotorSlider, kind: type[events.MouseEvent], to: int
+) -> None:
     # Pilot has no wheel: deliver the event the driver would send.
     slider.post_message(kind(slider, 5, 1, 0, 1, 0, False, False, False))
-    await pilot.pause()
+    await until(pilot, lambda: slider.value == to)
 
 
 async def test_click_drag_and_wheel() -> None:
@@ -77,22 +80,18 @@ async def test_click_drag_and_wheel() -> None:
         cols = slider.columns  # the bar sits after name, pin, commanded and sensed
         x0, x1 = cols.bar_x, cols.bar_x + cols.bar - 1
         await pilot.click("#s", offset=(x0, 0))  # left edge of the bar
-        assert slider.value == 1000 and slider.has_focus
+        await until(pilot, lambda: slider.value == 1000 and slider.has_focus)
         await pilot.click("#s", offset=(x1, 0))  # right edge
-        assert slider.value == 2000
+        await until(pilot, lambda: slider.value == 2000)
         await pilot.mouse_down("#s", offset=(x0, 0))
         middle = (x0 + x1) // 2
         await pilot.hover("#s", offset=(middle, 0))  # dragging to the middle
         await pilot.mouse_up("#s", offset=(middle, 0))
-        dragged = slider.value
-        assert 1400 <= dragged <= 1600
+        dragged = await until(pilot, lambda: 1400 <= slider.value <= 1600 and slider.value)
         await pilot.hover("#s", offset=(x1, 0))  # released: no more dragging
-        assert slider.value == dragged
-        await _wheel(pilot, slider, events.MouseScrollUp)
-        assert slider.value == dragged + 10
-        await _wheel(pilot, slider, events.MouseScrollDown)
-        await _wheel(pilot, slider, events.MouseScrollDown)
-        assert slider.value == dragged - 10
+        await _wheel(pilot, slider, events.MouseScrollUp, dragged + 10)  # after the hover
+        await _wheel(pilot, slider, events.MouseScrollDown, dragged)
+        await _wheel(pilot, slider, events.MouseScrollDown, dragged - 10)
 
 
 async def test_disabled_slider_ignores_keys_and_mouse_and_set_value_is_silent() -> None:
@@ -105,5 +104,7 @@ async def test_disabled_slider_ignores_keys_and_mouse_and_set_value_is_silent() 
         assert slider.value == 1200
         slider.set_value(5000)  # from the session: clamped, and no Changed
         assert slider.value == 2000
-        await pilot.pause()
-        assert app.changes == []
+        slider.disabled = False
+        slider.action_step(-10)  # a Changed after the others: once it came, they would have
+        await until(pilot, lambda: app.changes)
+        assert app.changes == [1900]  # 10 % down from the max
