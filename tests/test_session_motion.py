@@ -29,7 +29,7 @@ from creature_tui.session import (
     SessionOptions,
 )
 from creature_tui.session.commands import Play
-from creature_tui.session.events import MotionChanged
+from creature_tui.session.events import MotionChanged, SessionError
 from creature_tui.sim import SimOptions
 
 DEMO = load_creature(demo_creature_path())
@@ -181,6 +181,40 @@ def test_frames_are_clamped_and_nothing_moves_unarmed_or_after_estop(
     peer_idle = threading.Event()
     peer_idle.wait(0.3)  # proving absence needs a window
     assert not [t for t in peer.timed(b"POS") if t > stopped_at], "nothing after ESTOP"
+
+
+@pytest.mark.parametrize("mode", ["thread", "process"])
+def test_a_long_animation_reaches_the_engine_as_a_file_never_through_its_pipe(
+    tmp_path: Path, start: Callable[..., Any], mode: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The engine reads a pipe message whole before its next frame: one larger than the pipe
+    # waits on the sender's process for every 64 kB. 100,000 keys are 1.2 MB of arrays.
+    import pickle
+    import tempfile
+
+    from creature_tui.motion.animation import Animation, Track
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where our play files go
+    session, events, peer = start(bench(tmp_path), mode)
+    handle = session._handle
+    assert handle is not None
+    pipe, sizes = handle._commands, []
+
+    class Measured:  # the command pipe, measured: what crosses it, pickled
+        def send(self, obj: object) -> None:
+            sizes.append(len(pickle.dumps(obj)))
+            pipe.send(obj)
+
+        def close(self) -> None:
+            pipe.close()
+
+    handle._commands = Measured()  # type: ignore[assignment]
+    keys = tuple((i * 0.013 + (i % 2) * 0.004, 1000.0 + i % 900) for i in range(100_000))
+    session.play(Animation("Long", (Track("jaw", keys),)))
+    wait_until(lambda: events.motion("playing"), timeout=5)
+    assert sizes and max(sizes) < 4096, sizes
+    wait_until(lambda: not list(tmp_path.glob("creature-play-*")), timeout=5)  # read, removed
+    assert len(peer.lines(b"POS")) > 0 and not events.of(SessionError)
 
 
 def test_capture_then_play_reproduces_the_motion_within_the_tolerance(

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import pickle
 from dataclasses import dataclass
 from typing import Any
 
@@ -88,6 +91,30 @@ class Play:
 
 
 @dataclass(frozen=True, slots=True)
+class PlayFile:
+    """A Play too large for the command pipe, pickled into a file of ours that the engine
+    reads and removes (`EngineHandle.send` makes it): a read of a whole file never waits
+    for the sender, as a pipe read of a message larger than the pipe does."""
+
+    path: str
+
+
+def read_play_file(path: str) -> Play:
+    """The Play that EngineHandle.send wrote to `path` (a file of ours, mode 0600), which
+    is removed. Raises OSError, or UnpicklingError for a file that is not whole."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+    cmd = pickle.loads(data)
+    if not isinstance(cmd, Play):
+        raise pickle.UnpicklingError(f"{path}: not a play")
+    return cmd
+
+
+@dataclass(frozen=True, slots=True)
 class StopMotion:
     """Stop whatever playback is running; the targets stay where it left them."""
 
@@ -106,6 +133,7 @@ Command = (
     | Flush
     | PowerCycleSimulated
     | PostNotice
+    | PlayFile
     | Play
     | StopMotion
     | Stop

@@ -8,6 +8,7 @@ busy UI can never delay a frame. It hears the session on two connections, `comma
 
 from __future__ import annotations
 
+import pickle
 import select
 import selectors
 import time
@@ -24,6 +25,7 @@ from creature_tui.session.commands import (
     Flush,
     OpenFailed,
     Play,
+    PlayFile,
     PortOpened,
     PostNotice,
     PowerCycleSimulated,
@@ -33,6 +35,7 @@ from creature_tui.session.commands import (
     SetTarget,
     Stop,
     StopMotion,
+    read_play_file,
 )
 from creature_tui.session.events import ArmedChanged, EstopSent, Level, Notice, SessionError
 from creature_tui.session.link import ASKING_AGAIN, ModuleLink
@@ -242,6 +245,13 @@ class Engine:
             self._power_cycle(cmd.module, now)
         elif isinstance(cmd, PostNotice):
             self.outbox.append(Notice(cmd.module, now, cmd.level, cmd.text, cmd.kind))
+        elif isinstance(cmd, PlayFile):
+            try:
+                play = read_play_file(cmd.path)
+            except (OSError, pickle.UnpicklingError, EOFError) as err:
+                self.notice(Level.ERROR, f"cannot play: {err}", "motion")
+                return
+            self._command(play, now)
         elif isinstance(cmd, Play):
             current = {
                 (k, p): v for k, m in self.modules.items() for p, v in m.link.targets.items()

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
+import pickle
 import queue
 import signal
 import sys
+import tempfile
 import threading
 from multiprocessing.connection import Connection
 from typing import TYPE_CHECKING, Any, Literal
 
-from creature_tui.session.commands import Command
+from creature_tui.session.commands import Command, Play, PlayFile
 from creature_tui.session.engine import Engine, EventSink
 from creature_tui.session.events import Level
 from creature_tui.session.plan import EngineOptions, ModulePlan
@@ -21,6 +24,7 @@ if TYPE_CHECKING:  # Windows has no ForkServerContext to import
     from multiprocessing.context import ForkServerContext, SpawnContext
 
 Mode = Literal["thread", "process"]
+PIPE_BYTES = 32 * 1024  # a command pickled larger than this goes as a file (a pipe holds 64 kB)
 
 
 def _serve(
@@ -65,6 +69,7 @@ class EngineHandle:
         commands, self._commands = ctx.Pipe(duplex=False)
         estop, self._estop = ctx.Pipe(duplex=False)
         self._lock = threading.Lock()
+        self._files: list[str] = []
         self._estop_lock = threading.Lock()  # its own: ESTOP never waits for a command's send
         self.events: Any
         self._worker: Any
@@ -87,9 +92,25 @@ class EngineHandle:
             self._engine_ends = (commands, estop)
 
     def send(self, cmd: Command) -> None:
-        """A command to the engine; if the engine is gone, its end of stream tells the session."""
+        """A command to the engine; if the engine is gone, its end of stream tells the session.
+
+        A Play larger than a pipe holds goes as a file (PlayFile): the engine's read of a
+        message would otherwise wait, mid-frame, for this process to be given the CPU to
+        write the rest (a 2 MB animation: frame gaps of 100 ms on a busy host).
+        """
+        if isinstance(cmd, Play):
+            data = pickle.dumps(cmd, pickle.HIGHEST_PROTOCOL)
+            if len(data) > PIPE_BYTES:
+                cmd = self._by_file(data)
         with self._lock, contextlib.suppress(BrokenPipeError, OSError):
             self._commands.send(cmd)
+
+    def _by_file(self, data: bytes) -> Command:
+        fd, path = tempfile.mkstemp(prefix="creature-play-", suffix=".pickle")
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        self._files.append(path)  # the engine removes it; close() what it never read
+        return PlayFile(path)
 
     def estop(self, reason: str) -> None:
         """ESTOP on the priority channel: the engine handles it before any queued command."""
@@ -110,6 +131,9 @@ class EngineHandle:
 
     def close(self) -> None:
         """Close our ends and, for a child that has ended, its queue and sentinel."""
+        for path in self._files:
+            with contextlib.suppress(OSError):
+                os.unlink(path)
         self._commands.close()
         self._estop.close()
         if self.mode == "process":
