@@ -4,10 +4,12 @@ A creature of eight servos (every PWM pin of module A) and a creature server ani
 (JSON) of one byte per servo per frame, as near the loader's 1 MiB as it goes: the most
 keys a file can hold (~560,000). The session runs in this process with its engine in a
 thread, as headless runs it, on a simulator that floods 2,000 lines/s and stamps what it
-receives. Each round: READY and armed, play the animation looping, a random pause, then
-`Session.estop()`, a power cycle for the next round. Frame gaps are the intervals between
-POS lines at the board from the play to the ESTOP, the play's own send included.
-Baseline, in the same run: the same rounds with a one-second animation on the same creature.
+receives; then again with the engine in a child process, as the console runs it (the
+animation pickled across). Each round: READY and armed, play the animation looping, a
+random pause, then `Session.estop()`, a power cycle for the next round. Frame gaps are the
+intervals between POS lines at the board from the play to the ESTOP, the play's own send
+included. Baseline, in the same run: the same rounds with a one-second animation on the
+same creature.
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ def write_animation(folder: Path, name: str, frames: int | None) -> Path:
     return path
 
 
-def rounds(creature_path: Path, anim_path: Path, count: int) -> dict[str, Any]:
+def rounds(creature_path: Path, anim_path: Path, count: int, mode: str) -> dict[str, Any]:
     """ESTOP latencies (ms) and the POS gaps (ms) at the board over `count` rounds."""
     from creature_tui.config import load_creature
     from creature_tui.motion.files import load_animation
@@ -77,7 +79,7 @@ def rounds(creature_path: Path, anim_path: Path, count: int) -> dict[str, Any]:
     keys = sum(len(tr.keys) for tr in animation.tracks)
     calls, windows, stuck = [], [], 0
     with spawn_sim("--flood", str(LOAD), probe=True) as sim:
-        session = Session(creature, {"A": sim.pty}, SessionOptions())
+        session = Session(creature, {"A": sim.pty}, SessionOptions(mode=mode))  # type: ignore[arg-type]
         watcher = Watcher(session)
         session.subscribe(watcher)
         session.start()
@@ -107,11 +109,21 @@ def rounds(creature_path: Path, anim_path: Path, count: int) -> dict[str, Any]:
 
 def run(quick: bool = False) -> list[dict[str, Any]]:
     count = QUICK_ROUNDS if quick else FULL_ROUNDS
+    rows = []
     with tempfile.TemporaryDirectory(prefix="creature-bench-heavy-") as tmp:
         folder = Path(tmp)
         creature = write_creature(folder)
-        small = rounds(creature, write_animation(folder, "small", SMALL_FRAMES), count)
-        big = rounds(creature, write_animation(folder, "largest", None), count)
+        small_file = write_animation(folder, "small", SMALL_FRAMES)
+        largest_file = write_animation(folder, "largest", None)
+        for mode, where in (("thread", "engine thread"), ("process", "engine process")):
+            small = rounds(creature, small_file, count, mode)
+            big = rounds(creature, largest_file, count, mode)
+            rows += _rows(small, big, count, where, quick)
+    return rows
+
+
+def _rows(small: dict[str, Any], big: dict[str, Any], count: int, where: str,
+          quick: bool) -> list[dict[str, Any]]:  # fmt: skip
     p99, base_p99 = percentile(big["estop"], 99), percentile(small["estop"], 99)
     gap, base_gap = max(big["gaps"], default=math.nan), max(small["gaps"], default=math.nan)
     what = (f"the largest: {big['bytes']:,} bytes, {big['keys']:,} keys, loaded in "
@@ -119,7 +131,7 @@ def run(quick: bool = False) -> list[dict[str, Any]]:
     q = "; QUICK run" if quick else ""
     stuck = big["stuck"] + small["stuck"]
     q += f"; {stuck} rounds never came back READY" if stuck else ""
-    label = f"while the largest accepted animation loops, engine thread, board at {LOAD:,} lines/s"
+    label = f"while the largest accepted animation loops, {where}, board at {LOAD:,} lines/s"
     return [
         row(f"11 ESTOP API {label}", p99, "ms p99", f"p99 <= {ESTOP_MS:g} ms",
             p99 <= ESTOP_MS and len(big["estop"]) == count and math.isfinite(p99),
