@@ -143,6 +143,50 @@ def test_replay_in_real_time_skips_a_row_far_in_the_future(tmp_path: Path, t: st
     assert '"replay-finished"' in done.stdout
 
 
+# ----------------------------------------------------------------- nesting (issue 32 item 1)
+
+DEEP = "[" * 100_000 + "]" * 100_000  # past json's recursion limit: RecursionError once
+
+
+def test_a_row_nested_past_the_decoders_limit_is_one_bad_row(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write(tmp_path / "r.jsonl", [line(0.1), '{"t": 0.2, "x": ' + DEEP + "}", line(0.3)])
+    out = tmp_path / "r.csv"
+    assert cli.main(["--export", str(path), "--csv", str(out)]) == 0
+    assert capsys.readouterr().err.splitlines() == [
+        f"creature-tui: {path}: recording row 3 is corrupted (not JSON (nested too deep)); "
+        "skipped", f"{out}: 2 rows"]  # fmt: skip
+    assert play(path).bad() == [
+        "recording row 3 is corrupted (not JSON (nested too deep)); skipped"]  # fmt: skip
+
+
+@pytest.mark.parametrize("flag", ["--export", "--replay"])
+def test_a_header_nested_past_the_decoders_limit_is_one_line(
+    tmp_path: Path, flag: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "r.jsonl"
+    path.write_text('{"format": "creature-tui-recording", "x": ' + DEEP + "}\n" + line(0.1) + "\n")
+    rest = ["--csv", str(tmp_path / "r.csv")] if flag == "--export" else ["--headless"]
+    assert cli.main([flag, str(path), *rest]) == 1
+    assert capsys.readouterr().err.splitlines() == [
+        f"creature-tui: {path}: bad recording header (row 1): nested too deep"]  # fmt: skip
+
+
+def test_a_value_nested_to_the_decoders_limit_never_raises_while_it_is_described() -> None:
+    # Rows that json.loads just manages, nested at every depth up to its limit: describing the
+    # bad value (json.dumps) recurses a little deeper than decoding it did.
+    for depth in range(900, 1010):
+        nested = "[" * depth + "]" * depth
+        for head in (
+            '{"t": 1, "e": "ping", "module": "A", "rtt": ',
+            '{"t": 1, "m": "A", "d": "in", "line": ',
+            '{"t": ',
+        ):
+            with pytest.raises(ValueError):
+                fmt.parse_row((head + nested + "}").encode(), 0.0)
+
+
 # ----------------------------------------------------------------- one codec
 
 

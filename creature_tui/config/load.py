@@ -90,19 +90,29 @@ def _too_deep(source: str, line: int) -> ConfigError:
 
 
 def _check_yaml_depth(text: str, source: str) -> None:
-    # PyYAML's parser keeps its own stack; only building the objects recurses.
-    depth = 0
+    # PyYAML's parsers keep their own stacks; only building the objects recurses. libyaml
+    # scans a flow collection ahead and stops at its own bound (1000 levels) with a syntax
+    # error, before the event past ours arrives: count again with the pure-Python parser,
+    # which has no bound, so that the pure-Python loader never meets such a file.
     try:
-        for event in yaml.parse(text, Loader=_FastStrictLoader):
-            if isinstance(event, yaml.CollectionStartEvent):
-                depth += 1
-                if depth > MAX_DEPTH:
-                    mark = event.start_mark
-                    raise _too_deep(source, mark.line + 1 if mark is not None else 0)
-            elif isinstance(event, yaml.CollectionEndEvent):
-                depth -= 1
+        _count_yaml_depth(text, source, _FastStrictLoader)
     except yaml.YAMLError:
-        return  # the full parse reports it, with its line and column
+        try:
+            _count_yaml_depth(text, source, _StrictLoader)
+        except yaml.YAMLError:
+            return  # the full parse reports it, with its line and column
+
+
+def _count_yaml_depth(text: str, source: str, loader: type[yaml.SafeLoader]) -> None:
+    depth = 0
+    for event in yaml.parse(text, Loader=loader):
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_DEPTH:
+                mark = event.start_mark
+                raise _too_deep(source, mark.line + 1 if mark is not None else 0)
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
 
 
 def _parse_json(text: str, source: str) -> object:

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import base64
 import binascii
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from creature_tui.config.load import _parse_json, _read_text
 from creature_tui.config.model import Creature
 from creature_tui.errors import ConfigError
 from creature_tui.motion.animation import Animation, Track
@@ -29,9 +29,9 @@ def _inputs(creature: Creature, source: str) -> tuple[Mapping[str, Any], list[An
         why = "needs the reference creature's JSON file (its `inputs` map bytes to motors)"
         raise ConfigError([f"{source}: a creature server animation {why} as --config"])
     try:
-        data = json.loads(Path(ref).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
-        raise ConfigError([f"{ref}: cannot read its inputs: {err}"]) from None
+        data: Any = _parse_json(_read_text(Path(ref), ref), ref)  # its bounds: size, depth
+    except ConfigError as err:
+        raise ConfigError([f"{source}: cannot read the creature's inputs: {err}"]) from None
     inputs = data.get("inputs") if isinstance(data, dict) else None
     if not isinstance(inputs, list) or not inputs:
         raise ConfigError([f"{source}: {ref} has no `inputs` to map bytes to motors"])

@@ -272,7 +272,10 @@ _WHAT: dict[Check, str] = {
 
 def _show(value: Any) -> str:
     """A value as the row has it (null, true, [1]), cut short."""
-    text = repr(value) if isinstance(value, str) else json.dumps(value, ensure_ascii=False)
+    try:
+        text = repr(value) if isinstance(value, str) else json.dumps(value, ensure_ascii=False)
+    except RecursionError:  # a value nested to the decoder's own limit: deeper here
+        return "a deeply nested value"
     return text if len(text) <= 40 else text[:37] + "..."
 
 

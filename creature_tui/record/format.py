@@ -120,10 +120,19 @@ class Header:
     motors: object = None  # the creature's motors as recorded (a list), if the header has them
 
 
+def _json(data: bytes) -> Any:
+    """One row's JSON. Raises ValueError for one nested past the decoder's recursion limit,
+    which no row of ours comes near (json's C decoder raises RecursionError there)."""
+    try:
+        return json.loads(data)
+    except RecursionError:
+        raise ValueError("nested too deep") from None
+
+
 def parse_header(data: bytes) -> Header:
     """Raises RecordingError when `data` is not the header row of a recording we can read."""
     try:
-        row = json.loads(data)
+        row = _json(data)
         if not isinstance(row, dict) or row.get("format") != FORMAT:
             raise ValueError("not a creature-tui recording")
         version = int(row["version"])
@@ -180,7 +189,7 @@ Row = LineRow | EventRow | EndRow
 def parse_row(data: bytes, t0: float) -> Row:
     """One row. Raises ValueError (with a short reason) for anything that is not a valid row."""
     try:
-        row = json.loads(data)
+        row = _json(data)
     except (ValueError, UnicodeDecodeError) as err:
         raise ValueError(f"not JSON ({err})") from err
     if not isinstance(row, dict):

@@ -7,10 +7,11 @@ import os
 from pathlib import Path
 from typing import Any
 
-import yaml
 from textual.theme import Theme
 
 import creature_tui
+from creature_tui.config.load import _parse_yaml, _read_text
+from creature_tui.errors import ConfigError
 
 DEFAULT_THEME = "creature-dark"
 # Short names for --theme (the CLI's help says "dark, light, high-contrast").
@@ -35,12 +36,15 @@ def themes_dirs() -> list[Path]:
 def load_theme_file(path: Path) -> Theme:
     """One YAML file as a Theme. Raises ValueError naming the file when it is not one."""
     try:
-        data: Any = yaml.safe_load(path.read_text(encoding="utf-8"))
+        # The creature file's parser: its depth and size bounds hold for any file we read.
+        data: Any = _parse_yaml(_read_text(path, str(path)), str(path))
         if not isinstance(data, dict):
             raise ValueError("not a mapping")
         data.setdefault("name", path.stem)
         return Theme(**data)
-    except (OSError, yaml.YAMLError, TypeError, ValueError) as err:
+    except ConfigError as err:
+        raise ValueError(f"not a theme: {err}") from err
+    except (TypeError, ValueError) as err:
         raise ValueError(f"{path}: not a theme: {err}") from err
 
 
@@ -70,8 +74,8 @@ class Settings:
     def _read(self) -> dict[str, Any]:
         try:
             data = json.loads(self.path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return {}  # no file yet, or a damaged one: start from the defaults
+        except (OSError, ValueError, RecursionError):
+            return {}  # no file yet, or a damaged one (even nested past json's limit): defaults
         return data if isinstance(data, dict) else {}
 
     @property

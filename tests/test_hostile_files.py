@@ -1,0 +1,134 @@
+"""Hostile files (issue 32): every file the program reads is one clear line, never a traceback."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from creature_tui import cli
+from creature_tui.config import load_creature
+from creature_tui.errors import ConfigError
+from creature_tui.motion.files import load_animation
+from creature_tui.ui.themes import Settings, load_theme_file
+
+HERE = Path(__file__).parent / "creatures"
+CREATURE = "name: x\nmotors:\n  - {id: jaw, pin: 0, min: 1100, max: 1900}\n"
+TOO_DEEP = "nested more than 32 levels deep"
+
+
+def nest(depth: int) -> str:
+    return "[" * depth + "]" * depth
+
+
+def one_line(capsys: pytest.CaptureFixture[str]) -> str:
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "RecursionError" not in err, err
+    return err
+
+
+# ----------------------------------------------------------------- item 1: deep nesting
+
+
+@pytest.mark.parametrize("depth", [998, 1000, 5000, 100_000])
+def test_a_deep_creature_file_is_one_line_at_any_depth(
+    tmp_path: Path, depth: int, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # libyaml stops near 1000 levels with a syntax error of its own; the pure-Python loader
+    # that then gave the message recursed, so past it the check said nothing and the load died.
+    path = tmp_path / "deep.yaml"
+    path.write_text(f"name: x\nmotors: {nest(depth)}\n")
+    assert cli.main(["--check", "--config", str(path)]) == 1
+    assert one_line(capsys).splitlines() == [
+        f"{path}: line 2: {TOO_DEEP} (a creature file needs a handful); not parsed",
+        f"{path}: 1 problem, not loaded",
+    ]
+    assert cli.main(["--config", str(path), "--headless", "--duration", "0", "sim://"]) == 1
+    [line] = one_line(capsys).splitlines()
+    assert line.startswith(f"creature-tui: {path}: line 2: {TOO_DEEP}")
+
+
+def test_a_deep_block_style_creature_file_is_one_line(tmp_path: Path) -> None:
+    path = tmp_path / "deep.yaml"
+    path.write_text("name: x\nmotors:\n  " + "- " * 3000 + "jaw\n")  # libyaml: "block level"
+    with pytest.raises(ConfigError) as err:
+        load_creature(path)
+    [problem] = err.value.problems
+    assert problem.startswith(f"{path}: line ") and TOO_DEEP in problem
+
+
+def test_a_syntax_error_past_libyamls_depth_bound_still_says_where(tmp_path: Path) -> None:
+    # Shallow enough for us, but libyaml fails first: the message is still the parser's own.
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: x\nmotors: [\n  {id: jaw, pin: 0, min: 1100, max: 1900}\n")
+    with pytest.raises(ConfigError) as err:
+        load_creature(path)
+    [problem] = err.value.problems
+    assert problem.startswith(f"{path}: line 4, column 1: not valid YAML"), problem
+
+
+@pytest.mark.parametrize(
+    "keyframes",
+    [nest(1000), nest(100_000), "\n  - {t: 0, jaw: " + nest(2000) + "}"],
+    ids=["1000", "100000", "in-a-keyframe"],
+)
+def test_a_deep_animation_file_is_one_line_through_check_and_play(
+    tmp_path: Path, keyframes: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    creature = tmp_path / "c.yaml"
+    creature.write_text(CREATURE)
+    anim = tmp_path / "c.deep.anim.yaml"  # found beside the creature, so --check reads it
+    anim.write_text(f"keyframes: {keyframes}\n")
+    assert cli.main(["--check", "--config", str(creature)]) == 1
+    err = one_line(capsys).splitlines()
+    assert len(err) == 2 and err[0].startswith(f"{anim}: line ") and TOO_DEEP in err[0], err
+    elsewhere = tmp_path / "other"
+    elsewhere.mkdir()
+    played = shutil.move(anim, elsewhere / "deep.anim.yaml")
+    args = ["--config", str(creature), "--headless", "--duration", "0", "--play", str(played)]
+    assert cli.main([*args, "sim://"]) == 1
+    [line] = one_line(capsys).splitlines()
+    assert line.startswith(f"creature-tui: {played}: line ") and TOO_DEEP in line
+
+
+def test_a_creature_server_animation_nested_deep_is_one_line(tmp_path: Path) -> None:
+    creature = load_creature(HERE / "bench-board.json")
+    path = tmp_path / "deep.json"
+    path.write_text('{"metadata": ' + nest(100_000) + "}")
+    with pytest.raises(ConfigError) as err:
+        load_animation(path, creature)
+    assert err.value.problems == [
+        f"{path}: {TOO_DEEP} (a creature file needs a handful); not parsed"]  # fmt: skip
+
+
+def test_the_reference_creature_read_again_for_its_inputs_keeps_the_bounds(tmp_path: Path) -> None:
+    # The animation import reads the creature's JSON again for `inputs`: a file changed since
+    # the creature loaded (here, nested past json's limit) is one line, not a RecursionError.
+    ref = tmp_path / "beaky.json"
+    shutil.copy(HERE / "bench-board.json", ref)
+    creature = load_creature(ref)
+    ref.write_text('{"inputs": ' + nest(100_000) + "}")
+    anim = tmp_path / "squawk.json"
+    anim.write_text(json.dumps({"metadata": {"milliseconds_per_frame": 20}, "tracks": []}))
+    with pytest.raises(ConfigError) as err:
+        load_animation(anim, creature)
+    assert err.value.problems == [
+        f"{anim}: cannot read the creature's inputs: {ref}: {TOO_DEEP} (a creature file needs "
+        "a handful); not parsed"]  # fmt: skip
+
+
+def test_a_deep_theme_file_names_itself(tmp_path: Path) -> None:
+    path = tmp_path / "deep.yaml"
+    path.write_text(f"name: deep\nvariables: {nest(100_000)}\n")
+    with pytest.raises(ValueError, match=rf"^not a theme: {path}: line 2: {TOO_DEEP}"):
+        load_theme_file(path)
+
+
+def test_a_deep_settings_file_is_a_damaged_one(tmp_path: Path) -> None:
+    (tmp_path / "settings.json").write_text('{"theme": ' + nest(100_000) + "}")
+    settings = Settings(tmp_path)  # once RecursionError, before the console started
+    assert settings.theme is None
+    settings.save_theme("creature-light")
+    assert json.loads((tmp_path / "settings.json").read_text()) == {"theme": "creature-light"}
