@@ -56,13 +56,19 @@ BAD_EVENT_ROWS = [
     ({"e": "ping", "module": "A", "rtt": "fast"}, "ping: rtt 'fast' is not a number of seconds"),
     ({"e": "ping", "module": "A", "rtt": -1}, "ping: rtt -1 is not a number of seconds"),
     ({"e": "ping", "module": "A"}, "ping: field 'rtt' is missing"),
-    ({"e": "ping", "module": 5, "rtt": 0.1}, "ping: module 5 is not text"),
+    ({"e": "ping", "module": 5, "rtt": 0.1}, "ping: module 5 is not a module (A, B, C, D)"),
+    ({"e": "ping", "module": "Z", "rtt": 0.01}, "ping: module 'Z' is not a module (A, B, C, D)"),
+    ({"e": "link", "module": "a", "state": "READY"}, "link: module 'a' is not a module"),
+    ({"e": "notice", "module": "Z", "level": "INFO", "text": "x"},
+     "notice: module 'Z' is not a module (A, B, C, D) or null"),
+    ({"e": "estop", "modules": ["A", "Z"], "reason": "x"},
+     'estop: modules ["A", "Z"] is not a list of modules (A, B, C, D)'),
     ({"e": "link", "module": "A", "state": "NOWHERE"}, "link: state 'NOWHERE' is not one of"),
     ({"e": "link", "module": "A", "state": "READY", "version": "4"},
      "link: version '4' is not a whole number or null"),
     ({"e": "armed", "armed": "yes"}, "armed: armed 'yes' is not true or false"),
-    ({"e": "estop", "modules": "A", "reason": "x"}, "estop: modules 'A' is not a list of text"),
-    ({"e": "estop", "modules": [1], "reason": "x"}, "estop: modules [1] is not a list of text"),
+    ({"e": "estop", "modules": "A", "reason": "x"}, "estop: modules 'A' is not a list of modules"),
+    ({"e": "estop", "modules": [1], "reason": "x"}, "estop: modules [1] is not a list of modules"),
     ({"e": "notice", "module": None, "level": "LOUD", "text": "x"}, "notice: level 'LOUD'"),
     ({"e": "notice", "module": None, "level": "INFO", "text": ["x"]}, 'notice: text ["x"]'),
     ({"e": "safety", "reading": "t", "value": "hot", "threshold": 1, "severity": "limit",
@@ -86,6 +92,27 @@ def test_an_event_row_of_the_wrong_shape_is_reported_and_skipped(
     assert codec.TYPES.get(str(row["e"])) not in kinds  # the bad row reached nobody
     assert SessionError not in kinds
     assert sum(1 for e in heard.events if type(e).__name__ == "MessageReceived") == 2
+
+
+@pytest.mark.parametrize("module", ["Z", "", "AB", "a"])
+def test_a_line_row_for_a_module_that_is_not_a_to_d_is_reported_and_skipped(
+    tmp_path: Path, module: str
+) -> None:
+    bad = json.dumps({"t": 0.2, "m": module, "d": "in", "line": "LOG\t20\t[I]\thello"})
+    heard = play(write(tmp_path / "r.jsonl", [line(0.1), bad, line(0.3)]))
+    assert heard.bad() == [f"recording row 3 is corrupted (module {module!r} is not a module "
+                           "(A, B, C, D)); skipped"]  # fmt: skip
+    assert {getattr(e, "module", None) for e in heard.events} <= {"A", None}
+
+
+def test_a_header_naming_a_port_for_a_module_that_is_not_a_to_d_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write(tmp_path / "r.jsonl", [line(0.1)], {**HEADER, "ports": {"A": "x", "Z": "y"}})
+    assert cli.main(["--replay", str(path), "--headless"]) == 1
+    assert capsys.readouterr().err.splitlines() == [
+        f"creature-tui: {path}: bad recording header (row 1): ports: 'Z' is not a module "
+        "(A, B, C, D)"]  # fmt: skip
 
 
 def test_good_event_rows_still_replay(tmp_path: Path) -> None:

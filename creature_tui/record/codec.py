@@ -11,6 +11,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import MISSING, fields, is_dataclass
 from typing import Any
 
+from creature_tui.config.model import MODULES
 from creature_tui.session.events import (
     ArmedChanged,
     BadLineReceived,
@@ -183,6 +184,10 @@ class Codec:
             check = _check_for(hints[f.name], self.enum_names)
             if (cls, f.name) in _NON_NEGATIVE:
                 check = _duration
+            if f.name in ("module", "modules"):  # a board's letter, not any text
+                optional = type(None) in typing.get_args(hints[f.name])
+                check = _modules if f.name == "modules" else (
+                    _optional_module if optional else _module)  # fmt: skip
             checks.append((f.name, check, f.default))
         return checks
 
@@ -260,6 +265,16 @@ def _enum_by_value(cls: type[enum.Enum]) -> Check:
     return lambda v: cls(v)
 
 
+def _module(v: Any) -> str:
+    if v not in MODULES:  # a string, and one of ours: a board is module A-D
+        raise ValueError
+    return str(v)
+
+
+def _modules(v: Any) -> tuple[str, ...]:
+    return tuple(_module(x) for x in _texts(v))
+
+
 _WHAT: dict[Check, str] = {
     _text: "text",
     _flag: "true or false",
@@ -267,7 +282,11 @@ _WHAT: dict[Check, str] = {
     _number: "a number",
     _duration: "a number of seconds, 0 or more",
     _texts: "a list of text",
+    _module: f"a module ({', '.join(MODULES)})",
+    _modules: f"a list of modules ({', '.join(MODULES)})",
 }
+_optional_module = _optional(_module)
+_WHAT[_optional_module] = f"{_WHAT[_module]} or null"
 
 
 def _show(value: Any) -> str:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from creature_tui import __version__
-from creature_tui.config.model import Creature, Motor, MotorKind
+from creature_tui.config.model import MODULES, Creature, Motor, MotorKind
 from creature_tui.errors import RecordingError
 from creature_tui.record import codec
 from creature_tui.session.events import (
@@ -144,9 +144,13 @@ def parse_header(data: bytes) -> Header:
         creature = row.get("creature")
         if creature is not None and not isinstance(creature, str):
             raise ValueError(f"creature {creature!r} is not a name")
+        ports = {str(k): str(v) for k, v in row.get("ports", {}).items()}
+        wrong = [m for m in ports if m not in MODULES]
+        if wrong:
+            raise ValueError(f"ports: {wrong[0]!r} is not a module ({', '.join(MODULES)})")
         return Header(
             creature,
-            {str(k): str(v) for k, v in row.get("ports", {}).items()},
+            ports,
             str(row.get("started", "")),
             float(t0),
             str(row.get("host", "")),
@@ -226,6 +230,8 @@ def _line(t: float, row: dict[str, Any]) -> LineRow:
     module = row["m"]
     if not isinstance(module, str):
         raise ValueError("module is not text")
+    if module not in MODULES:
+        raise ValueError(f"module {module!r} is not a module ({', '.join(MODULES)})")
     if "line" in row:
         text = row["line"]
         if not isinstance(text, str):
