@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import json
 import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from creature_tui import cli
 from creature_tui.config import load_creature
@@ -132,3 +135,110 @@ def test_a_deep_settings_file_is_a_damaged_one(tmp_path: Path) -> None:
     assert settings.theme is None
     settings.save_theme("creature-light")
     assert json.loads((tmp_path / "settings.json").read_text()) == {"theme": "creature-light"}
+
+
+# ----------------------------------------------------------------- item 2: creature server imports
+
+BEAKY = {"name": "Beaky", "id": "c1", "motors": [
+    {"type": "servo", "id": "beak", "name": "Beak", "output_module": "A", "output_header": 0,
+     "min_pulse_us": 1000, "max_pulse_us": 2000, "smoothing_value": 0.1, "inverted": False,
+     "default_position": "min"}],
+    "inputs": [{"name": "beak", "slot": 1, "width": 1}]}  # fmt: skip
+TRACK = {"creature_id": "c1", "frames": ["AAk=", "/wk="]}  # beak 0, then 255
+META = {"milliseconds_per_frame": 20}
+
+
+def import_problems(tmp_path: Path, animation: object, inputs: object = None) -> list[str]:
+    ref = tmp_path / "beaky.json"
+    ref.write_text(json.dumps({**BEAKY, "inputs": BEAKY["inputs"] if inputs is None else inputs}))
+    path = tmp_path / "squawk.json"
+    path.write_text(json.dumps(animation))
+    with pytest.raises(ConfigError) as err:
+        load_animation(path, load_creature(ref))
+    return err.value.problems
+
+
+@pytest.mark.parametrize(
+    ("animation", "inputs", "problem"),
+    [
+        ({"metadata": META, "tracks": 5}, None, "tracks must be a list of {creature_id, frames}, "
+         "not 5"),
+        ({"metadata": META, "tracks": "abc"}, None, "tracks must be a list of {creature_id, "
+         "frames}, not 'abc'"),
+        ({"metadata": META, "tracks": {"frames": []}}, None, "tracks must be a list of "
+         "{creature_id, frames}, not a mapping"),
+        ({"metadata": META, "tracks": [TRACK]}, [1, 2, 3], "{ref}: inputs[0] must be a mapping "
+         'such as {"name": "jaw", "slot": 1, "width": 1}, not 1'),
+        ({"metadata": META, "tracks": [TRACK]}, [{"name": "beak", "slot": 1}, "x"], "{ref}: "
+         'inputs[1] must be a mapping such as {"name": "jaw", "slot": 1, "width": 1}, not '
+         "'x'"),
+        ({"metadata": META, "tracks": [TRACK]}, [{"name": ["beak"], "slot": 1}], "no input maps "
+         "onto a motor by name (['beak']): the creature type's own code mixes them into motors"),
+        ({"metadata": META, "tracks": [TRACK]}, [{"name": "beak", "slot": True}], "no input maps "
+         "onto a motor by name (beak): the creature type's own code mixes them into motors"),
+        ({"metadata": META, "tracks": [TRACK]}, [{"name": "beak", "slot": 1}, {"name": "beak",
+         "slot": 2}], "{ref}: inputs[1]: 'beak' is also inputs[0]"),
+    ],
+    ids=["tracks-int", "tracks-text", "tracks-mapping", "inputs-ints", "an-input-text",
+         "input-name-list", "slot-true", "one-motor-twice"],
+)  # fmt: skip
+def test_a_malformed_creature_server_import_is_one_line_naming_the_file(
+    tmp_path: Path, animation: object, inputs: object, problem: str
+) -> None:
+    # tracks 5 was TypeError: 'int' object is not iterable; inputs [1, 2, 3] AttributeError.
+    found = import_problems(tmp_path, animation, inputs)
+    ref = tmp_path / "beaky.json"
+    assert found == [f"{tmp_path / 'squawk.json'}: " + problem.replace("{ref}", str(ref))]
+
+
+JSON = st.recursive(
+    st.none() | st.booleans() | st.integers(-300, 300) | st.floats(allow_nan=False)
+    | st.text(max_size=6) | st.sampled_from(["AAk=", "/wk=", "beak", "c1", "!!"]),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(
+        st.sampled_from(["name", "slot", "width", "creature_id", "frames", "title", "x"]),
+        inner, max_size=4),
+    max_leaves=12,
+)  # fmt: skip
+# Each part is the good one, any JSON, or a near miss: a fault anywhere with the rest good.
+FRAMES = st.just(TRACK["frames"]) | JSON | st.lists(st.sampled_from(["AAk=", "", "!!"]) | JSON)
+TRACKS = (
+    st.just([TRACK])
+    | JSON
+    | st.lists(
+        JSON | st.fixed_dictionaries({"creature_id": st.just("c1") | JSON, "frames": FRAMES}),
+        max_size=3,
+    )
+)
+ANIMATIONS = JSON | st.fixed_dictionaries(
+    {
+        "metadata": st.just(META)
+        | JSON
+        | st.fixed_dictionaries(
+            {"milliseconds_per_frame": st.just(20) | JSON}, optional={"title": JSON}
+        )
+    },
+    optional={"tracks": TRACKS},
+)
+INPUT = st.fixed_dictionaries(
+    {"name": st.just("beak") | JSON, "slot": st.just(1) | JSON},
+    optional={"width": st.just(1) | JSON},
+)
+INPUTS = st.just(BEAKY["inputs"]) | JSON | st.lists(st.just(BEAKY["inputs"][0]) | JSON | INPUT,
+                                                    max_size=4)  # fmt: skip
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(animation=ANIMATIONS, inputs=INPUTS)
+def test_no_creature_server_import_is_ever_a_traceback(animation: object, inputs: object) -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        ref, path = Path(folder) / "beaky.json", Path(folder) / "squawk.json"
+        ref.write_text(json.dumps({**BEAKY, "inputs": inputs}))
+        path.write_text(json.dumps(animation))
+        creature = load_creature(ref)
+        try:
+            anim = load_animation(path, creature)
+        except ConfigError as err:
+            assert len(err.problems) == 1 and err.problems[0].startswith(f"{path}: "), err
+        else:
+            assert [t.motor for t in anim.tracks] == ["beak"]
+            assert all(1000 <= v <= 2000 for t in anim.tracks for _, v in t.keys)
