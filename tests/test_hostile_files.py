@@ -2,17 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_ui_support import make_app, running, sim_session, wait_until
 
 from creature_tui import cli
 from creature_tui.config import load_creature
+from creature_tui.config._controls import KEY_ALIASES, RESERVED_KEYS, key_names
+from creature_tui.config.workshop import KeyControl
 from creature_tui.errors import ConfigError
 from creature_tui.motion.files import load_animation
 from creature_tui.ui.themes import Settings, load_theme_file
@@ -242,3 +247,123 @@ def test_no_creature_server_import_is_ever_a_traceback(animation: object, inputs
         else:
             assert [t.motor for t in anim.tracks] == ["beak"]
             assert all(1000 <= v <= 2000 for t in anim.tracks for _, v in t.keys)
+
+
+# ----------------------------------------------------------------- item 3: keys bound twice
+
+
+CONSOLE_OWN = "one of the console's own keys (space is ESTOP, 1-9 the first nine poses)"
+NOT_A_KEY = (
+    "is not a key: name keys as Textual does (j, full_stop, ctrl+x, f5), several split by commas"
+)
+
+
+@pytest.mark.parametrize(
+    ("keys", "problem"),
+    [
+        ('"l,j": {motor: jaw, rate: 99%}\n    j: estop', "j: j is also bound by controls.keys.l,j"),
+        ('j: estop\n    "l,j": {motor: jaw}', "l,j: j is also bound by controls.keys.j"),
+        ('"l, j": stop\n    " j": estop', " j: j is also bound by controls.keys.l, j"),
+        ('"full_stop,.": stop', "full_stop,.: full_stop is also bound by this binding"),
+        ('"j,space": estop', f"j,space: space is {CONSOLE_OWN}"),
+        ('" space": {motor: jaw}', f" space: space is {CONSOLE_OWN}"),
+        ('"ctrl+e,j": stop', f"ctrl+e,j: ctrl+e is {CONSOLE_OWN}"),
+        ('"ctrl+i": stop', f"ctrl+i: is tab to Textual, {CONSOLE_OWN}"),
+        ('"?": stop', f"?: question_mark is {CONSOLE_OWN}"),
+        ("up: {motor: jaw}", f"up: is {CONSOLE_OWN}"),
+        ('"5,k": stop', f"5,k: 5 is {CONSOLE_OWN}"),
+        ('"j,": stop', f"j,: an empty key name {NOT_A_KEY}"),
+        ("\"ctrl+'\": stop", f"ctrl+': \"ctrl+'\" {NOT_A_KEY}"),
+    ],
+    ids=["motor-then-estop", "estop-then-motor", "spaced", "twice-in-one", "j-space",
+         "leading-space", "ctrl-e", "alias-of-tab", "a-character", "a-slider-key", "a-pose-key",
+         "empty", "not-a-key"],
+)  # fmt: skip
+def test_a_key_bound_twice_or_to_the_console_is_refused_by_check(
+    tmp_path: Path, keys: str, problem: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # `"l,j": motor` then `j: estop` passed --check, and j then moved the jaw, no ESTOP:
+    # Textual splits a binding on commas and runs the first bound; the check read the name.
+    path = tmp_path / "keys.yaml"
+    path.write_text(CREATURE + f"controls:\n  keys:\n    {keys}\n")
+    assert cli.main(["--check", "--config", str(path)]) == 1
+    assert one_line(capsys).splitlines() == [
+        f"{path}: controls.keys.{problem}", f"{path}: 1 problem, not loaded"]  # fmt: skip
+
+
+def test_keys_split_and_spelled_as_textual_reads_them_are_bound_once(tmp_path: Path) -> None:
+    path = tmp_path / "keys.yaml"
+    path.write_text(CREATURE + 'controls:\n  keys:\n    "l, h": {motor: jaw}\n    ".": stop\n')
+    keys = load_creature(path).workshop.keys
+    assert [(k.key, k.motor, k.action) for k in keys] == [
+        ("l,h", "jaw", None), ("full_stop", None, "stop")]  # fmt: skip
+
+
+def test_key_names_read_a_binding_as_textual_does() -> None:
+    import textual.keys
+    from textual.binding import Binding
+
+    names = [*map(chr, range(33, 127)), "l, j", " space", "ctrl+e,j", "é", "tab,ctrl+i"]
+    for name in (n for n in names if n != ","):
+        assert key_names(name) == [b.key for b in Binding.make_bindings([Binding(name, "x")])]
+    aliases = {a: key for key, names in textual.keys.KEY_ALIASES.items() for a in names}
+    assert aliases == KEY_ALIASES
+
+
+def console_bindings() -> dict[str, set[str]]:
+    """Every key a class of ui/ binds (the app, each screen and widget, with what they take
+    from Textual), by the classes that bind it; but a replay's, which binds no control key."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    from textual.dom import DOMNode
+
+    import creature_tui.ui
+
+    found: dict[str, set[str]] = {}
+    for info in pkgutil.walk_packages(creature_tui.ui.__path__, "creature_tui.ui."):
+        module = importlib.import_module(info.name)  # ui/ and any package in it (screens/)
+        for cls in vars(module).values():
+            if not (inspect.isclass(cls) and issubclass(cls, DOMNode)):
+                continue
+            if cls.__module__ != module.__name__ or "Replay" in cls.__name__:
+                continue
+            for key, bindings in cls._merge_bindings().key_to_bindings.items():
+                if any(not b.action.startswith("replay") for b in bindings):
+                    found.setdefault(key, set()).add(cls.__qualname__)
+    return found
+
+
+def test_every_key_the_console_binds_is_one_a_creature_cannot_take() -> None:
+    found = console_bindings()
+    assert {"space", "ctrl+e", "a", "1", "ctrl+l", "y", "left", "q", "tab"} <= set(found)
+    assert "left_square_bracket" not in found, "a replay's keys are its own"
+    loose = {key: sorted(classes) for key, classes in found.items() if key not in RESERVED_KEYS}
+    assert loose == {}, "add these to config/_controls.py RESERVED_KEYS (and docs/workshop.md)"
+
+
+@pytest.mark.parametrize("press", ["space", "ctrl+e", "j"])
+async def test_estop_wins_over_any_control_binding_in_the_console(
+    tmp_path: Path, press: str
+) -> None:
+    # A creature file's controls, plus motor keys on space and ctrl+e put past the check (as
+    # a file of another program could): whatever is bound, ESTOP's keys send ESTOP.
+    path = tmp_path / "keys.yaml"
+    path.write_text(CREATURE + 'controls:\n  keys:\n    "l,h": {motor: jaw, rate: 100%}\n'
+                    "    j: estop\n")  # fmt: skip
+    creature = load_creature(path)
+    hostile = tuple(KeyControl(k, motor="jaw", rate=1.0) for k in ("space", "ctrl+e"))
+    workshop = dataclasses.replace(creature.workshop, keys=creature.workshop.keys + hostile)
+    creature = dataclasses.replace(creature, workshop=workshop)
+    session = sim_session(creature)
+    app = make_app(session, tmp_path, clock=time.monotonic)
+    async with running(session, app, (120, 40)) as pilot:
+        await wait_until(lambda: app.session.telemetry.snapshot("A").state == "READY")
+        await pilot.press("a")
+        await wait_until(lambda: session.armed)
+        await pilot.press("l")  # the control keys work: the jaw moves up from its centre
+        await wait_until(lambda: session.target("A", "0") > 1500)
+        await pilot.press(press)
+        await wait_until(lambda: app.session.telemetry.snapshot("A").state == "ESTOP")
+        assert not session.armed and app.view.estopped

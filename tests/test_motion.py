@@ -74,14 +74,14 @@ def test_bad_poses_name_the_file_pose_and_field(poses: object, words: str) -> No
 
 def test_bad_pose_time_and_controls() -> None:
     found = problems(pose_time=-1, poses={"o": {"jaw": "max"}},
-                     controls={"keys": {"space": "estop", "q": {"pose": "oops"},
+                     controls={"keys": {"space": "estop", "u": {"pose": "oops"},
                                         "w": {"motor": "nose"}, "e": {"motor": "jaw", "rate": 0}},
                                "gamepad": {"axes": {"X": "jaw"}}})  # fmt: skip
     assert found == [
         "t.yaml: pose_time -1 is outside 0-60",
         "t.yaml: controls.keys.space: is one of the console's own keys (space is ESTOP, 1-9 "
         "the first nine poses)",
-        "t.yaml: controls.keys.q: pose 'oops': no such pose",
+        "t.yaml: controls.keys.u: pose 'oops': no such pose",
         "t.yaml: controls.keys.w: motor 'nose': no such motor",
         "t.yaml: controls.keys.e: rate must be a percentage of travel per second such as 50% or "
         "-50%, non-zero, at most 1000%, not 0",
@@ -134,18 +134,18 @@ def test_listed_animations_and_play_controls_are_checked(tmp_path: Path) -> None
     )
     text = ("name: T\nmotors:\n  - {id: jaw, pin: 0, min: 1000, max: 2000}\n"
             "animations: [wave.anim.yaml, missing.anim.yaml]\n"
-            "controls: {keys: {w: {play: Wave}, q: {play: Nope}}}\n")  # fmt: skip
+            "controls: {keys: {w: {play: Wave}, u: {play: Nope}}}\n")  # fmt: skip
     c = load_creature(write(tmp_path, "t.yaml", text))
     with pytest.raises(ConfigError) as err:
         load_animations(c)
     assert err.value.problems == [  # the missing file stops neither Wave nor the next check
         f"{c.source}: animations: missing.anim.yaml: no such file",
-        f"{c.source}: controls.keys.q: no animation 'Nope' (Wave)",
+        f"{c.source}: controls.keys.u: no animation 'Nope' (Wave)",
     ]
     c2 = load_creature(write(tmp_path, "t2.yaml", text.replace(", missing.anim.yaml", "")))
     with pytest.raises(ConfigError) as err:
         load_animations(c2)
-    assert err.value.problems == [f"{c2.source}: controls.keys.q: no animation 'Nope' (Wave)"]
+    assert err.value.problems == [f"{c2.source}: controls.keys.u: no animation 'Nope' (Wave)"]
 
 
 # ---------------------------------------------------------------- curves and sampling

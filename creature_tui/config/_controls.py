@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import re
+import unicodedata
 from collections.abc import Mapping
 from typing import Any
 
@@ -11,10 +13,26 @@ from creature_tui.config.model import Creature
 from creature_tui.config.workshop import AxisControl, ButtonControl, KeyControl, Workshop
 
 ACTIONS = ("pose", "play", "stop", "estop")
-# ESTOP, the console's own keys (docs/console.md) and the workshop's (1-9 are poses)
-RESERVED_KEYS = ("space", "a", "z", "r", "c", "x", "b", "p", "d", "s", "m", "g", "t", "v",
-                 "slash", "tab", "question_mark", "f1", "escape", "enter", "ctrl+q", "ctrl+p",
-                 "ctrl+c", "ctrl+r", "ctrl+s", "ctrl+g", "ctrl+o", "ctrl+e", "ctrl+l")  # fmt: skip
+# Every key the console binds on a screen where the control keys are bound (a replay binds
+# none of them), as Textual names keys: ESTOP, the console's own keys (docs/console.md), the
+# workshop's (1-9 are poses), a slider's, a scrolled pane's and a table's, the dialogs' and
+# Textual's own. Data, since config/ may not import ui/: tests/test_hostile_files.py holds
+# every screen's bindings against it, so that the two cannot drift.
+RESERVED_KEYS = ("space", "a", "z", "r", "c", "x", "b", "p", "d", "s", "m", "g", "t", "v", "q",
+                 "y", "slash", "tab", "shift+tab", "question_mark", "f1", "escape", "enter",
+                 "up", "down", "left", "right", "home", "end", "pageup", "pagedown",
+                 "ctrl+home", "ctrl+end", "ctrl+pageup", "ctrl+pagedown", "super+c",
+                 "ctrl+q", "ctrl+p", "ctrl+c", "ctrl+r", "ctrl+s", "ctrl+g", "ctrl+o", "ctrl+e",
+                 "ctrl+l", *"123456789")  # fmt: skip
+# Names Textual takes for one key (textual.keys.KEY_ALIASES): ctrl+i is tab, ctrl+m enter.
+KEY_ALIASES = {"ctrl+i": "tab", "ctrl+m": "enter", "ctrl+left_square_brace": "escape",
+               "ctrl+space": "ctrl+at", "newline": "ctrl+j"}  # fmt: skip
+# A single character goes by its Unicode name, as Textual's binding does (`.` is full_stop),
+# with Textual's short names for these.
+_CHARACTER_NAMES = {"solidus": "slash", "reverse_solidus": "backslash",
+                    "commercial_at": "at", "hyphen_minus": "minus", "plus_sign": "plus",
+                    "low_line": "underscore"}  # fmt: skip
+_KEY_NAME = re.compile(r"[a-z0-9_]+(\+[a-z0-9_]+)*|[A-Z]")
 MAX_RATE_PCT = 1000.0  # % of travel per second: the whole range in a tenth of a second
 
 
@@ -49,12 +67,49 @@ def _rate(r: Reader, value: object) -> float | None:
     return pct / 100.0
 
 
+def key_names(name: str) -> list[str]:
+    """The keys one binding's name stands for, as Textual reads it: split on commas, each
+    stripped, a single character by its name (`?` is question_mark). Empty parts stay ""."""
+    keys = []
+    for part in (p.strip() for p in name.split(",")):
+        if len(part) == 1 and not part.isalnum():
+            try:
+                part = unicodedata.name(part).lower().replace("-", "_").replace(" ", "_")
+            except ValueError:
+                part = "tab" if part == "\t" else part
+            part = _CHARACTER_NAMES.get(part, part)
+        keys.append(part)
+    return keys
+
+
+def _taken(key: str) -> bool:
+    return key in RESERVED_KEYS or KEY_ALIASES.get(key) in RESERVED_KEYS
+
+
+def _keys_of(name: str, r: Reader) -> list[str] | None:
+    """The binding's keys, or None when one is not a key or is the console's (reported)."""
+    keys = key_names(name)
+    bad = [k for k in keys if not _KEY_NAME.fullmatch(k) and not (len(k) == 1 and k.isalnum())]
+    if bad:
+        what = repr(bad[0]) if bad[0] else "an empty key name"
+        r.problem(f"{what} is not a key: name keys as Textual does (j, full_stop, ctrl+x, f5), "
+                  "several split by commas")  # fmt: skip
+        return None
+    taken = [k for k in keys if _taken(k)]
+    if taken:
+        key = taken[0]
+        which = "is" if keys == [name] else f"{key} is"
+        if key not in RESERVED_KEYS:
+            which = f"{which} {KEY_ALIASES[key]} to Textual,"
+        r.problem(f"{which} one of the console's own keys (space is ESTOP, 1-9 the first nine "
+                  "poses)")  # fmt: skip
+        return None
+    return keys
+
+
 def _key(
     name: str, spec: object, creature: Creature, r: Reader, poses: tuple[str, ...]
 ) -> KeyControl | None:
-    if name in RESERVED_KEYS or (len(name) == 1 and name in "123456789"):
-        r.problem("is one of the console's own keys (space is ESTOP, 1-9 the first nine poses)")
-        return None
     if isinstance(spec, Mapping) and "motor" in spec:
         kr = Reader(spec, r.where, r.problems)
         kr.reject_unknown(("motor", "rate"))
@@ -67,6 +122,26 @@ def _key(
         return KeyControl(name, motor=motor, rate=rate) if motor and rate else None
     action = _action(r, spec, poses)
     return KeyControl(name, action=action[0], target=action[1]) if action else None
+
+
+def _keys(r: Reader, creature: Creature, poses: tuple[str, ...]) -> list[KeyControl | None]:
+    """Every key binding; a key that two bindings name is refused in the second (Textual
+    would run the first bound, whatever the other does: a motor's key had beaten ESTOP)."""
+    bound: dict[str, str] = {}
+    controls = []
+    for name, spec, sr in _section(r, "keys", ""):
+        keys = _keys_of(name, sr)
+        if keys is None:
+            continue
+        twice = [k for k in keys if k in bound or keys.count(k) > 1]
+        if twice:
+            key = twice[0]
+            first = f"controls.keys.{bound[key]}" if key in bound else "this binding"
+            sr.problem(f"{key} is also bound by {first}")
+            continue
+        bound.update(dict.fromkeys(keys, name))
+        controls.append(_key(",".join(keys), spec, creature, sr, poses))
+    return controls
 
 
 def _section(r: Reader, key: str, prefix: str) -> list[tuple[str, object, Reader]]:
@@ -104,7 +179,7 @@ def parse_controls(
     r = Reader(table, f"{top.where}: controls", top.problems)
     r.reject_unknown(("keys", "gamepad"))
     poses = workshop.pose_names
-    keys = [_key(n, s, creature, sr, poses) for n, s, sr in _section(r, "keys", "")]
+    keys = _keys(r, creature, poses)
     axes: list[AxisControl | None] = []
     buttons: list[ButtonControl | None] = []
     pad = r.mapping("gamepad")
