@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -367,3 +370,96 @@ async def test_estop_wins_over_any_control_binding_in_the_console(
         await pilot.press(press)
         await wait_until(lambda: app.session.telemetry.snapshot("A").state == "ESTOP")
         assert not session.armed and app.view.estopped
+
+
+# ----------------------------------------------------------------- the smaller ones
+
+
+def play(tmp_path: Path, target: str, *more: str) -> tuple[int, str]:
+    """`creature-tui --headless --play TARGET` as a program (a FIFO must not hang it)."""
+    creature = tmp_path / "c.yaml"
+    creature.write_text(CREATURE)
+    cmd = [sys.executable, "-m", "creature_tui.cli", "--config", str(creature), "--headless",
+           "--duration", "0", "--play", target, *more, "sim://"]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert "Traceback" not in done.stderr, done.stderr
+    return done.returncode, done.stderr
+
+
+def test_play_says_a_directory_is_one(tmp_path: Path) -> None:
+    folder = tmp_path / "nod.anim.yaml"
+    folder.mkdir()
+    assert play(tmp_path, str(folder)) == (
+        1,
+        f"creature-tui: {folder}: is a directory, not an animation file; not read\n",
+    )
+
+
+def test_play_says_a_fifo_is_one_and_never_waits_for_a_writer(tmp_path: Path) -> None:
+    fifo = tmp_path / "nod.anim.yaml"
+    os.mkfifo(fifo)  # opened for reading, it would wait for a writer for ever
+    assert play(tmp_path, str(fifo)) == (
+        1,
+        f"creature-tui: {fifo}: is a FIFO, not an animation file; not read\n",
+    )
+
+
+def test_a_fifo_beside_the_creature_is_said_by_check_not_waited_on(tmp_path: Path) -> None:
+    creature = tmp_path / "c.yaml"
+    creature.write_text(CREATURE)
+    os.mkfifo(tmp_path / "c.nod.anim.yaml")
+    cmd = [sys.executable, "-m", "creature_tui.cli", "--check", "--config", str(creature)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    anim = tmp_path / "c.nod.anim.yaml"
+    assert done.returncode == 1
+    assert done.stderr.splitlines() == [
+        f"{anim}: is a FIFO, not an animation file; not read",
+        f"{creature}: 1 problem with its animations: the creature loads without those",
+    ]
+
+
+@pytest.mark.parametrize("loop", [[], ["--loop"]], ids=["once", "looped"])
+def test_an_animation_shorter_than_a_frame_is_refused(tmp_path: Path, loop: list[str]) -> None:
+    # Looped, 1e-300 s ended every frame: about 50 'looped' events a second.
+    path = tmp_path / "tiny.anim.yaml"
+    path.write_text("loop: true\nkeyframes:\n  - {t: 0, jaw: min}\n  - {t: 1.0e-300, jaw: max}\n")
+    assert play(tmp_path, str(path), *loop) == (
+        1, f"creature-tui: {path}: lasts 1e-300 s, less than one frame (0.02 s): an animation "
+        "is one keyframe, or lasts a frame or more\n")  # fmt: skip
+
+
+def test_one_keyframe_and_one_frame_are_still_animations(tmp_path: Path) -> None:
+    creature = load_creature(write_creature(tmp_path))
+    for name, last in (("pose", ""), ("frame", "  - {t: 0.02, jaw: max}\n")):
+        path = tmp_path / f"{name}.anim.yaml"
+        path.write_text("keyframes:\n  - {t: 0, jaw: min}\n" + last)
+        assert load_animation(path, creature).duration in (0.0, 0.02)
+
+
+def write_creature(tmp_path: Path, extra: str = "") -> Path:
+    path = tmp_path / "c.yaml"
+    path.write_text(CREATURE + extra)
+    return path
+
+
+@pytest.mark.parametrize("value", ["1500.0", "1.5e+3", "1500.5"])
+def test_a_pose_or_keyframe_value_is_a_whole_number_as_a_motors_fields_are(
+    tmp_path: Path, value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write_creature(tmp_path, f"poses:\n  open: {{jaw: {value}}}\n")
+    assert cli.main(["--check", "--config", str(path)]) == 1
+    shown = str(float(value))
+    assert one_line(capsys).splitlines() == [
+        f"{path}: poses.open: jaw: {shown} must be a whole number of µs",
+        f"{path}: 1 problem, not loaded"]  # fmt: skip
+    anim = tmp_path / "c.nod.anim.yaml"
+    anim.write_text(f"keyframes:\n  - {{t: 0, jaw: {value}}}\n")
+    path.write_text(CREATURE)
+    assert cli.main(["--check", "--config", str(path)]) == 1
+    assert one_line(capsys).splitlines()[0] == (
+        f"{anim}: keyframes[0]: jaw: {shown} must be a whole number of µs")  # fmt: skip
+    path.write_text(CREATURE.replace("min: 1100", f"min: {value}"))
+    anim.unlink()
+    assert cli.main(["--check", "--config", str(path)]) == 1
+    assert one_line(capsys).splitlines()[0] == (
+        f"{path}: motor 'jaw': min must be a whole number, not {shown}")  # fmt: skip

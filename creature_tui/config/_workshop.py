@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -32,10 +31,9 @@ def motor_value(motor: Motor, value: object) -> int | str:
     min, max and default are raw, as the motor's own `default:` field reads them.
     """
     if is_number(value):
-        number = float(value)  # type: ignore[arg-type]
-        if not math.isfinite(number) or not number.is_integer():
+        if not isinstance(value, int):  # 1500.0 too, as a motor's own fields refuse it
             return f"{show(value)} must be a whole number of {motor.unit}"
-        raw = int(number)
+        raw = value
         if not motor.min <= raw <= motor.max:
             return f"{show(value)} is outside {motor.id}'s range {motor.min}-{motor.max}"
         return raw

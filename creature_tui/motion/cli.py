@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,8 @@ def resolve_motion(
     if Path(play).is_file():
         return None, load_animation(play, creature)
     animations = session.animations  # the creature's own, by name
+    if play not in animations and os.path.lexists(play):  # a directory, a FIFO: said as such
+        return None, load_animation(play, creature)
     if play not in animations:
         known = ", ".join(animations) or "none"
         problems = session.animation_problems

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import glob
+import stat
 from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
@@ -12,7 +13,7 @@ from creature_tui.config._workshop import motor_value
 from creature_tui.config.load import _parse_json, _parse_yaml, _read_text
 from creature_tui.config.model import Creature
 from creature_tui.errors import ConfigError
-from creature_tui.motion.animation import EASES, Animation, Track
+from creature_tui.motion.animation import EASES, FRAME_PERIOD, Animation, Track
 
 ANIMATION_SUFFIX = ".anim.yaml"  # what is looked for beside a creature file that lists none
 MAX_SECONDS = 3600.0
@@ -114,12 +115,33 @@ def load_animation(path: str | Path, creature: Creature) -> Animation:
     Raises ConfigError with every problem, each naming the file.
     """
     source = str(path)
+    _refuse_other_kinds(Path(path), source)
     text = _read_text(Path(path), source)
     if source.lower().endswith(".json"):
         from creature_tui.motion.reference import parse_reference_animation
 
-        return parse_reference_animation(_parse_json(text, source), source, creature)
-    return parse_animation(_parse_yaml(text, source), source, creature)
+        anim = parse_reference_animation(_parse_json(text, source), source, creature)
+    else:
+        anim = parse_animation(_parse_yaml(text, source), source, creature)
+    if 0 < anim.duration < FRAME_PERIOD:  # looped, it would end (and say so) every frame
+        raise ConfigError([f"{source}: lasts {anim.duration:g} s, less than one frame "
+                           f"({FRAME_PERIOD:g} s): an animation is one keyframe, or lasts a "
+                           "frame or more"])  # fmt: skip
+    return anim
+
+
+def _refuse_other_kinds(path: Path, source: str) -> None:
+    """A directory, a FIFO, a device or a socket is said, never opened: opening a FIFO
+    waits for a writer that may never come."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return  # reading it says what is wrong
+    kinds = {stat.S_ISDIR: "a directory", stat.S_ISFIFO: "a FIFO", stat.S_ISSOCK: "a socket",
+             stat.S_ISCHR: "a device", stat.S_ISBLK: "a device"}  # fmt: skip
+    kind = next((what for test, what in kinds.items() if test(mode)), None)
+    if kind is not None:
+        raise ConfigError([f"{source}: is {kind}, not an animation file; not read"])
 
 
 class Animations(NamedTuple):
