@@ -105,23 +105,18 @@ def test_bad_motion_flags_are_one_line(args: list[str], words: str) -> None:
 
 
 def test_a_looped_animation_says_where_it_is_within_the_animation() -> None:
-    # Nod is 2.4 s: past its end, "playing at 3.4 of 2.4 s" was the time since the start.
+    # Nod is 2.4 s: stopped past its end, it said "stopped at 2.6 of 2.4 s", the time since
+    # its start ("stopped at 9.0 of 2.4 s" after a few loops).
     prog = Program("creature-tui", "--headless", *FAST_DEMO, "--play", "Nod", "--loop")
-
-    def played_on_after_a_loop(_: str) -> bool:
-        states = [json.loads(line).get("state") for line in prog.lines if '"motion"' in line]
-        return "looped" in states and states[states.index("looped") + 1 :].count("playing") >= 1
-
-    prog.read_until(played_on_after_a_loop, timeout=30)
+    prog.read_until(lambda line: '"state":"looped"' in line, timeout=30)
     prog.proc.send_signal(signal.SIGTERM)
     code, rest, err = prog.finish()
     assert (code, err) == (0, "")
     out = "\n".join([*prog.lines, rest])
     motion = [e for e in events(out) if e["event"] == "motion" and e["name"] == "Nod"]
-    assert motion[-1]["state"] == "stopped"
     for e in motion:
         assert 0.0 <= e["at"] <= e["duration"] == 2.4, e
         assert f"at {e['at']:.1f} of 2.4 s" in e["text"], e
-    after = motion[[e["state"] for e in motion].index("looped") :]
-    assert all(e["loops"] >= 1 for e in after), after
-    assert after[1]["state"] == "playing" and "after 1 loop" in after[1]["text"], after[1]
+    looped, stopped = motion[-2:]
+    assert (looped["state"], looped["loops"], stopped["state"]) == ("looped", 1, "stopped")
+    assert stopped["loops"] == 1 and "after 1 loop (" in stopped["text"], stopped
