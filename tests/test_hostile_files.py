@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_ui_support import make_app, running, sim_session, wait_until
+from test_ui_support import make_app, running, sim_session, until
 
 from creature_tui import cli
 from creature_tui.config import load_creature
@@ -362,13 +362,13 @@ async def test_estop_wins_over_any_control_binding_in_the_console(
     session = sim_session(creature)
     app = make_app(session, tmp_path, clock=time.monotonic)
     async with running(session, app, (120, 40)) as pilot:
-        await wait_until(lambda: app.session.telemetry.snapshot("A").state == "READY")
+        await until(pilot, lambda: app.session.telemetry.snapshot("A").state == "READY")
         await pilot.press("a")
-        await wait_until(lambda: session.armed)
+        await until(pilot, lambda: session.armed)
         await pilot.press("l")  # the control keys work: the jaw moves up from its centre
-        await wait_until(lambda: session.target("A", "0") > 1500)
+        await until(pilot, lambda: session.target("A", "0") > 1500)
         await pilot.press(press)
-        await wait_until(lambda: app.session.telemetry.snapshot("A").state == "ESTOP")
+        await until(pilot, lambda: app.session.telemetry.snapshot("A").state == "ESTOP")
         assert not session.armed and app.view.estopped
 
 
