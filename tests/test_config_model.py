@@ -46,16 +46,6 @@ def test_center_of_an_odd_range_rounds_down() -> None:
     assert servo(min=1000, max=1001).default_value == 1000
 
 
-def test_clamp_rounds_then_clamps() -> None:
-    m = servo()
-    assert [m.clamp(v) for v in (1500.4, 1500.6, 0, 5000, 1100, 1900)] == [
-        1500, 1501, 1100, 1900, 1100, 1900,
-    ]  # fmt: skip
-    assert (m.clamp(math.inf), m.clamp(-math.inf)) == (1900, 1100)
-    assert m.clamp(math.nan) == m.default_value
-    assert servo(default_position=DefaultPosition.MAX).clamp(math.nan) == 1900
-
-
 def test_from_fraction_and_inverted() -> None:
     m, inv = servo(), servo(inverted=True)
     assert [m.from_fraction(f) for f in (0, 0.5, 1, -3, 7)] == [1100, 1500, 1900, 1100, 1900]
@@ -104,15 +94,6 @@ def test_creature_module_queries() -> None:
 
 ranges = st.tuples(st.integers(1, 20000), st.integers(1, 20000)).map(sorted)
 any_float = st.floats(allow_nan=True, allow_infinity=True) | st.integers(-(10**400), 10**400)
-
-
-@given(ranges, any_float, st.booleans(), st.sampled_from(DefaultPosition))
-def test_clamp_always_lands_in_range(
-    bounds: list[int], value: float, inverted: bool, default: DefaultPosition
-) -> None:
-    m = servo(min=bounds[0], max=bounds[1], inverted=inverted, default_position=default)
-    out = m.clamp(value)
-    assert isinstance(out, int) and m.min <= out <= m.max
 
 
 @given(ranges, any_float, st.booleans(), st.sampled_from(DefaultPosition))

@@ -272,7 +272,9 @@ def test_higher_smoothing_is_smoother() -> None:
 
 def test_set_target_clamps_and_ignores_unknown_pins() -> None:
     link = ready_link(motors=(MotorPlan("0", 1000, 2000, 0.0, 1500),))
-    for value, expect in ((5000, 2000), (-1, 1000), (math.inf, 2000), (-math.inf, 1000)):
+    cases = ((5000, 2000), (-1, 1000), (math.inf, 2000), (-math.inf, 1000), (10**400, 2000),
+             (1500.5, 1501), (-(10**400), 1000))  # fmt: skip
+    for value, expect in cases:
         link.set_target("0", value)
         assert dict(host(link.frame()).positions)["0"] == expect
     link.set_target("0", math.nan)
@@ -430,12 +432,11 @@ HERON = load_creature(example_path("heron.yaml"))
 HERON_PLANS = build_plans(HERON, {"A": "a", "B": "b"}, (3, 4))
 _values = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
-    st.integers(min_value=-(10**30), max_value=10**30),
+    st.integers(min_value=-(10**400), max_value=10**400),
 )
 _step = st.one_of(
     st.tuples(st.just("target"), st.integers(0, 9), _values),
     st.tuples(st.just("fraction"), st.integers(0, 9), _values),
-    st.tuples(st.just("raw"), st.integers(0, 9), _values),  # straight into the link, unclamped
     st.tuples(
         st.sampled_from(["frame", "init", "ready", "estop", "reopen"]), st.just(0), st.just(0)
     ),
@@ -456,11 +457,9 @@ def test_no_input_puts_a_value_out_of_range_on_the_wire(
     for op, index, value in steps:
         motor = plan.motors[index % len(plan.motors)]
         if op == "target":
-            link.set_target(motor.wire_pin, motor.clamp(value))  # what Session.set_target does
+            link.set_target(motor.wire_pin, value)  # Session.set_target passes it on as it is
         elif op == "fraction":
             link.set_target(motor.wire_pin, motor.from_fraction(value))
-        elif op == "raw":
-            link.set_target(motor.wire_pin, value)
         elif op == "init":
             link.on_message(Init(3), 0.0)
             ready = False

@@ -154,13 +154,16 @@ def test_set_target_and_fraction_reach_the_board(
 ) -> None:
     peer = board_factory("pty", FAST)
     session, _ = start(DEMO, {"A": peer.url})
-    assert session.set_target("A", "0", 99999) == 1900  # clamped to the jaw's max
-    assert session.set_fraction("A", "2", 0.0) == 1700  # eye_right is inverted
-    assert session.set_target("A", "D1", float("nan")) == 2048  # nan holds the default
+    session.set_target("A", "0", 10**400)  # clamped to the jaw's max, by the engine
+    session.set_fraction("A", "2", 0.0)  # eye_right is inverted: 0 % is its max, 1700
+    session.set_target("A", "D1", float("nan"))  # nan holds the default
+    session.set_target("A", "D2", 1600.5)  # halves away from zero, as the frames round
     # smoothing 0.8 on whole units settles within 0.5 / (1 - 0.8) of its target, as the
     # reference host's does
     wait_until(lambda: (p := last_pos(peer)) and p["0"] == 1900 and p["2"] >= 1698)
     assert peer.board.targets()["0"] == 1900
+    wait_until(lambda: last_pos(peer)["D2"] == 1601)
+    assert last_pos(peer)["D1"] == 2048
 
 
 @pytest.mark.parametrize("mode", ["thread", "process"])

@@ -102,9 +102,10 @@ async def test_disabled_slider_ignores_keys_and_mouse_and_set_value_is_silent() 
         await pilot.click("#s", offset=(slider.columns.bar_x + 20, 0))
         slider.action_step(10)
         assert slider.value == 1200
-        slider.set_value(5000)  # from the session: clamped, and no Changed
-        assert slider.value == 2000
+        slider.set_value(1900)  # from the session: shown, and no Changed
+        assert slider.value == 1900
+        assert slider.spec.fraction(5000) == 1.0  # a target past the range: the knob at its end
         slider.disabled = False
         slider.action_step(-10)  # a Changed after the others: once it came, they would have
         await until(pilot, lambda: app.changes)
-        assert app.changes == [1900]  # 10 % down from the max
+        assert app.changes == [1800]  # 10 % down from 1900

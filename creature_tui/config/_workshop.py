@@ -44,7 +44,7 @@ def motor_value(motor: Motor, value: object) -> int | str:
         if word == "max":
             return motor.max
         if word == "center":
-            return motor.clamp((motor.min + motor.max) // 2)
+            return (motor.min + motor.max) // 2
         if word == "default":
             return motor.default_value
         if word.endswith("%"):

@@ -11,6 +11,7 @@ from types import MappingProxyType
 from creature_tui.config.workshop import Workshop
 from creature_tui.protocol import limits
 from creature_tui.protocol.messages import Config, DynamixelConfig, ServoConfig
+from creature_tui.protocol.positions import lround
 
 MODULES = ("A", "B", "C", "D")
 
@@ -35,8 +36,7 @@ class Motor:
     """One motor of a creature, named on the wire by (module, wire_pin).
 
     `min`/`max` are µs for servos and ticks (0-4095) for Dynamixels; `pin` is the PWM
-    header (0-7) or the Dynamixel id (1-253). The loader guarantees min < max; from a
-    Motor built by hand with min > max every method returns min.
+    header (0-7) or the Dynamixel id (1-253). The loader guarantees min < max.
     """
 
     id: str
@@ -71,7 +71,7 @@ class Motor:
             return self.min
         if self.default_position is DefaultPosition.MAX:
             return self.max
-        return self._bound((self.min + self.max) // 2)
+        return (self.min + self.max) // 2
 
     @property
     def profile_velocity(self) -> int:
@@ -89,36 +89,18 @@ class Motor:
             return DynamixelConfig(self.pin, self.min, self.max, self.profile_velocity)
         return ServoConfig(self.pin, self.min, self.max)
 
-    def _bound(self, value: int) -> int:
-        # max() last, so that a (hand-built) motor with min > max still yields min.
-        return max(self.min, min(value, self.max))
-
-    def clamp(self, value: float) -> int:
-        """Round `value` to a whole unit and clamp it into [min, max].
-
-        NaN means "no meaningful target", so it gives the motor's default value;
-        +inf gives max and -inf gives min. Never raises.
-        """
-        if isinstance(value, int):  # exact, and math.isnan() overflows on huge ints
-            return self._bound(value)
-        if math.isnan(value):
-            return self.default_value
-        if math.isinf(value):
-            return self._bound(self.max if value > 0 else self.min)
-        return self._bound(round(value))
-
     def from_fraction(self, fraction: float) -> int:
         """The raw value at `fraction` (0..1, clamped) of the range, applying `inverted`.
 
         Not inverted: 0 -> min, 1 -> max. Inverted: 0 -> max, 1 -> min. NaN gives the
-        default value. Always in [min, max].
+        default value. Always in [min, max] (the fraction is), rounded as frames round.
         """
         if isinstance(fraction, float) and math.isnan(fraction):
             return self.default_value
         f = float(min(max(fraction, 0), 1))
         if self.inverted:
             f = 1.0 - f
-        return self.clamp(self.min + f * (self.max - self.min))
+        return lround(self.min + f * (self.max - self.min))
 
     def to_fraction(self, value: float) -> float:
         """The inverse of from_fraction: where `value` sits in the range, 0..1, clamped.

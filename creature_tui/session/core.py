@@ -111,7 +111,7 @@ class Session(Dispatcher):
         # The store reads line counts from the Ingests: no LineIO event is built for it.
         self.telemetry = TelemetryStore({m: i.counts for m, i in self._ingest.items()})
         Dispatcher.__init__(self, self.telemetry)  # the store hears every event first
-        self._targets: dict[tuple[str, str], int] = {k: m.default for k, m in self.motors.items()}
+        self._targets: dict[tuple[str, str], float] = {k: m.default for k, m in self.motors.items()}
         self._handle: EngineHandle | None = None
         self._thread: threading.Thread | None = None
         self._opened: dict[str, TransportError | None] = {}
@@ -208,27 +208,24 @@ class Session(Dispatcher):
         if self._handle is not None:
             self._handle.estop(reason)
 
-    def set_target(self, module: str, wire_pin: str, value: float) -> int:
-        """Target in the motor's own units (µs or ticks); returns the clamped value sent."""
-        motor = self.motors[(module, wire_pin)]
-        v = motor.clamp(value)
-        self._targets[(module, wire_pin)] = v
-        self._send(cmd.SetTarget(module, wire_pin, v))
-        return v
+    def set_target(self, module: str, wire_pin: str, value: float) -> None:
+        """Target in the motor's own units (µs or ticks), sent as it is: the engine clamps it
+        into the motor's range, once, as it makes the frames (KeyError: no such motor)."""
+        key = (module, wire_pin)
+        if key not in self.motors:
+            raise KeyError(key)
+        self._targets[key] = value
+        self._send(cmd.SetTarget(module, wire_pin, value))
 
-    def set_fraction(self, module: str, wire_pin: str, fraction: float) -> int:
-        """Target as 0..1 of the motor's range (`inverted` applied); returns the value sent."""
-        return self.set_target(
-            module, wire_pin, self.motors[(module, wire_pin)].from_fraction(fraction)
-        )
+    def set_fraction(self, module: str, wire_pin: str, fraction: float) -> None:
+        """Target as 0..1 of the motor's range (`inverted` applied)."""
+        self.set_target(module, wire_pin, self.motors[(module, wire_pin)].from_fraction(fraction))
 
-    def go_default(self, module: str, wire_pin: str) -> int:
-        return self.set_target(module, wire_pin, self.motors[(module, wire_pin)].default)
-
-    def target(self, module: str, wire_pin: str) -> int:
+    def target(self, module: str, wire_pin: str) -> float:
+        """The latest target asked for (the frames carry it clamped into the range)."""
         return self._targets[(module, wire_pin)]
 
-    def targets(self) -> dict[tuple[str, str], int]:
+    def targets(self) -> dict[tuple[str, str], float]:
         """Every motor's target, (module, wire pin) -> value in its own units: a copy, as
         the session holds it now (what the operator and a playback last set)."""
         return dict(self._targets)

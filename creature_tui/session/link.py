@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections import deque
 
 from creature_tui.protocol import (
@@ -21,6 +20,7 @@ from creature_tui.protocol import (
     encode,
     limits,
 )
+from creature_tui.protocol.positions import clamp, lround
 from creature_tui.session.events import (
     Event,
     Level,
@@ -297,10 +297,11 @@ class ModuleLink:
 
     # ------------------------------------------------------------------ motion
     def set_target(self, wire_pin: str, value: float) -> None:
-        """The desired position in the motor's units, clamped here too (nan holds the default)."""
-        motor = self._motors.get(wire_pin)
-        if motor is not None:
-            self.targets[wire_pin] = motor.clamp(value)
+        """The desired position in the motor's units. The one clamp of a target on its way to
+        the wire, whoever set it (the operator, a pose, an animation): nan holds the default."""
+        m = self._motors.get(wire_pin)
+        if m is not None:
+            self.targets[wire_pin] = clamp(value, m.min, m.max, m.default)
 
     def _reset_targets(self, now: float) -> None:
         """Every target and position back to its motor's default: after an ESTOP or a board
@@ -313,7 +314,8 @@ class ModuleLink:
         """One POS carrying every motor of this module, smoothed and clamped; b"" if none.
 
         Smoothing as the reference host does it, once per frame on whole units:
-        `current = lround(target * (1 - s) + current * s)`; higher `s` is smoother.
+        `current = lround(target * (1 - s) + current * s)`; higher `s` is smoother. Both are
+        in range already (set_target clamped the target), so the smoothed value is too.
         """
         if self.state is not LinkState.READY or not self.plan.motors:
             return b""
@@ -322,7 +324,7 @@ class ModuleLink:
         targets = self.targets
         for m in self.plan.motors:
             s = m.smoothing
-            cur = m.clamp(_lround(targets[m.wire_pin] * (1.0 - s) + current[m.wire_pin] * s))
+            cur = lround(targets[m.wire_pin] * (1.0 - s) + current[m.wire_pin] * s)
             current[m.wire_pin] = cur
             positions.append((m.wire_pin, cur))
         self._board_framed = True
@@ -346,8 +348,3 @@ class ModuleLink:
         if was is not LinkState.ESTOPPED:
             self._notice(now, Level.ERROR, f"module {self.plan.module}: {HALTED}", "halted")
         return ESTOP_LINE
-
-
-def _lround(x: float) -> int:
-    """C's lround: halves away from zero (Python's round() sends halves to even)."""
-    return math.floor(x + 0.5) if x >= 0 else -math.floor(-x + 0.5)

@@ -6,11 +6,16 @@ import math
 from dataclasses import dataclass, field
 
 from creature_tui.protocol import limits
+from creature_tui.protocol.positions import lround
 
 
 @dataclass(frozen=True, slots=True)
 class MotorPlan:
-    """One motor as the frame sender sees it: wire pin, range, smoothing and default."""
+    """One motor as the frame sender sees it: wire pin, range, smoothing and default.
+
+    `smoothing` is in [0, 1] (the loader's check): a smoothed position then stays between
+    its clamped target and the last position, so the link's one clamp covers frames too.
+    """
 
     wire_pin: str
     min: int
@@ -19,25 +24,15 @@ class MotorPlan:
     default: int
     inverted: bool = False
 
-    def clamp(self, value: float) -> int:
-        """Round into [min, max]; a value that is not a number holds the default."""
-        if not math.isfinite(value):
-            return self.default if math.isnan(value) else (self.max if value > 0 else self.min)
-        v = round(value)
-        if v < self.min:
-            return self.min
-        if v > self.max:
-            return self.max
-        return v
-
     def from_fraction(self, fraction: float) -> int:
-        """0..1 of the range, `inverted` applied; clamped, never outside [min, max]."""
-        if math.isnan(fraction):
+        """0..1 of the range (held to it), `inverted` applied, rounded as frames round; nan
+        gives the default."""
+        if isinstance(fraction, float) and math.isnan(fraction):  # isnan overflows on a huge int
             return self.default
         f = min(1.0, max(0.0, fraction))
         if self.inverted:
             f = 1.0 - f
-        return self.clamp(self.min + f * (self.max - self.min))
+        return lround(self.min + f * (self.max - self.min))
 
 
 @dataclass(frozen=True, slots=True)

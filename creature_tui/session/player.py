@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
+from creature_tui.protocol.positions import lround
 from creature_tui.session.events import Level, MotionChanged
 
 if TYPE_CHECKING:
@@ -42,7 +43,7 @@ class Player:
             where += f" after {loops} loop{'s' if loops > 1 else ''}"
         text = f"{pb.kind} {pb.name}: {state}{where}{f' ({why})' if why else ''}"
         last = self._last if state in ("finished", "stopped") else {}
-        targets = tuple((m, p, round(v)) for (m, p), v in sorted(last.items()))
+        targets = tuple((m, p, lround(v)) for (m, p), v in sorted(last.items()))
         return MotionChanged(None, now, level, text, "motion", pb.name, pb.kind, state, at,
                              pb.duration, pb.loop, targets, loops)  # fmt: skip
 
@@ -99,7 +100,7 @@ class MotionTracker:
     """A session listener: the latest MotionChanged, and the targets a playback left behind
     written back into the session's own copy (so a slider moves on from there)."""
 
-    def __init__(self, targets: dict[MotorKey, int]) -> None:
+    def __init__(self, targets: dict[MotorKey, float]) -> None:
         self.accepts = frozenset({MotionChanged})
         self.latest: MotionChanged | None = None
         self._targets = targets

@@ -225,7 +225,7 @@ class ConsoleActions(ReplayActions):
         # The session keeps only the latest target; its engine sends the frames.
         module, pin = event.key
         if (module, pin) in self.session.motors:
-            event.slider.set_value(self.session.set_target(module, pin, event.value))
+            self.session.set_target(module, pin, event.value)
 
     # ------------------------------------------------------------------ views
     def action_focus_motors(self) -> None:

@@ -12,6 +12,8 @@ from textual.reactive import reactive
 from textual.strip import Strip
 from textual.widget import Widget
 
+from creature_tui.protocol.positions import lround
+
 FINE = 0.01  # arrows move 1 % of the range
 COARSE = 0.10  # page up/down move 10 %
 EXTRA_W = 10  # "140°F  95%": a Dynamixel's temperature and load
@@ -39,16 +41,17 @@ class MotorSpec:
     def dynamixel(self) -> bool:
         return self.wire_pin.startswith("D")
 
-    def fraction(self, value: int) -> float:
+    def fraction(self, value: float) -> float:
         """Where `value` sits, 0..1, with "0 %" at the max end when inverted."""
         span = self.max - self.min
         f = 0.0 if span <= 0 else min(1.0, max(0.0, (value - self.min) / span))
         return 1.0 - f if self.inverted else f
 
     def value_at(self, fraction: float) -> int:
+        """The whole unit at `fraction` (held to 0..1) of the bar, rounded as frames round."""
         f = min(1.0, max(0.0, fraction))
         f = 1.0 - f if self.inverted else f
-        return round(self.min + f * (self.max - self.min))
+        return lround(self.min + f * (self.max - self.min))
 
     def value_text(self, value: float) -> str:
         return f"{value:.0f}" + ("µs" if self.unit == "µs" else "")
@@ -83,7 +86,8 @@ class MotorSlider(Widget, can_focus=True):
 
     Posts `MotorSlider.Changed` when the operator moves it; `set_value` (from the
     session's targets) moves it without posting. The panel fills `sensed`, `graph`
-    and `extra` from telemetry.
+    and `extra` from telemetry. Every move is a place on the bar (`value_at`), so it is in
+    the motor's range without a clamp here: the engine's is the only one.
     """
 
     DEFAULT_CSS = """
@@ -101,13 +105,13 @@ class MotorSlider(Widget, can_focus=True):
         Binding("d", "to_default", "Default", show=False),
     ]
 
-    value: reactive[int] = reactive(0, init=False)
+    value: reactive[float] = reactive(0, init=False)
     sensed: reactive[float | None] = reactive(None, init=False)
 
     class Changed(Message):
         """The operator moved a slider to `value` (in the motor's own units)."""
 
-        def __init__(self, slider: MotorSlider, value: int) -> None:
+        def __init__(self, slider: MotorSlider, value: float) -> None:
             super().__init__()
             self.slider = slider
             self.value = value
@@ -116,22 +120,17 @@ class MotorSlider(Widget, can_focus=True):
         def key(self) -> tuple[str, str]:
             return self.slider.spec.key
 
-    def __init__(self, spec: MotorSpec, value: int | None = None, name_width: int = 10,
+    def __init__(self, spec: MotorSpec, value: float | None = None, name_width: int = 10,
                  **kwargs: object) -> None:  # fmt: skip
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.spec = spec
         self.name_width = name_width
-        self.set_reactive(
-            MotorSlider.value, self.validate_value(spec.default if value is None else value)
-        )
+        self.set_reactive(MotorSlider.value, spec.default if value is None else value)
         self._dragging = False
         self.graph = ""  # the position over the last minute, on the motor's range
         self.extra: tuple[str, str] = ("", "")  # (text, style): temperature and load
 
-    def validate_value(self, value: float) -> int:
-        return max(self.spec.min, min(self.spec.max, round(value)))
-
-    def set_value(self, value: int) -> None:
+    def set_value(self, value: float) -> None:
         """Show a target set elsewhere, without posting Changed."""
         self.value = value
 
@@ -144,7 +143,7 @@ class MotorSlider(Widget, can_focus=True):
     def columns(self) -> Columns:
         return Columns.fit(self.content_size.width, self.name_width)
 
-    def _move_to(self, value: int) -> None:
+    def _move_to(self, value: float) -> None:
         if self.disabled:
             return
         old = self.value
@@ -163,7 +162,8 @@ class MotorSlider(Widget, can_focus=True):
         sign = 1 if percent > 0 else -1
         if self.spec.inverted:
             sign = -sign
-        self._move_to(self.value + sign * step)
+        # through the bar's fraction, which ends at its ends: a step never leaves the range
+        self._move_fraction(self.spec.fraction(self.value + sign * step))
 
     def action_to_end(self, end: int) -> None:
         self._move_fraction(float(end))
