@@ -47,9 +47,5 @@ class LinkLostError(TransportError):
     """An open port went away (unplugged, board reset, peer closed)."""
 
 
-class HandshakeError(CreatureError):
-    """The board and the host could not agree: unknown version, no READY, refused motors."""
-
-
 class RecordingError(CreatureError):
     """A recording could not be written or read."""

@@ -150,16 +150,12 @@ class _Session:
 
 def test_the_control_tells_what_it_records_and_what_it_wrote(tmp_path: Path) -> None:
     control = RecordingControl(_Session(), directory=tmp_path)
-    assert (control.active, control.path, control.last_path, control.started_at) == (
-        False, None, None, None,
-    )  # fmt: skip
+    assert (control.active, control.path) == (False, None)
     started = control.toggle()
     assert started is not None and " " not in started.name
-    assert control.active and control.path == started == control.last_path
-    assert control.started_at is not None
+    assert control.active and control.path == started
     assert control.toggle() is None  # stopped
-    assert (control.active, control.path, control.started_at) == (False, None, None)
-    assert control.last_path == started  # what a "stopped" toast names
+    assert (control.active, control.path) == (False, None)
     assert json.loads(started.read_text().splitlines()[0])["motors"][0]["id"] == "jaw"
 
 

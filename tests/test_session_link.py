@@ -100,11 +100,6 @@ def test_handshake_bell_config_ready_in_order() -> None:
     assert link.frame().startswith(b"POS\t")
 
 
-def test_no_bell_when_disabled() -> None:
-    link = make_link(send_bell_on_open=False)  # type: ignore[arg-type]
-    assert link.opened(0.0) == b""
-
-
 @pytest.mark.parametrize("version", [3, 4])
 def test_supported_versions_get_config(version: int) -> None:
     link = make_link()

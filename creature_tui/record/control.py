@@ -72,7 +72,6 @@ class RecordingControl:
         self._links: dict[str, LinkStateChanged] = {}
         self._armed = False
         self._recorder: Recorder | None = None
-        self._last_path: Path | None = None
         session.subscribe(self)
         if path is not None:
             self.start(path)
@@ -88,17 +87,6 @@ class RecordingControl:
         """The file being written, or None."""
         rec = self._recorder
         return rec.path if rec is not None else None
-
-    @property
-    def last_path(self) -> Path | None:
-        """The file being written, else the one written last (for a "stopped" toast)."""
-        return self.path or self._last_path
-
-    @property
-    def started_at(self) -> float | None:
-        """The monotonic time the running recording started, or None (an indicator's clock)."""
-        rec = self._recorder
-        return rec.t0 if rec is not None and rec.active else None
 
     @property
     def recorder(self) -> Recorder | None:
@@ -174,7 +162,6 @@ class RecordingControl:
             return None
         self._reroute()
         rec.close()
-        self._last_path = rec.path
         return rec.path
 
     def _current_state(self) -> list[Event]:

@@ -128,7 +128,6 @@ class Watchdog:
         self._estop = estop
         self._readings: dict[tuple[str, str], Reading] = {}
         self.tripped: str | None = None  # the ESTOP reason while latched
-        self.tripped_at: float | None = None
 
     def threshold(self, name: str) -> Threshold:
         threshold: Threshold = getattr(self.safety, name)
@@ -216,13 +215,13 @@ class Watchdog:
             f"watchdog: {r.describe()} {r.shown()} over its {th.limit:g} {unit} "
             f"limit for {th.hold_s:g} s"
         )
-        self.tripped, self.tripped_at = reason, now
+        self.tripped = reason
         self._estop(reason)  # first: nothing else may delay the stop
         self._emit(SafetyAlert(now, r.name, r.value, th.limit, "limit", reason, r.module))
 
     def reset(self, now: float) -> None:
         """Release the latch (the console's re-arm). A limit still exceeded holds from `now`."""
-        self.tripped, self.tripped_at = None, None
+        self.tripped = None
         for r in self._readings.values():
             over = r.value is not None and _over(r.value, self.threshold(r.name).limit)
             r.over_since = now if over else None

@@ -170,7 +170,7 @@ class Engine:
             self._write(m, m.link.opened(now), now)
 
     def _retry(self, m: ModulePort, now: float) -> None:
-        m.schedule_retry(now, self.options.reconnect_backoff, self.options.reconnect)
+        m.schedule_retry(now, self.options.reconnect_backoff)
 
     def _close(self, m: ModulePort, now: float, detail: str) -> None:
         if m.port is not None and m.port.fd is not None:

@@ -114,7 +114,7 @@ class ModuleLink:
         self._move(LinkEvent.OPENED, now, f"port {self.plan.port} open")
         if self.state is LinkState.ESTOPPED:
             self._notice(now, Level.ERROR, f"module {self.plan.module}: {HALTED}", "halted")
-        return limits.BELL if self.options.send_bell_on_open else b""
+        return limits.BELL
 
     def closed(self, now: float, detail: str) -> None:
         """The port closed or vanished; the board forgets its configuration."""

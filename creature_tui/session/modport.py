@@ -53,8 +53,6 @@ class ModulePort:
             self.partial = b""
         return [line for line in head.split(b"\n") if line.startswith(kinds)]
 
-    def schedule_retry(self, now: float, backoff: tuple[float, ...], reconnect: bool) -> None:
+    def schedule_retry(self, now: float, backoff: tuple[float, ...]) -> None:
         self.retry_at = now + backoff[min(self.attempts, len(backoff) - 1)]
         self.attempts += 1
-        if not reconnect:
-            self.wanted = False

@@ -57,13 +57,11 @@ class EngineOptions:
     ping_period: float = 1.0
     lost_after: float = 3.0
     ready_timeout: float = 2.0  # resend CONFIG if READY does not follow
-    reconnect: bool = True
     reconnect_backoff: tuple[float, ...] = (0.1, 0.25, 0.5, 1.0, 2.0)
     # A reopen (ModuleLink.wants_reopen) keeps the port closed this long: the board must see
     # it closed, and the firmware looks at its USB connection every 100 ms.
     reopen_gap: float = 0.25
     flush_every: float = 0.01  # batch events to the session this often
-    send_bell_on_open: bool = True
-    # Ask for SCHED_FIFO (else a negative nice) for the engine's thread where the OS lets
-    # this user have it; never an error when it does not (see session/realtime.py).
+    # Ask for SCHED_FIFO for the engine's thread where the OS lets this user have it; where
+    # it does not, the engine runs as it is, never an error (see session/realtime.py).
     realtime: bool = True
