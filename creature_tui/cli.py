@@ -83,8 +83,9 @@ def _parser() -> argparse.ArgumentParser:
         "--no-realtime",
         dest="realtime",
         action="store_false",
-        help="do not ask for real-time scheduling for the link engine (it is asked for where "
-        "the system allows it: root, CAP_SYS_NICE or an rtprio limit; else a negative nice)",
+        help="do not ask for real-time scheduling for the link engine (SCHED_FIFO, asked for "
+        "where the system allows it: root, CAP_SYS_NICE or an rtprio limit; else it runs as "
+        "it is)",
     )
     p.add_argument(
         "--board-version",

@@ -32,6 +32,7 @@ from creature_tui.ui.board import BoardBlock
 from creature_tui.ui.connection import ModuleTable
 from creature_tui.ui.estop import Banner
 from creature_tui.ui.graph import bars
+from creature_tui.ui.health import HealthStrip
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.logpane import LogPane
 from creature_tui.ui.logview import LogView
@@ -115,6 +116,23 @@ async def test_stats_after_a_board_reset_say_reset_not_a_negative_change(
         cells = _cells(stats)
         assert cells["USB_CRECV"][2:4] == ["100", "reset"], "not -20025"
         assert cells["CHKFAIL"][3] == "reset"
+
+
+async def test_the_strip_and_the_stats_screen_mark_the_same_trouble(
+    scripted: ScriptedConsole,
+) -> None:
+    async with scripted.run(SIZE, feed=False) as pilot:
+        app, session = scripted.app, scripted.session
+        for t, crc in ((T0, 1), (T0 + 20, 4)):  # two STATS: DXL_CRC moved by 3
+            session.emit(MessageReceived("A", t, Stats({"DXL_CRC": crc, "DXL_TO": 0})))
+        app.refresh_now()
+        strip = app.query_one(HealthStrip)
+        assert strip.values["DXL_CRC"] == ("4", True)  # a Dynamixel bus CRC error is trouble
+        assert strip.values["DXL_TO"] == ("0", False)
+        await pilot.press("t")
+        stats = (await screen_of(pilot, StatsScreen)).query_one(StatsTable)
+        await until(pilot, lambda: "DXL_CRC" in _cells(stats))
+        assert stats.trouble() == ["A:DXL_CRC"]
 
 
 async def test_thresholds_colour_and_offline_servos(scripted: ScriptedConsole) -> None:

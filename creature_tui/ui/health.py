@@ -7,7 +7,9 @@ from textual.widget import Widget
 
 from creature_tui.session.telemetry import ModuleTelemetry
 
-BOARD_COUNTERS = ("CHKFAIL", "F_PARSE", "IN_DROP", "OUT_DROP", "DXL_ERR", "DXL_TO")
+# The board's trouble counters, in STATS order: the strip shows them, the STATS screen marks
+# them when they move (one list, so the two never disagree).
+BOARD_COUNTERS = ("CHKFAIL", "F_PARSE", "IN_DROP", "OUT_DROP", "DXL_ERR", "DXL_CRC", "DXL_TO")
 SHORT = {"bad lines": "bad", "checksum": "cksum"}  # where the full words would need two lines
 SHORT_NONE: dict[str, str] = {}
 HOLD_S = 10.0  # a host counter that moved stays marked this long

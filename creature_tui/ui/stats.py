@@ -11,8 +11,9 @@ from textual.screen import ModalScreen
 from textual.widgets import DataTable
 
 from creature_tui.session.telemetry import ModuleTelemetry
+from creature_tui.ui.health import BOARD_COUNTERS
 
-TROUBLE = frozenset({"CHKFAIL", "F_PARSE", "IN_DROP", "OUT_DROP", "DXL_ERR", "DXL_CRC", "DXL_TO"})
+TROUBLE = frozenset(BOARD_COUNTERS)
 COLUMNS = ("mod", "counter", "value", "change", "")
 
 
