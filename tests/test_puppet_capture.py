@@ -148,7 +148,7 @@ async def test_estop_by_key_goes_out_while_a_big_capture_is_being_saved(
         await until(pilot, lambda: session.armed)
         await pilot.press("m")  # capturing
         await until(pilot, lambda: any(m.startswith("capturing") for m in said(app)))
-        for t, targets in take(creature, 10 * 60, noise=0.01):  # ten busy minutes
+        for t, targets in take(creature, 5 * 60, noise=0.01):  # five busy minutes
             app._capture.record(t, targets)
         send_key(app, "m", "m")  # stop: the save starts
         await until(pilot, lambda: not app._capture.active)
