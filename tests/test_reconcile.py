@@ -26,7 +26,8 @@ class Link:
 
     def __init__(self, latency: float = 0.01) -> None:
         self.events: list[Event] = []
-        self.rec = Reconciler(self.events.append)
+        self.received = 0  # the lines the host read, as a session counts them
+        self.rec = Reconciler(self.events.append, lambda module: self.received)
         self.latency = latency
         self.sent: list[tuple[float, bytes]] = []
         self.lost: set[int] = set()  # indexes of sent lines that never reach the board
@@ -41,8 +42,7 @@ class Link:
     def receive(self, t: float, lines: int = 1, lost: int = 0) -> None:
         """The board sends `lines` lines; the last `lost` never arrive."""
         self.board_sent += lines
-        for _ in range(lines - lost):
-            self.rec.on_event(LineIO("A", t, Direction.IN, b"LOG\t1\t[I]\thello"))
+        self.received += lines - lost
 
     def run(self, end: float, start: float | None = None) -> None:
         """POS every 20 ms and a PING every second, on one grid, up to `end` included."""
@@ -77,7 +77,7 @@ class Link:
         for k, v in self.extra.items():
             values[k] += v
         self.board_sent += 1  # the STATS line itself
-        self.rec.on_event(LineIO("A", t, Direction.IN, b"STATS\t..."))
+        self.received += 1  # counted before its message is handled, as a session's count is
         self.rec.on_event(MessageReceived("A", t, Stats(values)))
 
     def notices(self) -> list[str]:

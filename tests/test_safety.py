@@ -21,6 +21,7 @@ from creature_tui.session import (
     StaleChanged,
     build_plans,
 )
+from creature_tui.session.ingest import LineCounts
 
 
 class Clock:
@@ -60,6 +61,9 @@ class Recorder:
 
     def add_arm_guard(self, guard: Callable[[], str | None]) -> None:
         self.guards.append(guard)
+
+    def line_counts(self, module: str) -> LineCounts:
+        return LineCounts()
 
     def tick(self) -> None:
         for _, callback in self.timers:

@@ -7,7 +7,7 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Protocol
 
-from creature_tui.config.model import Safety
+from creature_tui.config.model import Creature, Safety
 from creature_tui.safety.reconcile import Reconciler, Reconciliation
 from creature_tui.safety.stale import StaleTracker
 from creature_tui.safety.watchdog import Reading, Watchdog
@@ -18,6 +18,7 @@ from creature_tui.session.events import (
     Listener,
     MessageReceived,
 )
+from creature_tui.session.ingest import LineCounts
 from creature_tui.session.plan import ModulePlan
 
 _IN = Direction.IN
@@ -28,11 +29,14 @@ class SafetySession(Protocol):
     """What the safety listeners need of a session (creature_tui.session.Session has it)."""
 
     plans: list[ModulePlan]
+    creature: Creature | None
 
     def subscribe(self, listener: Listener) -> None: ...
     def emit(self, event: Event) -> None: ...
     def every(self, period: float, callback: Callable[[float], None]) -> None: ...
     def estop(self, reason: str = ...) -> None: ...
+    def line_counts(self, module: str) -> LineCounts: ...
+    def add_arm_guard(self, guard: Callable[[], str | None]) -> None: ...
 
 
 class _Part(Listener, Protocol):
@@ -69,9 +73,7 @@ class SafetyHandle:
         self.watchdog = Watchdog(safety, emit, session.estop)
         dxl = [p.module for p in session.plans if p.needs_dynamixel]
         self.staleness = StaleTracker(emit, periods, dxl)
-        counts = getattr(session, "line_counts", None)  # a Session's: received lines counted
-        received = None if counts is None else (lambda module: counts(module).lines_in)
-        self.reconciler = Reconciler(emit, received)
+        self.reconciler = Reconciler(emit, lambda module: session.line_counts(module).lines_in)
         # Which parts take which event, by exact type, and which message types each reads:
         # at 20,000 lines a second most events are LOG messages that no part reads, and
         # asking every part about each cost more than all the judging.
@@ -83,8 +85,8 @@ class SafetyHandle:
         self._parts = tuple(p for p in parts if MessageReceived in p.accepts)
         self._by_message: dict[type, tuple[Listener, ...]] = {}
         self.accepts: frozenset[type] = frozenset(kinds)
-        # Only sent lines as LineIO when the session counts received ones for the reconciler.
-        self.received_lines = self.reconciler.received_lines
+        # Only sent lines as LineIO: the session counts the received ones for the reconciler.
+        self.received_lines = False
         self._lock = threading.RLock()
 
     @property
@@ -134,7 +136,7 @@ class SafetyHandle:
                 for part in parts:
                     part.on_event(event)
             return
-        if type(event) is LineIO and event.direction is _IN and not self.received_lines:
+        if type(event) is LineIO and event.direction is _IN:
             return  # built for a recording; the reconciler has the session's count of them
         with self._lock:
             self._on_event(event)
@@ -168,13 +170,10 @@ def install_safety(
     `periods` overrides the expected period of BSENSE, DSENSE and STATS.
     """
     if safety is None:
-        creature = getattr(session, "creature", None)
-        safety = creature.safety if creature is not None else Safety()
+        safety = session.creature.safety if session.creature is not None else Safety()
     handle = SafetyHandle(session, safety, clock, periods)
     session.subscribe(handle)
-    add_guard = getattr(session, "add_arm_guard", None)
-    if add_guard is not None:  # the latch's one keeper: no arm passes it, whoever asks
-        add_guard(handle.arm_refusal)
+    session.add_arm_guard(handle.arm_refusal)  # the latch's one keeper, whoever asks to arm
     # The session's timer passes its own now; we judge on our clock so that it is one clock.
     session.every(check_period, lambda _now: handle.check(clock()))
     return handle

@@ -118,9 +118,8 @@ class _Module:
 class Reconciler:
     """A listener that compares each STATS interval with the host's own counts.
 
-    With `received` (module -> lines received so far, exact at each event, as a Session's
-    `line_counts` gives), received lines are counted from it and only the lines the host
-    sent need LineIO events (`received_lines` is then False); else LineIO of both ways.
+    `received` gives a module's lines received so far, exact at each event (a Session's
+    `line_counts`), so only the lines the host sent need LineIO events.
     """
 
     accepts: frozenset[type] = frozenset(
@@ -128,12 +127,12 @@ class Reconciler:
     )
     MESSAGES: frozenset[type] = frozenset({Stats})  # the messages it reads
 
-    def __init__(
-        self, emit: Callable[[Event], None], received: Callable[[str], int] | None = None
-    ) -> None:
+    # Received lines are counted by the session (`received`): it needs LineIO only of sent ones.
+    received_lines = False
+
+    def __init__(self, emit: Callable[[Event], None], received: Callable[[str], int]) -> None:
         self._emit = emit
         self._received = received
-        self.received_lines = received is None
         self._modules: dict[str, _Module] = {}
 
     def _mod(self, module: str) -> _Module:
@@ -149,10 +148,7 @@ class Reconciler:
     def on_event(self, event: Event) -> None:
         if isinstance(event, LineIO):
             m = self._mod(event.module)
-            if event.direction is Direction.IN:
-                if self._received is None:
-                    m.received += 1
-            elif event.raw != limits.BELL:
+            if event.direction is not Direction.IN and event.raw != limits.BELL:
                 m.lines += 1
                 m.pos += event.raw.startswith(b"POS\t")
                 m.sent.append((event.t, m.lines, m.pos))
@@ -169,8 +165,7 @@ class Reconciler:
 
     def _stats(self, module: str, t: float, values: Mapping[str, int | float]) -> None:
         m = self._mod(module)
-        if self._received is not None:
-            m.received = self._received(module)
+        m.received = self._received(module)
         counts = _counters(values)
         base = m.base
         if base is not None and any(k in base[1] and k not in counts for k in _BOARD_COUNTERS):
