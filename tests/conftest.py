@@ -152,6 +152,7 @@ class BoardPeer:
                 tmp = self.link + ".new"
                 os.symlink(path, tmp)
                 os.replace(tmp, self.link)
+                os.set_blocking(master, False)  # see _send: a host that reads nothing
                 self._master = master
             self._plugged.set()
 
@@ -236,6 +237,19 @@ class BoardPeer:
             return 0.01
         return min(0.01, max(0.0, due - time.monotonic()))
 
+    def _send(self, write: Callable[[memoryview], int], fd: int, out: bytes) -> None:
+        """All of `out` as the host takes it, until the peer is closed. A blocking write to a
+        host that reads nothing (it stopped, or closed the port) never returns, and close()
+        cannot end it: the thread outlived its test (the leak check caught it)."""
+        import select
+
+        view = memoryview(out)
+        while view and not self._stop.is_set():
+            try:
+                view = view[write(view) :]
+            except BlockingIOError:
+                select.select([], [fd], [], 0.01)
+
     def _serve_pty(self) -> None:
         import select
 
@@ -272,7 +286,7 @@ class BoardPeer:
                 self.unplug()
                 return
             if out:
-                os.write(fd, out)
+                self._send(lambda chunk: os.write(fd, chunk), fd, out)
         except OSError:
             return  # unplugged under our feet
 
@@ -291,6 +305,7 @@ class BoardPeer:
             except (TimeoutError, OSError):
                 return
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            conn.setblocking(False)  # see _send: a host that reads nothing
             self._conn = conn
             self._partial = b""
             self._stop.wait(0.02)  # as on the pty: the host flushes its input after opening
@@ -318,7 +333,7 @@ class BoardPeer:
                 self.unplug()
                 return
             if out:
-                conn.sendall(out)  # type: ignore[attr-defined]
+                self._send(conn.send, conn.fileno(), out)  # type: ignore[attr-defined]
         except OSError:
             self._drop_conn()
 

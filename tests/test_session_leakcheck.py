@@ -5,8 +5,10 @@ from __future__ import annotations
 import multiprocessing
 import os
 import threading
+from pathlib import Path
 
-from conftest import _fds, _leaks
+import pytest
+from conftest import BoardPeer, _fds, _leaks, wait_until
 
 
 def test_it_sees_a_thread_until_it_ends() -> None:
@@ -42,3 +44,20 @@ def test_it_sees_a_child_process_until_it_is_joined() -> None:
     child.close()
     del go  # its semaphore is released with it
     assert not [p for p in _leaks(threads, fds) if p.startswith("child")]
+
+
+@pytest.mark.parametrize("kind", ["pty", "tcp"])
+def test_a_board_peer_closes_while_its_host_reads_nothing(kind: str, tmp_path: Path) -> None:
+    # A host that stops reading (an engine told to stop, a test that looks away) leaves the
+    # board's output backed up: the peer's thread must still end when the peer is closed.
+    import serial
+
+    peer = BoardPeer(kind, str(tmp_path))
+    port = serial.serial_for_url(peer.url, timeout=0.05)
+    try:
+        peer.send_raw(b"x" * (8 << 20))  # far more than a pty or a socket holds
+        wait_until(lambda: port.in_waiting)  # the peer is writing: its buffer fills
+        peer.close()
+        assert not peer._thread.is_alive(), "the peer's thread is stuck in a write"
+    finally:
+        port.close()
