@@ -14,6 +14,12 @@ from multiprocessing import forkserver, resource_tracker
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# A property test checks a property, not a speed: no deadline per example (on a busy host
+# one round trip of pure Python took 356 ms, over hypothesis's 200 ms, and failed the run).
+settings.register_profile("suite", deadline=None)
+settings.load_profile("suite")
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
@@ -27,7 +33,7 @@ LEAK_GRACE_S = 3.0  # threads and children get this long to finish after a test
 
 
 def wait_until(
-    condition: Callable[[], object], timeout: float = 5.0, interval: float = 0.005
+    condition: Callable[[], object], timeout: float = 15.0, interval: float = 0.005
 ) -> object:
     """Poll `condition` until it is truthy; returns its value or fails the test on timeout."""
     end = time.monotonic() + timeout

@@ -12,7 +12,7 @@ from creature_tui.protocol import Decoder, frame
 from creature_tui.protocol.messages import Decoded, Log, Ready
 from creature_tui.sim import PtyBoardServer, SimOptions
 
-TIMEOUT_S = 5.0  # generous: the machine is shared and noisy; loops end as soon as they can
+TIMEOUT_S = 15.0  # a deadline: loops end as soon as they can (the machine is shared, noisy)
 FAST_INIT_S = 0.05  # first INIT this soon after an open, unless a test asks for the firmware's 1 s
 CONFIG = frame("CONFIG\tSERVO 0 1000 2000\tSERVO 1 800 1800\tDYNAMIXEL 5 1000 3000 100")
 
