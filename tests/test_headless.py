@@ -209,7 +209,7 @@ class Program:
         self.lines: list[str] = []
         self._buf = b""
 
-    def read_until(self, pred: Any, timeout: float = 10.0) -> list[str]:
+    def read_until(self, pred: Any, timeout: float = 30.0) -> list[str]:
         assert self.proc.stdout is not None
         end = time.monotonic() + timeout
         while not any(pred(line) for line in self.lines):

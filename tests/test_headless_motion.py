@@ -78,10 +78,16 @@ def test_an_empty_capture_beside_the_creature_stops_nothing_else(
 
 def test_pose_goes_there_and_holds() -> None:
     prog = Program("creature-tui", "--headless", *FAST_DEMO, "--pose", "mouth_open",
-                   "--duration", "1.5", "--raw-lines")  # fmt: skip
-    code, out, err = prog.finish(timeout=30)
+                   "--raw-lines")  # fmt: skip
+    # Until the pose has finished and the frames have smoothed their way to it, however
+    # long a busy host takes to get there (a --duration of 1.5 s ended some runs too soon).
+    prog.read_until(lambda line: '"event":"motion"' in line and '"state":"finished"' in line,
+                    timeout=30)  # fmt: skip
+    prog.read_until(lambda line: "POS" in line and r"\t0 1900\t" in line, timeout=30)
+    prog.proc.send_signal(signal.SIGTERM)
+    code, rest, err = prog.finish(timeout=30)
     assert (code, err) == (0, "")
-    found = events(out)
+    found = events("\n".join([*prog.lines, rest]))
     finished = [e for e in found if e["event"] == "motion" and e["state"] == "finished"]
     assert finished and finished[0]["targets"] == [["A", "0", 1900]]
     last_pos = [e["raw"] for e in found if e["event"] == "line" and "POS" in e["raw"]][-1]
