@@ -190,24 +190,23 @@ def _run(args: argparse.Namespace) -> int:
             ports=_plan_ports(session),
             path=args.record,
         )
+    # A replay is a source of events, not a session: the console and headless are told which.
+    source = {"replay": session} if args.replay else {"session": session}
     try:
         if args.headless:
             from creature_tui.headless import run_headless
 
+            motion = _motion(args, creature, session)
             return run_headless(
-                session, duration=args.duration, arm=not args.disarmed, raw_lines=args.raw_lines,
-                motion=_motion(args, creature, session),
+                **source, duration=args.duration, arm=not args.disarmed, raw_lines=args.raw_lines,
+                motion=motion,
             )  # fmt: skip
         from creature_tui.ui import run_console
 
-        if args.show:
-            from creature_tui.ui.show import request_show
-
-            request_show()
-
+        live = source if args.replay else {**source, "show": args.show}
         return int(
             run_console(
-                session,
+                **live,
                 creature=creature,
                 theme=args.theme,
                 recorder=recorder,

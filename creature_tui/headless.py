@@ -20,7 +20,7 @@ from creature_tui.session import (
     MessageReceived,
     Notice,
 )
-from creature_tui.session.api import ReplayControls, SessionLike
+from creature_tui.session.api import EventSource, ReplayControls, SessionLike
 from creature_tui.session.events import ArmedChanged, MotionChanged, all_but
 
 # The event names and field shapes are the recorder's too: one codec (docs/headless.md).
@@ -115,31 +115,35 @@ class MotionStarter:
 
 
 def run_headless(
-    session: SessionLike, *, duration: float | None, out: IO[str] = sys.stdout, arm: bool = True,
+    session: SessionLike | None = None, *, replay: ReplayControls | None = None,
+    duration: float | None, out: IO[str] = sys.stdout, arm: bool = True,
     raw_lines: bool = False, motion: MotionStarter | None = None,
     stop: threading.Event | None = None,
 ) -> int:  # fmt: skip
-    """Run until `stop` is set (SIGINT and SIGTERM set it), the end of `duration`, (replay)
-    the end of the file, or the end of the animation `motion` plays when there is no
-    `duration` and it does not loop.
+    """Run a live `session` or a `replay` (one of them) until `stop` is set (SIGINT and
+    SIGTERM set it), the end of `duration`, (replay) the end of the file, or the end of the
+    animation `motion` plays when there is no `duration` and it does not loop. A replay is
+    printed, never armed.
 
     Raises the session's CreatureError when it cannot start.
     """
+    source: EventSource | None = session if session is not None else replay
+    if source is None:
+        raise TypeError("run_headless needs a session or a replay")
     stop = threading.Event() if stop is None else stop
-    printer = HeadlessPrinter(session, out, arm=arm, raw_lines=raw_lines)
-    session.subscribe(printer)
+    printer = HeadlessPrinter(session, out, arm=arm and session is not None, raw_lines=raw_lines)
+    source.subscribe(printer)
     ends = None
     if motion is not None:
-        session.subscribe(motion)  # after the printer: its events print before it acts
+        source.subscribe(motion)  # after the printer: its events print before it acts
         if duration is None and motion.ends:
             ends = motion.done
     previous = {
         sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)
     }
     try:
-        session.start()
+        source.start()
         end = None if duration is None else time.monotonic() + duration
-        replay = session if isinstance(session, ReplayControls) else None  # asked once
         while not stop.is_set():
             if ends is not None and ends.is_set():
                 break
@@ -147,9 +151,9 @@ def run_headless(
                 break
             if replay is not None and replay.finished:
                 break
-            if not session.running or printer.failed is not None:
+            if not source.running or printer.failed is not None:
                 break
-            if replay is None and set(session.modules) <= printer.refused:
+            if session is not None and set(session.modules) <= printer.refused:
                 print(
                     "creature-tui: every board was refused (see the notices); nothing to drive",
                     file=sys.stderr,
@@ -157,7 +161,7 @@ def run_headless(
                 return 1
             stop.wait(0.05)
     finally:
-        session.stop()
+        source.stop()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         if printer.failed is None:

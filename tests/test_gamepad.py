@@ -149,9 +149,10 @@ async def test_the_console_closes_its_gamepad_when_it_ends(tmp_path: Any, monkey
     monkeypatch.setattr(gamepad, "find_device", lambda creature: pad)
     app = make_app(unstarted_session(DEMO), tmp_path)
     async with app.run_test(headless=True, size=(120, 40)):
-        reader = app._gamepad
+        assert app.workbench is not None
+        reader = app.workbench.gamepad
         assert isinstance(reader, GamepadReader) and reader._thread.is_alive()
-    assert not reader._thread.is_alive() and app._gamepad is None
+    assert not reader._thread.is_alive() and app.workbench.gamepad is None
     with pytest.raises(OSError):
         os.fstat(pad.fd)  # the device is closed with it
 

@@ -148,10 +148,12 @@ async def test_estop_by_key_goes_out_while_a_big_capture_is_being_saved(
         await until(pilot, lambda: session.armed)
         await pilot.press("m")  # capturing
         await until(pilot, lambda: any(m.startswith("capturing") for m in said(app)))
+        bench = app.workbench
+        assert bench is not None
         for t, targets in take(creature, 5 * 60, noise=0.01):  # five busy minutes
-            app._capture.record(t, targets)
+            bench.capture.record(t, targets)
         send_key(app, "m", "m")  # stop: the save starts
-        await until(pilot, lambda: not app._capture.active)
+        await until(pilot, lambda: not bench.capture.active)
         send_key(app, "space", " ")  # ESTOP at once
         await until(pilot, lambda: peer_estopped(app), timeout=5)
         saving = [w for w in app.workers if w.group == "capture" and not w.is_finished]

@@ -161,18 +161,17 @@ def test_replay_never_opens_a_port(
     monkeypatch.setattr(serial, "serial_for_url", refuse)
     monkeypatch.setattr(serial.Serial, "open", refuse)
     replay = ReplaySession(live_recording[0], speed=0)
-    for intent in (replay.connect, replay.flush, replay.rearm, replay.arm, replay.estop):
-        intent()
-    replay.set_target("A", "0", 1500)
+    for intent in ("connect", "flush", "rearm", "arm", "estop", "set_target", "motors"):
+        assert not hasattr(replay, intent), intent  # a source of events, not a session
     replay.play_all()
-    assert replay.modules == ["A"] and replay.motors == {}
+    assert replay.modules == ["A"]
 
 
 def test_headless_replay_ends_at_the_end_of_the_file(
     live_recording: tuple[Path, list[Event]],
 ) -> None:
     out = io.StringIO()
-    assert run_headless(ReplaySession(live_recording[0], speed=0), duration=30, out=out) == 0
+    assert run_headless(replay=ReplaySession(live_recording[0], speed=0), duration=30, out=out) == 0
     printed = [json.loads(line) for line in out.getvalue().splitlines()]
     assert printed[-1]["event"] == "notice" and printed[-1]["kind"] == "replay-finished"
     assert any(p["event"] == "message" for p in printed)

@@ -92,7 +92,7 @@ async def test_bug3_space_types_in_the_log_filter_and_stops_once_out_of_it(
         await until(pilot, lambda: app.query_one("#log-filter", Input).value == "a b")
         assert estops == []
         await pilot.press("escape")  # leaves the field
-        await until(pilot, lambda: not app.typing)
+        await until(pilot, lambda: not app.main.typing)
         await pilot.press("space")  # anywhere else, space is ESTOP
         await until(pilot, lambda: estops == ["operator (console)"])
 
@@ -187,9 +187,10 @@ async def test_a_focus_message_after_the_console_closed_is_harmless(
     # a focus message that ran on an empty screen stack (IndexError in show_safety).
     async with scripted.run():
         app = scripted.app
+        screen = app.main
     assert not app.screen_stack
-    app.on_descendant_focus()  # raised IndexError before the fix
-    app.show_safety()
+    screen.on_descendant_focus()  # raised IndexError before the fix
+    screen.show_safety()
 
 
 async def test_a_screenshot_that_cannot_be_written_is_said_and_the_console_runs_on(

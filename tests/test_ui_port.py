@@ -63,7 +63,7 @@ async def test_a_new_port_keeps_the_one_session_and_everyone_on_it(
             assert await pilot.click(await shown(pilot, "#use-port"))
             await until(pilot, lambda: events.states().count(LinkState.READY) == 2, timeout=10)
             moved = next(n for n in events.of(Notice) if n.kind == "port-changed")
-            assert app.session is session and app.ports() == {"A": new.url}
+            assert app.session is session and app.main.ports() == {"A": new.url}
 
             # The bridge: the console's log says so, its state follows the new board.
             log = app.query_one(LogPane)

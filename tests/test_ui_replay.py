@@ -67,7 +67,7 @@ def replay(recording: Path) -> Iterator[ReplaySession]:
 
 def _app(replay: ReplaySession, tmp_path: Path) -> CreatureApp:
     # No clock given: a replay's app takes the recorded one (as run_console passes it).
-    return CreatureApp(replay, settings_dir=tmp_path / "settings")  # type: ignore[arg-type]
+    return CreatureApp(replay=replay, settings_dir=tmp_path / "settings")
 
 
 def _bar(app: CreatureApp) -> str:
@@ -293,7 +293,7 @@ def test_run_console_gives_a_replay_its_recorded_clock(
 
     monkeypatch.setattr(CreatureApp, "run", run)
     monkeypatch.setattr("creature_tui.ui.has_terminal", lambda: True)
-    assert run_console(replay, creature=None, theme=None, settings_dir=tmp_path) == 0  # type: ignore[arg-type]
+    assert run_console(replay=replay, creature=None, theme=None, settings_dir=tmp_path) == 0
     (app,) = seen
     assert app.clock == replay.now and app.bridge.t0 == T0
     assert not replay.running  # and stopped it on the way out
@@ -302,8 +302,8 @@ def test_run_console_gives_a_replay_its_recorded_clock(
 async def test_bug5_replay_sliders_show_the_recorded_targets(
     replay: ReplaySession, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # The sliders read ReplaySession.target(): the commanded position as recorded. Until
-    # the recording side answers it (InertIntents says 0), out-of-range values keep the default.
+    # The sliders read ReplaySession.target(): the commanded position as recorded (stood in
+    # for here; 0 for what it never commanded), and out-of-range values keep the default.
     recorded = {("A", "0"): 1800}
     monkeypatch.setattr(replay, "target", lambda m, p: recorded.get((m, p), 0))
     app = _app(replay, tmp_path)

@@ -106,7 +106,7 @@ async def test_after_a_power_cycle_r_rearms_then_a_arms_and_z_disarms(tmp_path: 
         await until(pilot, lambda: _state(app) == "READY")
         session.estop("test")
         await until(pilot, lambda: _state(app) == "ESTOP")
-        app.action_power_cycle()
+        app.main.action_power_cycle()
         banner = app.query_one("#estop-banner", Banner)
         await until(pilot, lambda: _state(app) == "READY")
         app.refresh_now()
@@ -151,7 +151,7 @@ async def test_the_estop_button_then_a_power_cycle_and_the_rearm_button(tmp_path
         await until(pilot, lambda: _state(app) == "READY")
         assert await pilot.click(await shown(pilot, "#estop"))
         await until(pilot, lambda: _state(app) == "ESTOP")
-        app.action_power_cycle()
+        app.main.action_power_cycle()
         await until(pilot, lambda: _state(app) == "READY")
         app.refresh_now()
         assert await pilot.click(await shown(pilot, "#rearm"))
@@ -184,7 +184,7 @@ async def test_no_creature_and_choosing_another_port(tmp_path: Path) -> None:
         dialog = await screen_of(pilot, PortScreen)
         dialog.query_one("#port-url", Input).value = other
         assert await pilot.click(await shown(pilot, "#use-port"))
-        await until(pilot, lambda: app.ports() == {"A": other})
+        await until(pilot, lambda: app.main.ports() == {"A": other})
         assert app.session is session
         await until(pilot, lambda: any(n.kind == "port-changed" for n in events.of(Notice)))
         moved = next(n for n in events.of(Notice) if n.kind == "port-changed").t
@@ -248,7 +248,7 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
         recorder.stop()
         live.stop()
     replay = ReplaySession(path, speed=0, creature=demo_creature())
-    app = make_app(replay, tmp_path)  # type: ignore[arg-type]
+    app = make_app(None, tmp_path, replay=replay)
     replay.start()
     try:
         async with app.run_test(headless=True, size=SIZE) as pilot:
@@ -257,8 +257,10 @@ async def test_a_replay_plays_into_the_console_with_the_motors_locked(tmp_path: 
             await until(pilot, lambda: "temp" in app.query_one(BoardBlock).rows["A"])
             assert all(s.disabled for s in app.query(MotorSlider))
             assert "REPLAY" in str(app.query_one("#state-text").render())
-            app.action_ports()  # refused: a replay has no ports
-            assert app.session is replay and app.screen is app.main
+            await pilot.press("ctrl+o")  # a replay has no ports: no port dialog
+            await pilot.pause()
+            assert app.screen is app.main and not app.query("#ports, #connect")
+            assert app.session is None
     finally:
         replay.stop()
 

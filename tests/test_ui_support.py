@@ -71,7 +71,7 @@ async def running(
         session.stop()
 
 
-def make_app(session: Session, tmp_path: Path, **kwargs: object) -> CreatureApp:
+def make_app(session: Session | None, tmp_path: Path, **kwargs: object) -> CreatureApp:
     kwargs.setdefault("clock", lambda: T0 + 2.0)
     kwargs.setdefault("t0", T0)
     app = CreatureApp(session, settings_dir=tmp_path / "settings", **kwargs)  # type: ignore[arg-type]

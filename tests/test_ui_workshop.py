@@ -8,12 +8,14 @@ from typing import Any
 
 import pytest
 from test_ui_support import ScriptedConsole, said, script, shown, until
+from textual.binding import Binding
 from textual.command import CommandPalette
 from textual.widgets._footer import FooterKey
 
 from creature_tui.session.events import Level, MotionChanged
 from creature_tui.ui.app import CreatureApp
-from creature_tui.ui.show import LEAVE_KEY, SHOW_ALLOWED, LeaveShow, ShowScreen
+from creature_tui.ui.console import ConsoleScreen
+from creature_tui.ui.show import LEAVE_KEY, LeaveShow, ShowScreen
 from creature_tui.ui.sliders import SlidersPanel
 from creature_tui.ui.workshop import WorkshopPanel, motion_line
 
@@ -91,16 +93,17 @@ async def test_a_key_held_while_the_console_closes_moves_nothing_and_raises_noth
     app, spy = armed_app(scripted)
     async with scripted.run(SIZE, feed=False) as pilot:
         await pilot.press("l")  # held: the hold timer steps neck_pan
-        await until(pilot, lambda: "l" in app._held)
+        await until(pilot, lambda: "l" in app.workbench.held)
     assert not app.screen_stack
-    app._held = {"l": time.monotonic() + 60}  # still held at the tick (a slow host lets go)
+    app.workbench.held = {"l": time.monotonic() + 60}  # still held at the tick (a slow host)
     calls = len(spy.calls)
-    app._step_held()  # the hold timer's tick as the app closes (it raised IndexError)
-    assert len(spy.calls) == calls and not app._held
+    app.workbench.step_held()  # the hold timer's tick as the app closes (it raised IndexError)
+    assert len(spy.calls) == calls and not app.workbench.held
 
 
 def _hold_timer_runs(app: CreatureApp) -> bool:
-    timer = app._hold_timer
+    assert app.workbench is not None
+    timer = app.workbench.hold_timer
     assert timer is not None
     return timer._active.is_set()  # Textual's Timer says "paused" only through this event
 
@@ -111,12 +114,13 @@ async def test_the_hold_timer_runs_only_while_a_control_key_is_held(
     app, spy = armed_app(scripted)
     async with scripted.run(SIZE, feed=False):
         assert not _hold_timer_runs(app), "at rest nothing is held: no 25 Hz wake-ups"
-        app.action_workshop_key("l")  # as the key does, with no wait in which a hold could end
+        bench = app.workbench
+        bench.key("l")  # as the key does, with no wait in which a hold could end
         assert _hold_timer_runs(app)
-        app._step_held()
+        bench.step_held()
         assert spy.calls[-1][0] == "set_target"
-        app._held = {key: 0.0 for key in app._held}  # the hold ran out: the key was let go
-        app._step_held()
+        bench.held = {key: 0.0 for key in bench.held}  # the hold ran out: the key was let go
+        bench.step_held()
         assert not _hold_timer_runs(app)
 
 
@@ -142,7 +146,7 @@ async def test_the_panel_shows_poses_animations_and_what_plays(scripted: Scripte
         nod = MotionChanged(None, 5.0, Level.INFO, "", "motion", "Nod", "animation", "playing",
                             0.0, 2.4)  # fmt: skip
         app.session._tracker.on_event(nod)
-        app.workshop_refresh()
+        app.workbench.refresh()
         await until(pilot, lambda: panel.playing.startswith("▶ Nod  "))
         assert panel.playing.endswith(" / 2.4 s")
 
@@ -163,13 +167,14 @@ async def test_show_mode_refuses_every_inert_key(scripted: ScriptedConsole, half
     app, spy = armed_app(scripted)
     live = {str(i) for i in range(1, 10)} | {c.key for c in app.creature.workshop.keys}
     extra = {"ctrl+c", "ctrl+z", "ctrl+p", "tab", "escape"}
-    inert = sorted({key.strip() for b in CreatureApp.BINDINGS
-                    if b.action.split("(")[0] not in SHOW_ALLOWED and b.key != "space"
+    show_keys = {b.key for b in ShowScreen.BINDINGS if isinstance(b, Binding)}
+    inert = sorted({key.strip() for b in ConsoleScreen.BINDINGS if isinstance(b, Binding)
+                    if b.key not in show_keys
                     for key in b.key.split(",")} - live | extra)  # fmt: skip
     assert {"x", "b", "c", "ctrl+q", "r", "ctrl+r", "question_mark"} <= set(inert)
     async with scripted.run((100, 30), feed=False) as pilot:
         await pilot.press("ctrl+g")
-        await until(pilot, lambda: isinstance(app.screen, ShowScreen) and app.show_mode)
+        await until(pilot, lambda: isinstance(app.screen, ShowScreen))
         for key in inert[half::2]:
             await pilot.press(key)
         # each key reached show mode before this one, which it allows: then look
@@ -186,7 +191,7 @@ async def test_show_mode_keeps_arm_estop_poses_and_asks_before_leaving(
     app, spy = armed_app(scripted)
     async with scripted.run((100, 30), feed=False) as pilot:
         await pilot.press("ctrl+g")
-        await until(pilot, lambda: isinstance(app.screen, ShowScreen) and app.show_mode)
+        await until(pilot, lambda: isinstance(app.screen, ShowScreen))
         await pilot.press("z", "a")  # a show may start disarmed: arm and disarm stay
         await until(pilot, lambda: spy.names()[-2:] == ["disarm", "arm"])
         await pilot.press("space")
@@ -199,14 +204,14 @@ async def test_show_mode_keeps_arm_estop_poses_and_asks_before_leaving(
         await until(pilot, lambda: isinstance(app.screen, ShowScreen))
         await pilot.press(LEAVE_KEY, "y")
         await until(pilot, lambda: not isinstance(app.screen, ShowScreen | LeaveShow))
-        assert not app.show_mode
+        assert app.screen is app.main
 
 
 @pytest.mark.parametrize("button", ["pose-1", "anim-1", "stop"])
 async def test_show_mode_buttons(scripted: ScriptedConsole, button: str) -> None:
     app, spy = armed_app(scripted)
     async with scripted.run((100, 30), feed=False) as pilot:
-        app.action_workshop_show()
+        await app.main.run_action("workshop_show")
         assert await pilot.click(await shown(pilot, f"#{button}"))
         expected = {"pose-1": ("go_pose", ("mouth_open",)), "anim-1": ("play", ("Nod", None)),
                     "stop": ("stop_motion", ())}  # fmt: skip
@@ -220,7 +225,7 @@ async def test_sliders_show_where_a_playback_left_the_motors(scripted: ScriptedC
                              "finished", 0.5, 0.5, False, (("A", "0", 1900),))  # fmt: skip
         app.session._tracker.on_event(done)
         assert app.session.target("A", "0") == 1900
-        app.workshop_refresh()
+        app.workbench.refresh()
         await until(pilot, lambda: app.query_one(SlidersPanel).slider("A", "0").value == 1900)
 
 
@@ -237,7 +242,7 @@ async def test_leaving_show_mode_brings_back_every_key_in_the_footer(
         await until(pilot, lambda: {"v", "t", "ctrl+o"} <= keys())
         before = keys()
         await pilot.press("ctrl+g")
-        await until(pilot, lambda: isinstance(app.screen, ShowScreen) and app.show_mode)  # mounted
+        await until(pilot, lambda: isinstance(app.screen, ShowScreen))  # mounted
         shown = keys()
         assert before > shown  # show mode shows fewer: only what it allows
         await pilot.press(LEAVE_KEY, "y")
@@ -294,10 +299,11 @@ async def test_a_capture_beside_a_bad_animation_file_is_saved_and_the_console_ru
     session = scripted.session
     app = scripted.make(live=False)
     async with scripted.run(SIZE) as pilot:
-        app.action_workshop_capture()  # started; the samples come by hand (nothing runs)
+        app.workbench.toggle_capture()  # started; the samples come by hand (nothing runs)
         targets = session.targets()
+        bench = app.workbench
         for i in range(50):
-            app._capture.record(time.monotonic(), {**targets, ("A", "0"): 1100 + 10 * i})
+            bench.capture.record(time.monotonic(), {**targets, ("A", "0"): 1100 + 10 * i})
         await pilot.press("m")
         await until(pilot, lambda: any(m.startswith("captured ") for m in said(app)))
         [path] = tmp_path.glob("demo-creature.capture-*.anim.yaml")

@@ -1,4 +1,4 @@
-"""Replay: a recording played back through the same session events, with pause and seek."""
+"""Replay: a recording played back as a source of the same session events, with pause and seek."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING, Literal
 
 from creature_tui.record.commanded import Commanded
 from creature_tui.record.format import EventRow, LineRow, Row
-from creature_tui.record.inert import InertIntents
 from creature_tui.record.reader import RowError, creature_of, duration, iter_rows, read_header
 from creature_tui.record.timeline import Clock, Timeline
 from creature_tui.session.dispatch import Dispatcher
@@ -23,7 +22,7 @@ from creature_tui.session.events import (
     SessionError,
 )
 from creature_tui.session.ingest import Ingest
-from creature_tui.session.plan import ModulePlan, MotorPlan
+from creature_tui.session.plan import ModulePlan
 from creature_tui.session.telemetry import TelemetryStore
 
 if TYPE_CHECKING:
@@ -42,15 +41,15 @@ class ReplayTelemetryStore(TelemetryStore):
             self._modules.clear()
 
 
-class ReplaySession(Dispatcher, InertIntents):
-    """Plays a recording to its listeners as the live Session did; never opens a port.
+class ReplaySession(Dispatcher):
+    """Plays a recording to its listeners as the live Session did: a source of events (its
+    rows read by `iter_rows`, timed apart by a Timeline), not a session. It has no intents
+    (nothing to arm, no port, no motor) and never opens a port.
 
     `speed` 1.0 is real time, N is N times faster, 0 as fast as possible. Events carry
     the recorded times (the recording's t0 + row time), so plots match the live ones.
     Raises RecordingError when the file is not a readable recording.
     """
-
-    replay = True  # lets the console tell a replay from a live session
 
     def __init__(
         self,
@@ -68,7 +67,6 @@ class ReplaySession(Dispatcher, InertIntents):
         self.creature_name = self.header.creature or (creature.name if creature else None)
         self.commanded = Commanded()  # what the host sent, as far as playback has reached
         self.ports = dict(self.header.ports)
-        self.motors: dict[tuple[str, str], MotorPlan] = {}
         # Ports as they were live (what the console shows per module); no plan is ever opened.
         self.plans = [ModulePlan(m, port) for m, port in sorted(self.ports.items())]
         self.telemetry = ReplayTelemetryStore()
@@ -123,6 +121,15 @@ class ReplaySession(Dispatcher, InertIntents):
     def now(self) -> float:
         """The recorded clock at the current position (compare event times with this)."""
         return self._t0 + self.position
+
+    def target(self, module: str, wire_pin: str) -> int:
+        """The position the recording last commanded this pin, as far as playback has reached
+        (a slider shows it); before its first POS, the motor's default, else 0."""
+        value = self.commanded.get(module, wire_pin)
+        if value is not None:
+            return value
+        motors = self.creature.motors if self.creature is not None else ()
+        return next((m.default_value for m in motors if m.key == (module, wire_pin)), 0)
 
     # ------------------------------------------------------------------ control
     def start(self, wait_open: bool = True) -> None:
@@ -309,10 +316,7 @@ class ReplaySession(Dispatcher, InertIntents):
 
 
 if TYPE_CHECKING:
-    from creature_tui.session.api import ReplayControls, SessionLike
+    from creature_tui.session.api import ReplayControls
 
-    def _conforms(replay: ReplaySession) -> SessionLike:
-        return replay  # mypy checks a replay is what the console is typed against
-
-    def _controls(replay: ReplaySession) -> ReplayControls:
-        return replay
+    def _conforms(replay: ReplaySession) -> ReplayControls:
+        return replay  # mypy checks a replay is what the console and headless read

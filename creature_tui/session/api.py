@@ -1,9 +1,10 @@
-"""What the console and headless mode drive: a live Session or a ReplaySession, typed alike."""
+"""What the console and headless mode read and drive: an event source (a live Session or a
+ReplaySession), the live session's intents, and a replay's controls."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol
 
 from creature_tui.session.events import Listener, MotionChanged
 from creature_tui.session.plan import ModulePlan, MotorPlan
@@ -14,18 +15,15 @@ if TYPE_CHECKING:
     from creature_tui.motion.animation import Animation
 
 
-class SessionLike(Protocol):
-    """The session seen by its drivers. A replay implements every intent as a no-op: it
-    drives no motor and opens no port."""
+class EventSource(Protocol):
+    """What feeds the listeners and the telemetry store, live or recorded (python-can: a Bus,
+    or a LogReader timed by MessageSync): the console's panels read only this."""
 
     @property
     def telemetry(self) -> TelemetryStore: ...
 
     @property
     def plans(self) -> list[ModulePlan]: ...
-
-    @property
-    def motors(self) -> dict[tuple[str, str], MotorPlan]: ...
 
     @property
     def creature(self) -> Creature | None: ...
@@ -45,14 +43,22 @@ class SessionLike(Protocol):
 
     def stop(self) -> None: ...
 
+    def target(self, module: str, wire_pin: str) -> float:
+        """The position last commanded for a pin (live: the target; a replay: as recorded)."""
+        ...
+
+
+class SessionLike(EventSource, Protocol):
+    """The live session seen by its drivers: the intents. A replay has none of them."""
+
+    @property
+    def motors(self) -> dict[tuple[str, str], MotorPlan]: ...
+
     def estop(self, reason: str = "operator") -> None: ...
 
-    # int | None while a replay answers them (record/inert.py, which issue 27 §2 removes)
-    def set_target(self, module: str, wire_pin: str, value: float) -> int | None: ...
+    def set_target(self, module: str, wire_pin: str, value: float) -> None: ...
 
-    def set_fraction(self, module: str, wire_pin: str, fraction: float) -> int | None: ...
-
-    def target(self, module: str, wire_pin: str) -> float: ...
+    def set_fraction(self, module: str, wire_pin: str, fraction: float) -> None: ...
 
     def targets(self) -> Mapping[tuple[str, str], float]: ...
 
@@ -90,11 +96,9 @@ class SessionLike(Protocol):
     def stop_motion(self) -> None: ...
 
 
-@runtime_checkable
-class ReplayControls(Protocol):
+class ReplayControls(EventSource, Protocol):
     """What a replay adds: where it is, how fast it goes, and moving about in it."""
 
-    replay: bool
     finished: bool
 
     @property

@@ -10,18 +10,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from creature_tui.errors import TransportError
-from creature_tui.session.api import ReplayControls
 from creature_tui.ui.bridge import Bridge
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
-    from creature_tui.session.api import SessionLike
+    from creature_tui.record.replay import ReplaySession
+    from creature_tui.session.api import EventSource, SessionLike
 
 
 class _Starter(threading.Thread):
     """`session.start()` on its own thread, so the engine spawns while Textual imports."""
 
-    def __init__(self, session: SessionLike) -> None:
+    def __init__(self, session: EventSource) -> None:
         super().__init__(name="creature-start", daemon=True)
         self.session = session
         self.error: TransportError | None = None
@@ -56,64 +56,70 @@ def has_terminal() -> bool:
     return sys.stdin is not None and sys.stdin.isatty() and sys.stderr.isatty()
 
 
-def _make_app(session: SessionLike, bridge: Bridge, **kwargs: Any) -> Any:
+def _make_app(session: SessionLike | None, bridge: Bridge, **kwargs: Any) -> Any:
     from creature_tui.ui.app import CreatureApp  # Textual loads only when the console runs
 
     return CreatureApp(session, bridge=bridge, **kwargs)
 
 
 def run_console(
-    session: SessionLike,
+    session: SessionLike | None = None,
     *,
+    replay: ReplaySession | None = None,
     creature: Creature | None,
     theme: str | None,
     recorder: Any = None,
     safety: Any = None,
     settings_dir: Path | None = None,
     log_level: int | None = None,
+    show: bool = False,
 ) -> int:
-    """Run the console over `session` until the operator quits; returns the exit status.
+    """Run the console over a live `session` or a `replay` (one of them) until the operator
+    quits; returns the exit status. `show` opens the show screen (`--show`).
 
-    Starts the session unless it is already running (`session.running`), and always
-    stops it on the way out, however the app ends. A port that cannot be opened at start is
-    reported on stderr as one line and gives status 1. `settings_dir` holds the
-    remembered theme (default `$XDG_CONFIG_HOME/creature-tui`); tests must pass one.
-    A console with no terminal refuses at once (status 2, one line pointing to --headless).
+    Starts the source unless it is already running (`running`), and always stops it on
+    the way out, however the app ends. A port that cannot be opened at start is reported
+    on stderr as one line and gives status 1. `settings_dir` holds the remembered theme (default
+    `$XDG_CONFIG_HOME/creature-tui`); tests must pass one. A console with no terminal
+    refuses at once (status 2, one line pointing to --headless).
     """
+    source: EventSource | None = session if session is not None else replay
+    if source is None:
+        raise TypeError("run_console needs a session or a replay")
     if not has_terminal():
         print(NO_TERMINAL, file=sys.stderr)
-        session.stop()
+        source.stop()
         return 2
-    clocks: dict[str, Any] = {}
     t0 = time.monotonic()  # log times count from here
-    if isinstance(session, ReplayControls):  # ages, staleness and log times as recorded
-        clocks, t0 = {"clock": session.now}, session.t0
+    options: dict[str, Any] = {"show": show} if show else {}
+    if replay is not None:  # ages, staleness and log times as recorded
+        options, t0 = {"replay": replay, "clock": replay.now}, replay.t0
     # Subscribed before the start, so the log pane keeps what the handshake said.
     bridge = Bridge(t0=t0)
-    session.subscribe(bridge)
-    starter = None if session.running else _Starter(session)
+    source.subscribe(bridge)
+    starter = None if source.running else _Starter(source)
     if starter is not None:
         starter.start()  # the engine child spawns and opens its ports meanwhile
     try:
         app = _make_app(session, bridge, creature=creature, theme=theme, recorder=recorder,
                         watchdog=safety, settings_dir=settings_dir, log_level=log_level,
-                        **clocks)  # fmt: skip
+                        **options)  # fmt: skip
     except BaseException:
         if starter is not None:
             starter.join()
-        session.stop()
+        source.stop()
         raise
     if starter is not None:
         starter.join()
         if starter.error is not None:
             print(f"creature-tui: {starter.error}", file=sys.stderr)
-            session.stop()
+            source.stop()
             return 1
     tune_collector()
     try:
         result = app.run()
     finally:
-        session.stop()
+        source.stop()
     if isinstance(result, int):
         return result
     return app.return_code or 0  # 1 after an error Textual caught and showed

@@ -1,41 +1,35 @@
-"""The console app: composes the panels and wires them to one session through the bridge."""
+"""The console app: theming, the wiring to one event source (the bridge and its timers) and
+the ESTOP every screen shares. The screens own every other key (ui/console.py, ui/show.py,
+ui/replay_screen.py)."""
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
-from textual.app import ComposeResult, SystemCommand
-from textual.binding import Binding
-from textual.containers import Horizontal, Vertical
+from textual.app import App, SystemCommand
+from textual.binding import BindingType
 from textual.screen import Screen
-from textual.widgets import Input
 
 from creature_tui.config.model import Safety
-from creature_tui.session.api import ReplayControls
-from creature_tui.session.telemetry import ModuleTelemetry
-from creature_tui.ui.board import BoardBlock, stale_kinds
 from creature_tui.ui.bridge import Bridge
-from creature_tui.ui.connection import ConnectionPanel
-from creature_tui.ui.estop import ESTOP_KEY_ALT, Banner, StateLine
-from creature_tui.ui.footer import KeyFooter
-from creature_tui.ui.health import HealthStrip
-from creature_tui.ui.logpane import LogPane
-from creature_tui.ui.replaybar import INERT_IN_REPLAY, REPLAY_BINDINGS, ReplayBar, split_at_seek
-from creature_tui.ui.show import SHOW_ALLOWED
-from creature_tui.ui.sliders import SlidersPanel, motor_specs
-from creature_tui.ui.stats import StatsScreen, StatsTable
+from creature_tui.ui.console import OPERATOR, ConsoleScreen
+from creature_tui.ui.estop import ESTOP_BINDINGS
+from creature_tui.ui.monitor import MonitorScreen
+from creature_tui.ui.replay_screen import ReplayScreen
+from creature_tui.ui.show import ShowScreen
 from creature_tui.ui.themes import DEFAULT_THEME, Settings, load_themes, resolve_theme_name
 from creature_tui.ui.view_state import ViewState
-from creature_tui.ui.workshop import WORKSHOP_BINDINGS, WorkshopActions
+from creature_tui.ui.workshop import Workbench
 
 if TYPE_CHECKING:
     from creature_tui.config.model import Creature
-    from creature_tui.session.api import SessionLike
+    from creature_tui.record.replay import ReplaySession
+    from creature_tui.session.api import EventSource, SessionLike
 
 # One timer drains the bridge (logs, control events), a second, half a period later,
 # redraws telemetry when due: each is a callback and a frame of its own, so a key waits
@@ -43,61 +37,23 @@ if TYPE_CHECKING:
 LOG_HZ = 5
 ARMED_S = 0.2  # telemetry redraw period while armed (motion to follow)
 REST_S = 3.0  # ...and while disarmed (BSENSE comes once a second)
-_ESTOP = Binding.Group("ESTOP")
-
-CSS = """
-#main { height: 1fr; }
-#left { width: 62%; max-width: 124; height: 100%; }
-#main > LogPane { width: 1fr; height: 100%; margin-left: 1; }
-.-narrow #main > LogPane { margin-left: 0; }
-#stats-inline { height: 1fr; min-height: 6; }
-.-narrow #stats-inline { display: none; }
-.-narrow #main { layout: vertical; }
-.-narrow #left { width: 100%; max-width: 100%; height: auto; }
-.-narrow #left > SlidersPanel { border: none; border-top: round $primary; padding: 0; }
-.-narrow BoardBlock { border: none; border-top: round $primary; padding: 0; }
-.-narrow #main > LogPane { height: 1fr; min-height: 4; border: none; border-top: round $primary; }
-"""
 
 
-class CreatureApp(WorkshopActions):
-    """The console. It never starts the session; `run_console` does (and stops it)."""
+class CreatureApp(App[int], inherit_bindings=False):
+    """The console over a live `session` or a `replay` (one of them). It never starts either:
+    `run_console` does (and stops it)."""
 
     TITLE = "creature-tui"
-    CSS = CSS
     # Below 160 columns the log goes under the motors, full width: log lines are long.
     HORIZONTAL_BREAKPOINTS = [(0, "-narrow"), (160, "-wide")]
-    BINDINGS = [
-        # Priority: ESTOP wins over whatever has focus, except that space types in a text field.
-        Binding("space", "estop_key", "ESTOP", priority=True, group=_ESTOP),
-        Binding(ESTOP_KEY_ALT, "estop", "ESTOP", priority=True, group=_ESTOP, key_display="^e"),
-        Binding("a", "arm", "Arm"),
-        Binding("z", "disarm", "Disarm"),
-        Binding("r", "rearm", "Re-arm"),
-        # Clear of the workshop's keys (s stops motion, m captures, 1-9 are poses) and of the
-        # letters creature files give their controls (the demo's: h i j k l n o).
-        Binding("v", "focus_motors", "Motors"),
-        Binding("g", "graphs", "Graphs"),
-        Binding("t", "stats", "STATS"),
-        Binding("ctrl+o", "ports", "Ports", key_display="^o"),
-        Binding("c", "connect", "Connect", show=False),
-        Binding("x", "disconnect", "Disconnect", show=False),
-        Binding("b", "flush", "Flush", show=False),
-        Binding("p", "toggle_follow", "Follow"),
-        *WORKSHOP_BINDINGS,  # poses 1-9, stop, capture, show mode (ui/workshop.py)
-        *REPLAY_BINDINGS,  # active and shown only in a replay (check_action)
-        Binding("slash", "focus_filter", "Filter", show=False),
-        Binding("escape", "leave_field", "Leave the field", show=False),
-        Binding("question_mark,f1", "help", "Help"),
-        Binding("ctrl+r", "toggle_recording", "Record", show=False),
-        Binding("ctrl+s", "screenshot", "Screenshot", show=False),
-        Binding("ctrl+q", "quit", "Quit", priority=True),
-    ]
+    # Every other key is a screen's: a key that a screen lacks is simply not bound there.
+    BINDINGS: ClassVar[list[BindingType]] = [*ESTOP_BINDINGS]
 
     def __init__(
         self,
-        session: SessionLike,
+        session: SessionLike | None = None,
         *,
+        replay: ReplaySession | None = None,
         creature: Creature | None = None,
         theme: str | None = None,
         recorder: Any = None,
@@ -109,30 +65,38 @@ class CreatureApp(WorkshopActions):
         bridge: Bridge | None = None,
         demo: bool | None = None,
         log_level: int | None = None,
+        show: bool = False,
     ) -> None:
         super().__init__()
-        self.session = session
-        self.creature = creature if creature is not None else session.creature
+        # The palette's key is the screens' (show mode has none), not Textual's app-wide one.
+        self._bindings.key_to_bindings.pop(self.COMMAND_PALETTE_BINDING, None)
+        source: EventSource | None = session if session is not None else replay
+        if source is None or (session is not None and replay is not None):
+            raise TypeError("CreatureApp takes a live session or a replay")
+        self.session, self.replay, self.source = session, replay, source
+        self.creature = creature if creature is not None else source.creature
         self.recorder = recorder
         self.watchdog = watchdog  # a safety.handle.SafetyHandle: re-arm resets its latch
-        recorded = session if isinstance(session, ReplayControls) else None
-        self.replay = recorded is not None
         if clock is None:  # a replay's ages and log times are on the recorded clock
-            clock = recorded.now if recorded is not None else time.monotonic
+            clock = replay.now if replay is not None else time.monotonic
         if t0 is None:
-            t0 = recorded.t0 if recorded is not None else clock()
+            t0 = replay.t0 if replay is not None else clock()
         self.clock = clock
         self.live = live
-        self._log_level = {} if log_level is None else {"min_level": log_level}
+        self.log_level = {} if log_level is None else {"min_level": log_level}
         if bridge is None:  # run_console passes one it subscribed before the start
             bridge = Bridge(t0=t0)  # log times count from here
-            session.subscribe(bridge)
+            source.subscribe(bridge)
         self.bridge = bridge
         if demo is None:  # the simulated board: the console can power-cycle it
-            demo = not self.replay and all(p.startswith("sim://") for p in self.ports().values())
+            demo = session is not None and all(p.port.startswith("sim://") for p in session.plans)
         self.demo = demo
-        self.view = ViewState(armed=session.armed, replay=self.replay)
+        self.view = ViewState(armed=source.armed, replay=replay is not None)
         self.safety = self.creature.safety if self.creature is not None else Safety()
+        self.workbench = None  # the workshop: a live session's, with a creature, only
+        if session is not None and self.creature is not None:
+            self.workbench = Workbench(self, session, self.creature)
+        self.start_in_show = show
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME
         self._preselect_theme()
@@ -142,6 +106,20 @@ class CreatureApp(WorkshopActions):
         self._drawn_at = float("-inf")
         self._loop: asyncio.AbstractEventLoop | None = None
 
+    def get_default_screen(self) -> Screen[Any]:
+        if self.replay is not None:
+            return ReplayScreen(self.replay)
+        assert self.session is not None
+        return ConsoleScreen(self.session, self.workbench)
+
+    @property
+    def main(self) -> MonitorScreen:
+        """The console's screen, even while help, the palette or show mode is on top of it."""
+        main = self.screen_stack[0]
+        assert isinstance(main, MonitorScreen)
+        return main
+
+    # ------------------------------------------------------------------ theming
     def _preselect_theme(self) -> None:
         # Before anything mounts: set in on_mount, the theme restyled every widget again.
         for t in load_themes().values():
@@ -149,50 +127,10 @@ class CreatureApp(WorkshopActions):
         if resolve_theme_name(self._wanted_theme) in self.available_themes:
             self.theme = resolve_theme_name(self._wanted_theme)
 
-    # ------------------------------------------------------------------ composition
-    def compose(self) -> ComposeResult:
-        yield StateLine(id="safety")
-        yield HealthStrip(id="health")
-        yield Banner(with_power_cycle=self.demo, id="estop-banner")
-        yield Banner(id="alert-banner")
-        yield ConnectionPanel(self.ports(), id="connection")
-        with Horizontal(id="main"):
-            # The left column: motors, then the board; a workshop panel may follow them.
-            with Vertical(id="left"):
-                yield SlidersPanel(motor_specs(self.creature), self.safety, id="sliders")
-                yield BoardBlock(self.session.modules, self.safety, id="board")
-                if (workshop := self.workshop_panel()) is not None:
-                    yield workshop
-                yield StatsTable(id="stats-inline")  # where there is room; else `t`
-            yield LogPane(id="logpane", **self._log_level)
-        if self.replay:
-            yield ReplayBar(id="replay-bar")
-        yield KeyFooter()
-
     def get_theme_variable_defaults(self) -> dict[str, str]:
         # Textual's built-in themes lack our variables; these keep the TCSS valid under them.
         return {"estop-background": "#C1121F", "estop-foreground": "#FFFFFF",
                 "stale-foreground": "#808080"}  # fmt: skip
-
-    def on_mount(self) -> None:
-        self.use_theme(self._wanted_theme)  # a no-op unless the name was unknown
-        self.settings.save_theme(self.theme)  # --theme is remembered (unchanged: no write)
-        self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
-        self.sub_title = self.creature.name if self.creature else "no creature file"
-        for button in self.query("StateLine Button, ConnectionPanel Button"):
-            button.can_focus = False  # Tab goes to the motors; these have keys
-        for module in self.session.modules:
-            self.view.states[module] = self.session.telemetry.snapshot(module).state
-        self.refresh_now()
-        self.workshop_mount()  # the creature's control keys; --show opens show mode
-        if self.live:
-            self._loop = asyncio.get_running_loop()
-            self.bridge.on_link = self._wake_on_link
-            self.set_interval(1 / LOG_HZ, self.drain)
-            self.set_timer(0.5 / LOG_HZ, self._start_telemetry_timer)
-
-    def on_unmount(self) -> None:
-        self.workshop_unmount()
 
     def use_theme(self, name: str) -> None:
         """Select a theme by name; an unknown name falls back to the default, with a notice."""
@@ -202,11 +140,32 @@ class CreatureApp(WorkshopActions):
             name = DEFAULT_THEME
         self.theme = name
 
+    # ------------------------------------------------------------------ the wiring
+    def on_mount(self) -> None:
+        self.use_theme(self._wanted_theme)  # a no-op unless the name was unknown
+        self.settings.save_theme(self.theme)  # --theme is remembered (unchanged: no write)
+        self.theme_changed_signal.subscribe(self, lambda t: self.settings.save_theme(t.name))
+        self.sub_title = self.creature.name if self.creature else "no creature file"
+        if self.workbench is not None:
+            self.workbench.start()  # the hold timer, the gamepad
+        if self.start_in_show:  # --show: the console opens in show mode
+            self.call_next(self.main.run_action, "workshop_show")
+        if self.live:
+            self._loop = asyncio.get_running_loop()
+            self.bridge.on_link = self._wake_on_link
+            self.set_interval(1 / LOG_HZ, self.drain)
+            self.set_timer(
+                0.5 / LOG_HZ, lambda: self.set_interval(1 / LOG_HZ, self.refresh_telemetry)
+            )
+
+    def on_unmount(self) -> None:
+        if self.workbench is not None:
+            self.workbench.close()
+
     def _ready_to_draw(self) -> bool:
         # A timer can fire while the app is closing and its widgets are going away.
         return self.is_running and bool(self.screen_stack) and self.main.is_mounted
 
-    # ------------------------------------------------------------------ refreshing
     def refresh_now(self) -> None:
         """Drain the bridge and redraw everything once (tests and snapshots call this)."""
         self.drain()
@@ -222,125 +181,70 @@ class CreatureApp(WorkshopActions):
 
     def _redraw_links(self) -> None:
         self._link_redraw_due = False
-        self.drain()
-        self.refresh_telemetry(force=True)
-
-    def _start_telemetry_timer(self) -> None:
-        self.set_interval(1 / LOG_HZ, self.refresh_telemetry)
+        self.refresh_now()
 
     def drain(self) -> None:
         if not self._ready_to_draw():
             return
         batch = self.bridge.drain()
-        logs, events = batch.logs, batch.events
-        self._telemetry_due |= batch.telemetry or bool(events)
-        if self.replay:
-            seeked, logs, events = split_at_seek(logs, events)
-            if seeked:
-                self._forget_before_seek()
-            self.show_replay()
-        if logs or batch.dropped:
-            self.main.query_one(LogPane).add(logs, batch.dropped)
-        for event in events:
-            self.view.apply(event)
-        if batch.events:
-            self.show_safety()
-
-    def _forget_before_seek(self) -> None:
-        """A backward seek replays from the start: drop what the console kept from before it."""
-        self.view = ViewState(replay=True, last_notice=self._replay_title())
-        self.main.query_one(LogPane).clear()
-        self.main.query_one(BoardBlock).forget()
-        for screen in self.screen_stack:  # an open STATS screen: now, not at its next second
-            if isinstance(screen, StatsScreen):
-                screen.refresh_table()
+        self._telemetry_due |= batch.telemetry or bool(batch.events)
+        self.main.take(batch)
 
     def refresh_telemetry(self, force: bool = False) -> None:
         """Redraw from telemetry snapshots when something new came (and ages once a second)."""
         if not self._ready_to_draw():
             return
-        now = time.monotonic()
+        main, now = self.main, time.monotonic()
         since = now - self._drawn_at
-        # A paused replay streams nothing: what a seek brings is drawn at once, not seconds on.
-        brisk = self.view.armed or (self.replay and self.replay_session.paused)
-        if not force and since < (ARMED_S if brisk else REST_S) * 0.9:
+        if not force and since < (ARMED_S if main.brisk else REST_S) * 0.9:
             return
         if not (force or self._telemetry_due or since >= REST_S * 0.9):
             return
         self._drawn_at, self._telemetry_due = now, False
-        self._draw_telemetry(self.clock())
+        main.draw_telemetry(self.clock())
 
-    def _draw_telemetry(self, now: float) -> None:
-        snaps = self.snapshots()
+    # ------------------------------------------------------------------ every screen
+    def tripped(self) -> str | None:
+        return self.watchdog.tripped if self.watchdog is not None else None
+
+    def action_estop(self) -> None:
+        # The session's estop() is a pipe write to the engine: it leaves before the redraw.
+        if self.session is not None:  # a replay has no board: the banner is the console's
+            self.session.estop(OPERATOR)
         main = self.main
-        lost = {s.module: s.lost for s in snaps}
-        if lost != self.view.lost:
-            self.view.lost = lost
-            self.show_safety()
-        words = {s.module: self.view.word(s.module, s.lost) for s in snaps}
-        main.query_one(ConnectionPanel).show(snaps, self.ports(), words, self.connection_hint())
-        main.query_one(HealthStrip).show(snaps, now, self._stale_words(snaps, now))
-        board, sliders = main.query_one(BoardBlock), main.query_one(SlidersPanel)
-        for snap in snaps:
-            flagged = self.view.stale.get(snap.module, ())
-            board.show(snap, now, flagged)
-            sliders.show(snap, now, flagged)
-        self._sync_sliders(sliders)
-        self.workshop_refresh()
-        inline = main.query_one("#stats-inline", StatsTable)
-        if main.has_class("-wide"):  # shown beside the board only where there is room
-            stale = sorted(m for m, kinds in self.view.stale.items() if "STATS" in kinds)
-            inline.show_all(snaps, stale)
+        if main.typing and self.screen is main:
+            main.set_focus(None)  # out of the text field: the next space is ESTOP too
+        self.view.estopped, self.view.estop_reason = True, OPERATOR
+        main.show_safety()
 
-    def _stale_words(self, snaps: list[ModuleTelemetry], now: float) -> list[str]:
-        wire = {"BoardSensors": "BSENSE", "MotorSensors": "MSENSE", "DynamixelSensors": "DSENSE"}
-        out = set()
-        for snap in snaps:
-            kinds = stale_kinds(snap, now, self.view.stale.get(snap.module, ()))
-            out |= {f"{snap.module}.{wire.get(k, k)}" for k in kinds}
-        return sorted(out)
+    def action_estop_key(self) -> None:
+        self.action_estop()  # space: one key of the footer's ESTOP group, ctrl+e the other
 
-    def _sync_sliders(self, sliders: SlidersPanel) -> None:
-        # The sliders show the session's targets: after an ESTOP or a board reset they are
-        # back at the defaults (TargetsReset); in a replay, the recorded commanded positions
-        # (a value outside the motor's range, none recorded yet, keeps the default).
-        for s in sliders.sliders():
-            value = self.session.target(*s.spec.key)
-            if s.spec.min <= value <= s.spec.max and value != s.value:
-                s.set_value(value)
+    def get_system_commands(self, screen: Screen[Any]) -> Iterator[SystemCommand]:
+        # The palette lists what the screen it was opened over offers: show mode, nothing.
+        for below in reversed(self.screen_stack):
+            if isinstance(below, ShowScreen):
+                return
+            if isinstance(below, MonitorScreen):
+                yield from super().get_system_commands(screen)
+                yield SystemCommand("ESTOP", "Emergency stop every module now (space, or "
+                                    "ctrl+e in a text field)", self.action_estop)  # fmt: skip
+                yield from below.palette()
+                return
 
-    # ------------------------------------------------------------------ palette
-    def get_system_commands(self, screen: Screen[Any]) -> Any:
-        if self.show_mode:
-            return  # show mode: nothing but ESTOP, poses and animations
-        yield from super().get_system_commands(screen)
-        yield from self.workshop_commands()
-        for title, help_text, action in self.PALETTE:
-            if self.check_action(action, ()) is not True:
-                continue
-            yield SystemCommand(title, help_text, getattr(self, f"action_{action}"))
+    def action_screenshot(self, filename: str | None = None, path: str | None = None) -> None:
+        """Save an SVG of the screen (by default into `screenshot_dir`) and say where."""
+        folder = path or str(self.screenshot_dir)
+        try:
+            saved = self.save_screenshot(filename, folder)
+        except OSError as err:  # a folder that is gone or may not be written
+            self.notify(
+                f"screenshot not saved in {folder}: {err.strerror or err}", severity="error"
+            )
+            return
+        self.notify(f"screenshot saved: {saved}")
 
-    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
-        # False hides a binding from the footer and disables it: replay keys only in a replay.
-        if action == "estop_key":  # space types in a text field; ctrl+e is ESTOP there
-            return not self.typing
-        if self.show_mode and action not in SHOW_ALLOWED:
-            return False  # show mode: everything but poses, animations and ESTOP is inert
-        if action.startswith(("replay_", "workshop_")):
-            return self.replay == action.startswith("replay_")  # no motion in a replay
-        if action == "power_cycle":
-            return self.demo
-        return not (self.replay and action in INERT_IN_REPLAY)
-
-    def on_descendant_focus(self) -> None:
-        self.show_safety()  # the state line names the ESTOP key that works now
-
-    def on_descendant_blur(self) -> None:
-        self.call_after_refresh(self.show_safety)
-
-    def action_leave_field(self) -> None:
-        if self.typing:  # out of the text field: space is ESTOP again, keys are keys
-            self.screen.set_focus(None)
-
-    def action_focus_filter(self) -> None:
-        self.main.query_one("#log-filter", Input).focus()
+    async def action_quit(self) -> None:
+        """Stop frames and close the ports, then leave."""
+        self.source.stop()
+        self.exit(0)

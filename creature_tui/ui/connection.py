@@ -12,7 +12,7 @@ from textual.widgets import Button, Input, Select, Static
 
 from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.transport.ports import list_serial_ports
-from creature_tui.ui.estop import state_style
+from creature_tui.ui.estop import KeyButton, state_style
 
 PORT_WIDTH = 40
 ALL = "*"
@@ -90,8 +90,9 @@ class ConnectionPanel(Vertical):
             self.module = module
             self.url = url
 
-    def __init__(self, ports: dict[str, str], **kwargs: object) -> None:
+    def __init__(self, ports: dict[str, str], live: bool = True, **kwargs: object) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
+        self.live = live  # a replay's panel has no buttons: it opens no port
         self.ports = dict(ports)
         modules = sorted(self.ports)
         self.chosen_module: str | None = modules[0] if len(modules) == 1 else None
@@ -102,11 +103,14 @@ class ConnectionPanel(Vertical):
         hint = Static("", id="connection-hint")
         hint.display = False
         yield hint
+        if not self.live:
+            return
         with Horizontal(id="connection-controls"):
-            yield Button("Ports… (^o)", id="ports", action="app.ports", compact=True)
-            yield Button("Connect (c)", id="connect", action="app.connect", compact=True)
-            yield Button("Disconnect (x)", id="disconnect", action="app.disconnect", compact=True)
-            yield Button("Flush (b)", id="flush", action="app.flush", compact=True)
+            yield KeyButton("Ports… (^o)", id="ports", action="screen.ports", compact=True)
+            yield KeyButton("Connect (c)", id="connect", action="screen.connect", compact=True)
+            yield KeyButton("Disconnect (x)", id="disconnect", action="screen.disconnect",
+                         compact=True)  # fmt: skip
+            yield KeyButton("Flush (b)", id="flush", action="screen.flush", compact=True)
 
     def show(self, snaps: list[ModuleTelemetry], ports: dict[str, str],
              words: dict[str, str], hint: str) -> None:  # fmt: skip

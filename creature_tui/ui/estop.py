@@ -4,11 +4,19 @@ from __future__ import annotations
 
 from rich.text import Text
 from textual.app import ComposeResult
+from textual.binding import Binding
 from textual.containers import Horizontal
 from textual.widgets import Button, Static
 
 ESTOP_KEY = "space"
 ESTOP_KEY_ALT = "ctrl+e"  # never types: ESTOP while a text field has focus
+ESTOP_GROUP = Binding.Group("ESTOP")
+# The app's, on every screen and over every dialog: priority bindings win over whatever has
+# the focus and over any key a creature file binds. A text field takes space (it types there).
+ESTOP_BINDINGS = [
+    Binding(ESTOP_KEY, "estop_key", "ESTOP", priority=True, group=ESTOP_GROUP),
+    Binding(ESTOP_KEY_ALT, "estop", "ESTOP", priority=True, group=ESTOP_GROUP, key_display="^e"),
+]
 HALTED_TEXT = (
     "board halted by ESTOP — power-cycle it (unplug its power, or press the board's reset)"
 )
@@ -17,6 +25,10 @@ COMING_BACK_TEXT = "the board is coming back: waiting for READY"
 POWER_CYCLE = "Power-cycle the simulated board"
 _STATE_STYLE = {"READY": "bold green", "ESTOP": "bold white on red", "lost": "bold red",
                 "refused": "bold red", "disconnected": "dim"}  # fmt: skip
+
+
+class KeyButton(Button, can_focus=False):
+    """A button that has a key: Tab passes it by, on to the motors."""
 
 
 def state_style(word: str) -> str:
@@ -45,7 +57,10 @@ def state_text(name: str, modules: list[tuple[str, str]], armed: bool, estop_key
 
 
 class StateLine(Horizontal):
-    """One line at every size; its buttons run the app's actions (no session in here)."""
+    """One line at every size; its buttons run the screen's actions (no session in here).
+
+    A replay's (not `live`) has no Arm or Disarm: nothing there reaches a board.
+    """
 
     DEFAULT_CSS = """
     StateLine { height: 1; background: $panel; }
@@ -58,12 +73,18 @@ class StateLine(Horizontal):
     StateLine.-rearm #rearm { display: block; }
     """
 
+    def __init__(self, live: bool = True, **kwargs: object) -> None:
+        super().__init__(**kwargs)  # type: ignore[arg-type]
+        self.live = live
+
     def compose(self) -> ComposeResult:
-        yield Button("ESTOP", id="estop", action="app.estop", compact=True)
+        yield KeyButton("ESTOP", id="estop", action="app.estop", compact=True)
         yield Static("", id="state-text")
-        yield Button("Re-arm r", id="rearm", action="app.rearm", variant="warning", compact=True)
-        yield Button("Arm a", id="arm", action="app.arm", variant="success", compact=True)
-        yield Button("Disarm z", id="disarm", action="app.disarm", compact=True)
+        yield KeyButton("Re-arm r", id="rearm", action="screen.rearm", variant="warning",
+                     compact=True)  # fmt: skip
+        if self.live:
+            yield KeyButton("Arm a", id="arm", action="screen.arm", variant="success", compact=True)
+            yield KeyButton("Disarm z", id="disarm", action="screen.disarm", compact=True)
 
     def show(self, text: Text, rearm: bool) -> None:
         label = self.query_one("#state-text", Static)
@@ -98,7 +119,7 @@ class Banner(Horizontal):
     def compose(self) -> ComposeResult:
         yield Static("", classes="banner-text")
         if self.with_power_cycle:
-            yield Button(POWER_CYCLE, id="power-cycle", action="app.power_cycle", compact=True)
+            yield Button(POWER_CYCLE, id="power-cycle", action="screen.power_cycle", compact=True)
 
     def show(self, text: str, kind: str, power_cycle: bool = False) -> None:
         if text != self.text:

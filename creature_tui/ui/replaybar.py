@@ -1,8 +1,8 @@
-"""The replay bar and keys: where a recording's playback is, how fast, paused or not."""
+"""The replay bar: where a recording's playback is, how fast, paused or not (the replay's
+keys are the replay screen's, ui/replay_screen.py)."""
 
 from __future__ import annotations
 
-from textual.binding import Binding
 from textual.widgets import Static
 
 from creature_tui.session.api import ReplayControls
@@ -16,26 +16,7 @@ SPEED_MAX = 64.0  # halving "as fast as possible" lands here
 PROGRESS_WIDTH = 30
 SEEK_KIND = "replay-seek"  # the Notice a backward seek emits: the store was emptied
 
-# Every replay action's name starts with "replay_": the app hides and disables them all
-# outside a replay (check_action), so a live session's footer and palette never show them.
-REPLAY_BINDINGS = [
-    Binding("k", "replay_toggle", "Pause/play"),
-    Binding("left_square_bracket", "replay_seek(-5)", "-5 s", key_display="["),
-    Binding("right_square_bracket", "replay_seek(5)", "+5 s", key_display="]"),
-    Binding("left_curly_bracket", "replay_seek(-30)", "-30 s", show=False),
-    Binding("right_curly_bracket", "replay_seek(30)", "+30 s", show=False),
-    Binding("0", "replay_start", "To start", show=False),
-    Binding("minus", "replay_slower", "Slower", key_display="-"),
-    Binding("plus,equals_sign", "replay_faster", "Faster", key_display="+"),
-    Binding("1", "replay_realtime", "Real time", show=False),
-    Binding("f", "replay_fastest", "Fastest", show=False),
-]
-
-# Keys a replay accepts and ignores (nothing reaches a board): off in a replay, so that the
-# footer has room for the replay keys. ESTOP and re-arm stay (the banner is the console's).
-INERT_IN_REPLAY = frozenset({"arm", "disarm", "connect", "disconnect", "flush"})
-
-# (title, help, action): the command palette lists these during a replay.
+# (title, help, action): the replay screen's palette lists these.
 REPLAY_PALETTE = [
     ("Replay: pause or play", "Pause or resume the replay (k)", "replay_toggle"),
     ("Replay: back 5 s", "Seek 5 seconds back ([)", "replay_back"),

@@ -1,36 +1,23 @@
-"""Show mode: the projector layout, where only poses, animations and ESTOP answer keys."""
+"""Show mode: the projector screen. It binds arm and disarm, the poses and the creature's
+control keys, and leaving; ESTOP is the app's, as on every screen. Nothing else is bound."""
 
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from textual.app import ComposeResult
-from textual.binding import Binding
+from textual.binding import Binding, BindingType
 from textual.containers import Grid, Horizontal, Vertical
 from textual.screen import ModalScreen, Screen
 from textual.widgets import Button, Static
 
-from creature_tui.ui.workshop import motion_line
+from creature_tui.ui.workshop import POSE_BINDINGS, motion_line
 
-# The app's actions that still work in show mode (CreatureApp.check_action refuses the rest:
-# no disconnect, connect, flush, port picker, palette, re-arm or quit). Arm and disarm stay,
-# so a show can start disarmed (arming still refuses after an ESTOP). ESTOP is the space
-# bar, taken before any binding (CreatureApp.on_event), so it never depends on this list.
-SHOW_ALLOWED = frozenset(
-    {"estop", "arm", "disarm", "workshop_pose", "workshop_play", "workshop_stop", "workshop_key"}
-)
+if TYPE_CHECKING:
+    from creature_tui.ui.console import ConsoleScreen
+
 LEAVE_KEY = "ctrl+l"  # not ctrl+e: that is ESTOP, everywhere
-_start_in_show = [False]
-
-
-def request_show() -> None:
-    """`creature-tui --show`: the console opens in show mode."""
-    _start_in_show[0] = True
-
-
-def wants_show() -> bool:
-    return _start_in_show[0]
 
 
 def big(text: str) -> str:
@@ -87,23 +74,39 @@ class ShowScreen(Screen[None]):
     ShowScreen Button { width: 100%; height: 100%; min-height: 3; text-style: bold; }
     ShowScreen #show-help { height: 1; color: $text-muted; content-align: center middle; }
     """
-    BINDINGS = [Binding(LEAVE_KEY, "leave_show", "Leave show mode")]
+    BINDINGS: ClassVar[list[BindingType]] = [
+        # A show may start disarmed: arm and disarm stay (arming still refuses after an ESTOP).
+        Binding("a", "arm", "Arm"),
+        Binding("z", "disarm", "Disarm"),
+        *POSE_BINDINGS,  # poses 1-9 and stop (ui/workshop.py)
+        Binding(LEAVE_KEY, "leave_show", "Leave show mode"),
+    ]
+
+    def __init__(self, below: ConsoleScreen) -> None:
+        super().__init__()
+        self.below = below  # the console under it: its actions are the intents
+        self.workbench = below.workbench
+        if self.workbench is not None:
+            self.workbench.bind_controls(self)  # the creature's keys work here too
 
     def compose(self) -> ComposeResult:
-        app: Any = self.app
-        creature = app.creature
+        creature = self.below.console.creature
         yield Static(big(creature.name if creature else "creature"), id="show-title")
         with Horizontal(id="show-state"):
             yield Static("DISARMED", id="show-armed")
             yield Static(f"{big('estop')}\n\nSPACE", id="show-estop")
         yield Static("", id="show-playing")
         with Vertical():
-            yield Grid(*self._buttons(app), id="show-buttons")
+            yield Grid(*self._buttons(), id="show-buttons")
         yield Static(f"a arm   z disarm   {LEAVE_KEY}: leave show mode", id="show-help")
 
-    def _buttons(self, app: Any) -> list[Button]:
-        poses, anims = app.workshop_names()
-        keys = {c.target: c.key for c in (app.creature.workshop.keys if app.creature else ())
+    def _names(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        return self.workbench.names() if self.workbench is not None else ((), ())
+
+    def _buttons(self) -> list[Button]:
+        poses, anims = self._names()
+        creature = self.below.console.creature
+        keys = {c.target: c.key for c in (creature.workshop.keys if creature else ())
                 if c.action == "play"}  # fmt: skip
         buttons = [Button(f"{i + 1}  {label(name)}" if i < 9 else label(name), id=f"pose-{i}",
                           variant="primary") for i, name in enumerate(poses)]  # fmt: skip
@@ -114,41 +117,48 @@ class ShowScreen(Screen[None]):
         return buttons
 
     def on_mount(self) -> None:
-        app: Any = self.app
-        app.show_mode = True
         self.refresh_state()
         self.set_interval(0.25, self.refresh_state)
 
-    def on_unmount(self) -> None:
-        app: Any = self.app
-        app.show_mode = False
-
     def refresh_state(self) -> None:
-        app: Any = self.app
-        armed = bool(app.session.armed) and not app.view.estopped
+        view, session = self.below.console.view, self.below.session
+        armed = bool(session.armed) and not view.estopped
         indicator = self.query_one("#show-armed", Static)
-        word = "ESTOP" if app.view.estopped else ("ARMED" if armed else "DISARMED")
+        word = "ESTOP" if view.estopped else ("ARMED" if armed else "DISARMED")
         indicator.update(big(word))
         indicator.set_class(armed, "-armed")
-        playing = motion_line(getattr(app.session, "motion", None), time.monotonic())
+        playing = motion_line(session.motion, time.monotonic())
         self.query_one("#show-playing", Static).update(playing)
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
-        app: Any = self.app
         bid = event.button.id or ""
         if bid.startswith("pose-"):
-            app.action_workshop_pose(int(bid[5:]))
-        elif bid.startswith("anim-"):
-            app.action_workshop_play(app.workshop_names()[1][int(bid[5:])])
+            self.below.action_workshop_pose(int(bid[5:]))
+        elif bid.startswith("anim-") and self.workbench is not None:
+            self.workbench.play(self._names()[1][int(bid[5:])])
         elif bid == "stop":
-            app.action_workshop_stop()
+            self.below.action_workshop_stop()
+
+    # ------------------------------------------------------------------ its keys
+    def action_arm(self) -> None:
+        self.below.action_arm()
+
+    def action_disarm(self) -> None:
+        self.below.action_disarm()
+
+    def action_workshop_pose(self, index: int) -> None:
+        self.below.action_workshop_pose(index)
+
+    def action_workshop_stop(self) -> None:
+        self.below.action_workshop_stop()
+
+    def action_workshop_key(self, key: str) -> None:
+        self.below.action_workshop_key(key)
 
     def action_leave_show(self) -> None:
         def done(leave: bool | None) -> None:
             if leave:
-                app: Any = self.app
-                app.show_mode = False
                 self.dismiss()
-                app.refresh_bindings()  # the console, on top again: its footer asks anew
+                self.app.refresh_bindings()  # the console, on top again: its footer asks anew
 
         self.app.push_screen(LeaveShow(), done)
