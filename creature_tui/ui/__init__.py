@@ -16,6 +16,11 @@ if TYPE_CHECKING:
     from creature_tui.config.model import Creature
     from creature_tui.record.replay import ReplaySession
     from creature_tui.session.api import EventSource, SessionLike
+    from creature_tui.ui.app import CreatureApp
+    from creature_tui.ui.view_state import Console
+
+    def _is_console(app: CreatureApp) -> Console:
+        return app  # mypy checks the app is what its screens read of it
 
 
 class _Starter(threading.Thread):

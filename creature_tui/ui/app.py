@@ -95,7 +95,7 @@ class CreatureApp(App[int], inherit_bindings=False):
         self.safety = self.creature.safety if self.creature is not None else Safety()
         self.workbench = None  # the workshop: a live session's, with a creature, only
         if session is not None and self.creature is not None:
-            self.workbench = Workbench(self, session, self.creature)
+            self.workbench = Workbench(self, session, self.creature, self.action_estop)
         self.start_in_show = show
         self.settings = Settings(settings_dir)
         self._wanted_theme = theme or self.settings.theme or DEFAULT_THEME

@@ -19,6 +19,7 @@ from creature_tui.ui.monitor import (
     TAIL_BINDINGS,
     MonitorScreen,
 )
+from creature_tui.ui.show import ShowScreen
 from creature_tui.ui.slider import MotorSlider
 from creature_tui.ui.workshop import POSE_BINDINGS, Workbench
 
@@ -184,7 +185,5 @@ class ConsoleScreen(MonitorScreen):
             self.workbench.toggle_capture()
 
     def action_workshop_show(self) -> None:
-        from creature_tui.ui.show import ShowScreen
-
         if self.workbench is not None:
             self.app.push_screen(ShowScreen(self))

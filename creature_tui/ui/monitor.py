@@ -18,12 +18,9 @@ from creature_tui.session.telemetry import ModuleTelemetry
 from creature_tui.ui.board import BoardBlock, stale_kinds
 from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.estop import (
-    BACK_TEXT,
-    COMING_BACK_TEXT,
     ESTOP_GROUP,
     ESTOP_KEY,
     ESTOP_KEY_ALT,
-    HALTED_TEXT,
     Banner,
     StateLine,
     state_text,
@@ -39,8 +36,8 @@ from creature_tui.ui.stats import StatsScreen, StatsTable
 if TYPE_CHECKING:
     from creature_tui.session.api import EventSource
     from creature_tui.session.events import Event
-    from creature_tui.ui.app import CreatureApp
     from creature_tui.ui.bridge import Drained, LogLine
+    from creature_tui.ui.view_state import Console
 
 # The keys that only look, which the console and a replay both bind (each screen lists its
 # own in the footer's order). Clear of the workshop's keys (s stops motion, m captures, 1-9
@@ -97,8 +94,8 @@ class MonitorScreen(Screen[None]):
         self.source = source
 
     @property
-    def console(self) -> CreatureApp:
-        return cast("CreatureApp", self.app)
+    def console(self) -> Console:
+        return cast("Console", self.app)
 
     # ------------------------------------------------------------------ composition
     def compose(self) -> ComposeResult:
@@ -174,7 +171,9 @@ class MonitorScreen(Screen[None]):
             view.lost = lost
             self.show_safety()
         words = {s.module: view.word(s.module, s.lost) for s in snaps}
-        self.query_one(ConnectionPanel).show(snaps, self.ports(), words, self.connection_hint())
+        self.query_one(ConnectionPanel).show(
+            snaps, self.ports(), words, view.connection_hint(self.source.modules)
+        )
         self.query_one(HealthStrip).show(snaps, now, self._stale_words(snaps, now))
         board, sliders = self.query_one(BoardBlock), self.query_one(SlidersPanel)
         for snap in snaps:
@@ -220,7 +219,7 @@ class MonitorScreen(Screen[None]):
         banner = self.query_one("#estop-banner", Banner)
         if stopped:
             reason = tripped or view.estop_reason  # the watchdog's reason names itself
-            banner.show(f"EMERGENCY STOP ({reason}): {self.estop_advice()}", "estop",
+            banner.show(f"EMERGENCY STOP ({reason}): {view.estop_advice()}", "estop",
                         power_cycle=not view.board_back)  # fmt: skip
         else:
             banner.hide()
@@ -230,14 +229,6 @@ class MonitorScreen(Screen[None]):
         else:
             alert.hide()
         self.query_one(SlidersPanel).update_locks(view.ready, stopped, view.replay)
-
-    def estop_advice(self) -> str:
-        view = self.console.view
-        if view.board_back:
-            return BACK_TEXT
-        if any(view.states.get(m) == "ESTOP" for m in view.halted):
-            return HALTED_TEXT
-        return COMING_BACK_TEXT
 
     def name_line(self) -> str:
         app = self.console
@@ -252,14 +243,6 @@ class MonitorScreen(Screen[None]):
         key = ESTOP_KEY_ALT if self.typing else f"{ESTOP_KEY}/{ESTOP_KEY_ALT}"
         width = self.query_one("#state-text").content_size.width or 200
         return state_text(self.name_line(), modules, view.armed, key, recording, width)
-
-    def connection_hint(self) -> str:
-        """The line under the module table: what to do now, if anything."""
-        view = self.console.view
-        if view.estopped and not view.board_back:
-            return HALTED_TEXT
-        hints = [view.hint(m) for m in self.source.modules]
-        return "  ".join(h for h in hints if h)
 
     def on_descendant_focus(self) -> None:
         self.show_safety()  # the state line names the ESTOP key that works now

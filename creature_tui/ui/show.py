@@ -4,7 +4,7 @@ control keys, and leaving; ESTOP is the app's, as on every screen. Nothing else 
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
@@ -15,9 +15,31 @@ from textual.widgets import Button, Static
 from creature_tui.ui.workshop import POSE_BINDINGS, motion_line
 
 if TYPE_CHECKING:
-    from creature_tui.ui.console import ConsoleScreen
+    from creature_tui.session.api import SessionLike
+    from creature_tui.ui.view_state import Console
+    from creature_tui.ui.workshop import Workbench
 
 LEAVE_KEY = "ctrl+l"  # not ctrl+e: that is ESTOP, everywhere
+
+
+class Stage(Protocol):
+    """What the show screen drives: the console screen under it (its actions are the intents)."""
+
+    session: SessionLike
+    workbench: Workbench | None
+
+    @property
+    def console(self) -> Console: ...
+
+    def action_arm(self) -> None: ...
+
+    def action_disarm(self) -> None: ...
+
+    def action_workshop_pose(self, index: int) -> None: ...
+
+    def action_workshop_stop(self) -> None: ...
+
+    def action_workshop_key(self, key: str) -> None: ...
 
 
 def big(text: str) -> str:
@@ -82,7 +104,7 @@ class ShowScreen(Screen[None]):
         Binding(LEAVE_KEY, "leave_show", "Leave show mode"),
     ]
 
-    def __init__(self, below: ConsoleScreen) -> None:
+    def __init__(self, below: Stage) -> None:
         super().__init__()
         self.below = below  # the console under it: its actions are the intents
         self.workbench = below.workbench

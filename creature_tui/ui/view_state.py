@@ -1,8 +1,11 @@
-"""What the console knows between refreshes: link states, ESTOP, alerts, problems, stale flags."""
+"""What the console knows between refreshes (link states, ESTOP, alerts, problems, stale
+flags), and what its screens read of the app (`Console`)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Protocol
 
 from creature_tui.protocol import LinkState
 from creature_tui.session.events import (
@@ -16,6 +19,10 @@ from creature_tui.session.events import (
     SessionError,
     StaleChanged,
 )
+from creature_tui.ui.estop import BACK_TEXT, COMING_BACK_TEXT, HALTED_TEXT
+
+if TYPE_CHECKING:
+    from creature_tui.config.model import Creature, Safety
 
 READY = LinkState.READY.value
 REFUSED_HINT = (
@@ -102,6 +109,43 @@ class ViewState:
             return f"{why} — {REFUSED_HINT}" if "Dynamixel" in why else why
         return self.problems.get(module, "")
 
+    def estop_advice(self) -> str:
+        """What the ESTOP banner tells the operator to do now."""
+        if self.board_back:
+            return BACK_TEXT
+        if any(self.states.get(m) == "ESTOP" for m in self.halted):
+            return HALTED_TEXT
+        return COMING_BACK_TEXT
+
+    def connection_hint(self, modules: Iterable[str]) -> str:
+        """The line under the module table: what to do now, if anything."""
+        if self.estopped and not self.board_back:
+            return HALTED_TEXT
+        return "  ".join(h for h in (self.hint(m) for m in modules) if h)
+
     def rearmed(self) -> None:
         self.estopped, self.estop_reason = False, ""
         self.halted.clear()
+
+
+class Console(Protocol):
+    """What the screens read of the app (CreatureApp is one): the run's state and its ESTOP."""
+
+    view: ViewState
+    creature: Creature | None
+    recorder: Any  # a RecordingControl (toggle(), active, path), or None
+    watchdog: Any  # a safety.handle.SafetyHandle (tripped, reset()), or None
+    safety: Safety
+    demo: bool
+    clock: Callable[[], float]
+    log_level: dict[str, int]
+
+    def tripped(self) -> str | None: ...
+
+    def refresh_now(self) -> None: ...
+
+    def action_estop(self) -> None: ...
+
+    def action_screenshot(self, filename: str | None = None, path: str | None = None) -> None: ...
+
+    async def action_quit(self) -> None: ...

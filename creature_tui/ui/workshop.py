@@ -7,7 +7,7 @@ import contextlib
 import time
 from typing import TYPE_CHECKING, Any
 
-from textual.app import SystemCommand
+from textual.app import App, SystemCommand
 from textual.binding import Binding
 from textual.screen import Screen
 from textual.widgets import Static
@@ -16,13 +16,12 @@ from creature_tui.errors import CreatureError
 from creature_tui.ui.sliders import SlidersPanel
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator
+    from collections.abc import Callable, Iterator
 
     from textual.timer import Timer
 
     from creature_tui.config.model import Creature
     from creature_tui.session.api import SessionLike
-    from creature_tui.ui.app import CreatureApp
 
 HOLD_S = 0.3  # a held key repeats faster than this in every terminal: it moves until released
 STEP_HZ = 25  # how often held keys step their motors' targets
@@ -81,8 +80,9 @@ class Workbench:
     Not a widget: the app makes one per run and the screens that have these keys call it.
     """
 
-    def __init__(self, app: CreatureApp, session: SessionLike, creature: Creature) -> None:
-        self.app, self.session, self.creature = app, session, creature
+    def __init__(self, app: App[Any], session: SessionLike, creature: Creature,
+                 estop: Callable[[], None]) -> None:  # fmt: skip
+        self.app, self.session, self.creature, self.estop = app, session, creature, estop
         self.held: dict[str, float] = {}  # control key -> until when it counts as held
         self.hold_timer: Timer | None = None
         self.panel: WorkshopPanel | None = None  # kept: a query each redraw cost more
@@ -133,7 +133,7 @@ class Workbench:
             self._show_targets(tuple((m, p) for m, p, _ in motion.targets))
 
     def _show_targets(self, keys: tuple[tuple[str, str], ...]) -> None:
-        for panel in self.app.main.query(SlidersPanel):
+        for panel in self.app.screen_stack[0].query(SlidersPanel):
             for slider in panel.sliders():
                 if slider.spec.key in keys:
                     slider.set_value(self.session.target(*slider.spec.key))
@@ -193,7 +193,7 @@ class Workbench:
         elif control.action == "stop":
             self.stop()
         elif control.action == "estop":
-            self.app.action_estop()
+            self.estop()
 
     def step_held(self) -> None:
         if not self.app.screen_stack:  # a tick while the app closes: a key held moves no more
