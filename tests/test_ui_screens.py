@@ -20,6 +20,7 @@ from creature_tui.ui.estop import ESTOP_BINDINGS, ESTOP_KEY, ESTOP_KEY_ALT
 from creature_tui.ui.help import HelpScreen
 from creature_tui.ui.replay_screen import ReplayScreen
 from creature_tui.ui.show import LEAVE_KEY, LeaveShow, ShowScreen
+from creature_tui.ui.sliders import SlidersPanel
 from creature_tui.ui.stats import StatsScreen
 
 SIZE = (120, 40)
@@ -154,3 +155,25 @@ async def test_a_key_the_replay_lacks_is_not_bound_there_yet_works_live(
             assert key not in played.screen.active_bindings
     finally:
         replay.stop()
+
+
+async def test_a_redraw_between_a_slider_move_and_its_target_does_not_undo_the_move(
+    scripted: ScriptedConsole,
+) -> None:
+    # A telemetry redraw shows the session's targets on the sliders. One that ran after a
+    # key moved the slider but before the console had its Changed put the slider back to the
+    # old target, and the next key moved it from there (seen as a lost `pagedown` under load).
+    session = scripted.session
+    targets: dict[tuple[str, str], float] = {("A", "0"): 1100}
+    session.set_target = lambda m, p, v: targets.__setitem__((m, p), v)  # type: ignore[method-assign]
+    session.target = lambda m, p: targets.get((m, p), 1500)  # type: ignore[method-assign]
+    app = scripted.make(live=False)
+    async with scripted.run(SIZE) as pilot:
+        panel = app.query_one(SlidersPanel)
+        jaw = panel.slider("A", "0")
+        jaw.disabled = False
+        jaw._move_to(1900)  # as `end` does: the value, then Changed on its way up
+        app.main.sync_sliders(panel)  # a redraw before the screen has it: still 1100
+        assert jaw.value == 1100
+        await until(pilot, lambda: targets[("A", "0")] == 1900, "the move reached the session")
+        await until(pilot, lambda: jaw.value == 1900, "the slider shows the move again")

@@ -124,10 +124,12 @@ class ConsoleScreen(MonitorScreen):
         self.notify("simulated board power-cycled: it handshakes again, disarmed")
 
     def on_motor_slider_changed(self, event: MotorSlider.Changed) -> None:
-        # The session keeps only the latest target; its engine sends the frames.
+        # The session keeps only the latest target; its engine sends the frames. The slider
+        # shows it again: a redraw between the move and this message showed the older one.
         module, pin = event.key
         if (module, pin) in self.session.motors:
             self.session.set_target(module, pin, event.value)
+            event.slider.set_value(self.session.target(module, pin))
 
     def action_toggle_recording(self) -> None:
         """Start or stop the recorder (a RecordingControl: `toggle()`, `active`, `path`)."""
