@@ -59,7 +59,15 @@ async def test_arm_move_and_ctrl_e_estops_while_typing(tmp_path: Path) -> None:
         await pilot.press("end")
         await until(pilot, lambda: session.target("A", "0") == 1900)  # the jaw's max
         await pilot.press("pagedown")
-        await until(pilot, lambda: session.target("A", "0") == 1820)
+        # failed twice in three runs beside two busy processes: say what the console had then
+        await until(
+            pilot,
+            lambda: session.target("A", "0") == 1820,
+            lambda: (
+                f"the jaw at 1820 after pagedown: target {session.target('A', '0')}, slider "
+                f"{jaw.value}, focus {app.focused}, armed {session.armed}, state {_state(app)}"
+            ),
+        )
         # ESTOP wins while typing in the filter field: ctrl+e (space types there).
         app.query_one("#log-filter", Input).focus()
         await pilot.press("space", "ctrl+e")

@@ -198,7 +198,10 @@ def _described(condition: Callable[[], object]) -> str:
 
 
 async def until(
-    pilot: Pilot[Any], condition: Callable[[], T], what: str = "", timeout: float = UNTIL_S
+    pilot: Pilot[Any],
+    condition: Callable[[], T],
+    what: str | Callable[[], str] = "",
+    timeout: float = UNTIL_S,
 ) -> T:
     """Pump the app until `condition()` is truthy and return its value; after `timeout`
     seconds fail the test, saying what it waited for and what it saw last.
@@ -219,8 +222,9 @@ async def until(
         if value:
             return value
         if time.monotonic() > deadline:
+            said = what() if callable(what) else what  # a callable says the state it sees
             raise AssertionError(
-                f"waited {timeout} s for {what or _described(condition)}; last saw {seen}"
+                f"waited {timeout} s for {said or _described(condition)}; last saw {seen}"
             )
         await pilot.pause(PUMP_S)  # its queued messages first, then its timers
 
