@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
+from itertools import pairwise
 from typing import Any
 
 from conftest import BoardPeer, wait_until
@@ -15,9 +17,11 @@ from creature_tui.protocol import (
     DynamixelReading,
     DynamixelSensors,
     LinkState,
+    Pos,
     Stats,
     Unknown,
     decode_line,
+    encode,
 )
 from creature_tui.session import (
     BadLineReceived,
@@ -31,7 +35,8 @@ from creature_tui.session import (
     SessionOptions,
     TelemetryStore,
 )
-from creature_tui.session.telemetry import HISTORY
+from creature_tui.session.ingest import LineCounts
+from creature_tui.session.telemetry import HISTORY, TARGET_HISTORY
 from creature_tui.sim import SimOptions
 
 DEMO = load_creature(demo_creature_path())
@@ -207,3 +212,57 @@ def test_a_counter_that_wraps_at_32_bits_is_no_reset() -> None:
     store.on_event(MessageReceived("A", 21.0, Stats({"USB_CRECV": 400})))
     snap = store.snapshot("A")
     assert not snap.stats_reset and snap.stats_delta == {"USB_CRECV": 500}
+
+
+def _pos_line(module: str, t: float, **pins: int) -> LineIO:
+    raw = encode(Pos(tuple(pins.items()))).rstrip(b"\n")
+    return LineIO(module, t, Direction.OUT, raw)
+
+
+def test_commanded_targets_are_a_held_series_of_at_most_ten_points_a_second() -> None:
+    store = TelemetryStore({"A": LineCounts()})  # as a Session has it: lines counted elsewhere
+    assert LineIO in store.accepts and not store.received_lines
+    for i in range(100):  # two seconds of frames: D1 sweeps, pin 0 stays put
+        store.on_event(_pos_line("A", 10 + i / 50, **{"0": 1500, "D1": 1024 + 10 * i}))
+    store.on_event(LineIO("A", 12.0, Direction.OUT, b"PING\t1\tCS 1"))  # no POS: nothing
+    store.on_event(LineIO("A", 12.0, Direction.OUT, b"POS\tD1 1\tCS 9"))  # bad checksum
+    sweep = list(store.snapshot("A").series["D1.target"])
+    assert store.snapshot("A").series["M0.target"] == deque([(10.0, 1500)])  # held, one point
+    assert 15 <= len(sweep) <= 21, sweep
+    assert sweep[0] == (10.0, 1024) and sweep[-1] == (10 + 99 / 50, 1024 + 990)
+    assert all(b[0] - a[0] >= 0.099 for a, b in pairwise(sweep[:-1]))
+    assert store.snapshot("A").lines_out == 0  # the counts are the Ingests'
+
+
+def test_targets_are_bounded_apart_from_the_readings() -> None:
+    store = TelemetryStore()
+    for i in range(TARGET_HISTORY + 50):
+        store.on_event(_pos_line("A", i * 0.2, D1=1024 + i % 2))
+    series = store.snapshot("A").series["D1.target"]
+    assert len(series) == TARGET_HISTORY and series[-1] == ((TARGET_HISTORY + 49) * 0.2, 1025)
+
+
+def test_live_targets_come_from_the_frames_sent_and_need_no_received_lines() -> None:
+    url = "sim://?init-delay=0.05&dsense-period=0.05"
+    session = Session(DEMO, {"A": url})
+    session.start()
+    try:
+        wait_until(lambda: session.telemetry.snapshot("A").state == "READY", timeout=10)
+        assert session.arm() is None
+
+        def last(name: str) -> float:
+            return session.telemetry.snapshot("A").series.get(name, [(0.0, 0.0)])[-1][1]
+
+        wait_until(lambda: last("D1.target") == 2048)  # the frames start once armed
+        session.set_target("A", "D1", 3072)  # Neck Pan to its max
+        wait_until(lambda: last("D1.target") == 3072)
+        wait_until(lambda: last("D1.pos") > 3000)
+        snap = session.telemetry.snapshot("A")
+        assert not session.wants_received_lines()
+    finally:
+        session.stop()
+    targets, sensed = snap.series["D1.target"], snap.series["D1.pos"]
+    assert targets[0][1] == 2048  # the default, sent from the first frame
+    # The servo lags the command: a reading after the target moved, still short of it.
+    moved = next(t for t, v in targets if v > 2048)
+    assert any(t > moved and v < 3000 for t, v in sensed)

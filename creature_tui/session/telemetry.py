@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, TypeVar
 
+from creature_tui.errors import RemoteProtocolError
 from creature_tui.protocol import (
     BadField,
     BadLineReason,
@@ -16,8 +17,10 @@ from creature_tui.protocol import (
     Init,
     Log,
     MotorSensors,
+    Pos,
     Stats,
     Unknown,
+    parse_host_line,
 )
 from creature_tui.session.events import (
     BadLineReceived,
@@ -32,6 +35,11 @@ from creature_tui.session.events import (
 from creature_tui.session.ingest import LineCounts
 
 HISTORY = 600  # points per series: ten minutes of BSENSE, two of DSENSE
+# Commanded targets, from the POS lines the host sent (50 a second while armed): a point when
+# a target changes, at most one per TARGET_EVERY_S (the latest value always kept), so five
+# minutes of constant motion fit and a motor at rest costs nothing.
+TARGET_HISTORY = 3000
+TARGET_EVERY_S = 0.1
 Point = tuple[float, float]
 
 
@@ -122,6 +130,20 @@ class ModuleTelemetry:
             s = self.series[name] = deque(maxlen=HISTORY)
         s.append((t, value))
 
+    def add_target(self, name: str, t: float, value: float) -> None:
+        """A commanded target: held until its next point, so an unchanged one adds none."""
+        s = self.series.get(name)
+        if s is None:
+            s = self.series[name] = deque(maxlen=TARGET_HISTORY)
+        elif s[-1][1] == value:
+            return
+        elif len(s) > 1 and s[-1][0] - s[-2][0] < TARGET_EVERY_S:
+            # The newest point moves on with the target until it is a tenth past the one
+            # before it; then it stays, and the next change starts a new one.
+            s[-1] = (t, value)
+            return
+        s.append((t, value))
+
     def copy(self) -> ModuleTelemetry:
         return ModuleTelemetry(
             self.module, self.state, self.version, self.lost,
@@ -129,7 +151,7 @@ class ModuleTelemetry:
             self.lines_in, self.lines_out, self.bytes_in, self.bytes_out,
             dict(self.bad_lines), dict(self.unknown_types), dict(self.last_seen),
             self.board, self.motors, self.dynamixels, dict(self.stats), dict(self.stats_delta),
-            self.stats_reset, {k: deque(v, maxlen=HISTORY) for k, v in self.series.items()},
+            self.stats_reset, {k: deque(v, maxlen=v.maxlen) for k, v in self.series.items()},
             self.bad_fields, self.last_bad_field,
         )  # fmt: skip
 
@@ -143,14 +165,17 @@ class TelemetryStore:
     """A listener that keeps per-module telemetry; snapshots are safe to read from any thread.
 
     Lines and bytes come from `counts` (module -> its Ingest's LineCounts, as a Session
-    passes them), so the store takes no LineIO event; without `counts` it counts LineIO.
+    passes them), so the store takes only the lines the host sent; without `counts` it
+    counts LineIO. The POS lines the host sent become each pin's `<pin>.target` series
+    (`M0.target`, `D1.target`): what the board was told, against what it reports.
     """
 
     def __init__(self, counts: Mapping[str, LineCounts] | None = None) -> None:
         self._lock = threading.Lock()
         self._modules: dict[str, ModuleTelemetry] = {}
         self._counts = counts
-        self.accepts: frozenset[type] = _COUNTED if counts is not None else _COUNTED | {LineIO}
+        self.accepts: frozenset[type] = _COUNTED | {LineIO}
+        self.received_lines = counts is None  # with counts: only the lines sent (POS)
         self._handlers: dict[type, Callable[[Any], None] | None] = {
             MessageReceived: self._on_received,
             LineIO: self._on_line if counts is None else None,
@@ -190,6 +215,13 @@ class TelemetryStore:
             and self._on_log(event)
         ):
             return  # most of a flood
+        if type(event) is LineIO:
+            pos = _pos(event.raw) if event.direction is Direction.OUT else None
+            if pos is not None:  # parsed outside the lock
+                with self._lock:
+                    self._on_pos(event, pos)
+            if self._counts is not None:
+                return  # the Ingests count lines
         kind = type(event)
         handler = self._handlers.get(kind, _UNSEEN)
         if handler is _UNSEEN:  # a subclass of an event type: handled as its base
@@ -220,6 +252,11 @@ class TelemetryStore:
         else:
             m.lines_out += 1
             m.bytes_out += len(event.raw) + 1
+
+    def _on_pos(self, event: LineIO, pos: Pos) -> None:
+        add = self._mod(event.module).add_target
+        for pin, value in pos.positions:
+            add(_target_name(pin), event.t, value)
 
     def _on_bad(self, event: BadLineReceived) -> None:
         m = self._mod(event.module)
@@ -304,6 +341,28 @@ def _keep_good(old: _Sensors | None, new: _Sensors) -> _Sensors:
     if isinstance(new, BoardSensors) and new.temperature is None:
         changes["temperature"] = getattr(old, "temperature", None)
     return replace(new, **changes)
+
+
+def _pos(raw: bytes) -> Pos | None:
+    """A POS line the host sent, checked as the board checks it; None for any other line."""
+    if not raw.startswith(b"POS\t"):  # PING, CONFIG or a bell: cheap to tell apart
+        return None
+    try:
+        message = parse_host_line(raw)
+    except RemoteProtocolError:
+        return None
+    return message if isinstance(message, Pos) else None
+
+
+_TARGET_NAMES: dict[str, str] = {}
+
+
+def _target_name(pin: str) -> str:
+    """`M0.target` for PWM pin "0", `D1.target` for a Dynamixel (the series' own pin names)."""
+    name = _TARGET_NAMES.get(pin)
+    if name is None:
+        name = _TARGET_NAMES[pin] = f"{pin if pin.startswith('D') else 'M' + pin}.target"
+    return name
 
 
 _LOG = Log.__name__
