@@ -59,9 +59,9 @@ async def test_graph_view_plots_a_chosen_series_on_its_scale(scripted: ScriptedC
         await pilot.press("g")
         screen = await screen_of(pilot, GraphScreen)
         titles = [s.title for s in screen.series]
-        assert titles[0] == "A board temperature"
-        assert "Neck Pan (A/D1) load" in titles and "A MP_IN power" in titles
-        load = screen.series[titles.index("Neck Pan (A/D1) load")]
+        assert titles[0] == "Jaw" and "A board temp" in titles
+        assert "Neck Pan load" in titles and "A MP_IN power" in titles
+        load = screen.series[titles.index("Neck Pan load")]
         assert (load.scale.low, load.scale.high, load.scale.warning, load.scale.limit) == (
             0, 100, 80, 95)  # fmt: skip
         options = screen.query_one(OptionList)

@@ -274,13 +274,17 @@ class MonitorScreen(Screen[None]):
         self.app.push_screen(StatsScreen(self.snapshots, stale))
 
     def action_graphs(self) -> None:
-        from creature_tui.ui.plot import GraphScreen  # plotext loads when first asked for
+        from creature_tui.ui.plot import GraphScreen, recorded_wall
 
         if isinstance(self.app.screen, GraphScreen):
             return
-        names = {s.where: s.name for s in self.query_one(SlidersPanel).specs}
+        specs = self.query_one(SlidersPanel).specs
         app = self.console
-        self.app.push_screen(GraphScreen(self.snapshots, app.safety, names, app.clock))
+        header = getattr(self.source, "header", None)  # a replay's: its times are wall times
+        wall = recorded_wall(header.started, header.t0) if header is not None else None
+        folder = getattr(self.app, "screenshot_dir", ".")  # where the console's SVGs go
+        self.app.push_screen(GraphScreen(self.snapshots, app.safety, specs, app.clock, wall=wall,
+                                         export_dir=folder))  # fmt: skip
 
     def action_toggle_follow(self) -> None:
         pane = self.query_one(LogPane)

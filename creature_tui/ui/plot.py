@@ -1,13 +1,19 @@
-"""The graph view (`g`): one series as a real plot, time and value axes, warning and limit."""
+"""The plot view (`g`): several series on a time axis, each motor's target against its position,
+a pause that freezes the drawing, a cursor that reads every series, an export of what is shown."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+import asyncio
+import datetime as dt
+import shutil
+from collections.abc import Callable, Sequence
+from pathlib import Path
 
+from rich.text import Text
+from textual import events
 from textual.app import ComposeResult
 from textual.binding import Binding
-from textual.containers import Horizontal
+from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import OptionList, Static
 from textual.widgets.option_list import Option
@@ -15,122 +21,247 @@ from textual_plotext import PlotextPlot
 
 from creature_tui.config.model import Safety
 from creature_tui.session.telemetry import ModuleTelemetry
-from creature_tui.ui.board import TEMP_FLOOR_F, rail_scale, threshold_scale
 from creature_tui.ui.footer import KeyFooter
-from creature_tui.ui.graph import Scale
+from creature_tui.ui.plotcommands import PlotCommands
+from creature_tui.ui.plotdata import PlotSeries, catalogue
+from creature_tui.ui.plotdraw import Frame, Wall, draw, legend, readout_time
+from creature_tui.ui.slider import MotorSpec
 
-WINDOW_S = 300.0  # five minutes of history
-REFRESH_S = 1.0  # plotext rebuilds the whole plot per render (~13 ms): once a second
-
-
-@dataclass(frozen=True, slots=True)
-class Series:
-    """One plottable series: its module and telemetry name, a title, its scale."""
-
-    module: str
-    name: str
-    title: str
-    scale: Scale
-    factor: float = 1.0  # raw Dynamixel load -> % of full scale
-
-
-def series_for(snap: ModuleTelemetry, safety: Safety, names: dict[str, str]) -> list[Series]:
-    """What `snap` can plot, in a fixed order; `names` maps a Dynamixel id to its motor's name."""
-    out: list[Series] = []
-    m = snap.module
-    if "temp" in snap.series:
-        scale = threshold_scale(TEMP_FLOOR_F, safety.board_temp_f, "°F", 212)
-        out.append(Series(m, "temp", f"{m} board temperature", scale))
-    for key in sorted(k for k in snap.series if k.endswith((".V", ".W"))):
-        rail, unit = key.rsplit(".", 1)
-        if unit == "W" and rail == "MP_IN":
-            scale = threshold_scale(0, safety.motor_power_w, "W", 30)
-        elif unit == "V":
-            last = snap.series[key][-1][1] if snap.series[key] else 0.0
-            scale = rail_scale(rail, last)
-        else:
-            continue
-        out.append(Series(m, key, f"{m} {rail} {'power' if unit == 'W' else 'voltage'}", scale))
-    for key in sorted(k for k in snap.series if k.endswith((".temp", ".load"))):
-        dxl, what = key.rsplit(".", 1)
-        who = f"{names.get(f'{m}/{dxl}', dxl)} ({m}/{dxl})"
-        if what == "temp":
-            scale = threshold_scale(TEMP_FLOOR_F, safety.dynamixel_temp_f, "°F", 212)
-            out.append(Series(m, key, f"{who} temperature", scale))
-        else:
-            t = safety.dynamixel_load_pct
-            scale = Scale(0, 100, "%", t.warning if t else None, t.limit if t else None)
-            factor = 100 / max(1, safety.dynamixel_full_scale_load)
-            out.append(Series(m, key, f"{who} load", scale, factor))
-    return out
+WINDOWS_S = (10.0, 30.0, 60.0, 300.0)  # `w` steps through them
+WINDOW_S = 30.0  # a step response shows at this span; five minutes is a `w` away
+REFRESH_S = 0.5  # plotext rebuilds the whole plot per draw (~13 ms): twice a second
+MAX_SHOWN = 6
 
 
 class GraphScreen(Screen[None]):
-    """A list of series on the left, the chosen one plotted over the last five minutes."""
+    """The series on the left (● shown), the shown ones plotted together, a legend under them."""
 
     DEFAULT_CSS = """
-    GraphScreen OptionList { width: 36; height: 1fr; }
-    GraphScreen #graph-note { height: 1; padding: 0 1; color: $text-muted; }
+    GraphScreen #plot-state { height: 1; padding: 0 1; }
+    GraphScreen OptionList { width: 28; height: 1fr; }
+    GraphScreen.-narrow OptionList { width: 24; }
+    GraphScreen #plot-canvas { height: 1fr; }
+    GraphScreen #plot-legend { height: auto; max-height: 12; padding: 0 1; }
     """
-    BINDINGS = [Binding("escape,g", "app.pop_screen", "Back to the console")]
+    BINDINGS = [
+        Binding("escape", "leave", "Back", show=False),
+        Binding("g", "app.pop_screen", "Back"),
+        Binding("p", "pause", "Pause"),
+        Binding("left", "cursor(-1)", "Cursor", key_display="← →"),
+        *(
+            Binding(key, f"cursor({cells})", "Cursor", show=False)
+            for key, cells in (("right", 1), ("shift+left", -10), ("shift+right", 10))
+        ),
+        Binding("delete,backspace", "remove", "Remove", show=False),
+        Binding("w", "span", "Span"),
+        Binding("e", "export('svg')", "SVG"),
+        Binding("E", "export('png')", "PNG", show=False),
+    ]
+    COMMANDS = {PlotCommands}
 
     def __init__(self, snapshots: Callable[[], list[ModuleTelemetry]], safety: Safety,
-                 names: dict[str, str], clock: Callable[[], float]) -> None:  # fmt: skip
+                 motors: Sequence[MotorSpec], clock: Callable[[], float], *,
+                 wall: Wall | None = None, export_dir: Path | str = ".") -> None:  # fmt: skip
         super().__init__()
-        self.snapshots, self.safety, self.names, self.clock = snapshots, safety, names, clock
-        self.series: list[Series] = []
-        self.chosen = 0
+        self.snapshots, self.safety, self.motors, self.clock = snapshots, safety, motors, clock
+        self.wall, self.export_dir = wall, Path(export_dir)
+        self.series: list[PlotSeries] = []
+        self.shown: list[str] = []  # series keys, in the order they were added
+        self.span = WINDOW_S
+        self.frozen: tuple[float, dict[str, ModuleTelemetry]] | None = None  # paused: what it saw
+        self.cursor: float | None = None  # seconds before the right edge
+        self.frame: Frame | None = None  # the latest drawing, as drawn
+        self.draws = 0  # drawings made, and timer ticks seen (a paused plot draws none)
+        self.ticks = 0
 
     def compose(self) -> ComposeResult:
-        yield Static("Graphs: ↑ ↓ choose a series; escape or g goes back", id="graph-note")
+        yield Static(id="plot-state")
         with Horizontal():
-            yield OptionList(id="graph-series")
-            yield PlotextPlot(id="graph-plot")
+            yield OptionList(id="plot-series")
+            with Vertical():
+                yield PlotextPlot(id="plot-canvas")
+                yield Static(id="plot-legend")
         yield KeyFooter()
 
     def on_mount(self) -> None:
-        self.redraw()
-        self.set_interval(REFRESH_S, self.redraw)  # dies with the screen: only while shown
+        self.refresh_series()
+        first = next((s.key for s in self.series if s.tracking), None)
+        if first or self.series:
+            self.show(first or self.series[0].key)
+        self.set_interval(REFRESH_S, self.tick)  # dies with the screen: only while shown
 
-    def on_option_list_option_highlighted(self, event: OptionList.OptionHighlighted) -> None:
-        self.chosen = event.option_index
+    def on_resize(self, event: events.Resize) -> None:
+        self.set_class(event.size.width < 100, "-narrow")
+
+    # ------------------------------------------------------------------ what is shown
+    @property
+    def paused(self) -> bool:
+        return self.frozen is not None
+
+    def by_key(self, key: str) -> PlotSeries | None:
+        return next((s for s in self.series if s.key == key), None)
+
+    def show(self, key: str) -> None:
+        """Add a series to the plot (the oldest goes past MAX_SHOWN)."""
+        if key not in self.shown and self.by_key(key) is not None:
+            self.shown = [*self.shown, key][-MAX_SHOWN:]
+            self._changed()
+
+    def hide(self, key: str) -> None:
+        if key in self.shown:
+            self.shown = [k for k in self.shown if k != key]
+            self._changed()
+
+    def toggle(self, key: str) -> None:
+        (self.hide if key in self.shown else self.show)(key)
+
+    def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
+        if event.option.id is not None:
+            self.toggle(event.option.id)
+
+    def action_remove(self) -> None:
+        option = self.query_one(OptionList).highlighted_option
+        if option is not None and option.id is not None:
+            self.hide(option.id)
+
+    def _changed(self) -> None:
+        self._mark_options()
         self.redraw()
 
-    def redraw(self) -> None:
-        snaps = {s.module: s for s in self.snapshots()}
-        series = [x for s in snaps.values() for x in series_for(s, self.safety, self.names)]
-        if [s.title for s in series] != [s.title for s in self.series]:
+    def refresh_series(self) -> None:
+        """The list from what the store holds now: a series appears once its first point does."""
+        snaps = self.frozen[1].values() if self.frozen else self.snapshots()
+        series = catalogue(snaps, self.safety, self.motors)
+        if [(s.key, s.title, s.note) for s in series] != [
+            (s.key, s.title, s.note) for s in self.series
+        ]:
             self.series = series
             options = self.query_one(OptionList)
-            options.set_options([Option(s.title) for s in series])
+            highlighted = options.highlighted
+            options.set_options([Option(self._prompt(s), id=s.key) for s in series])
             if series:
-                options.highlighted = min(self.chosen, len(series) - 1)
-        if series:
-            chosen = series[min(self.chosen, len(series) - 1)]
-            self._plot(chosen, snaps[chosen.module])
+                options.highlighted = min(highlighted or 0, len(series) - 1)
 
-    def _plot(self, s: Series, snap: ModuleTelemetry) -> None:
+    def _prompt(self, s: PlotSeries) -> Text:
+        on = s.key in self.shown
+        return Text.assemble(("● " if on else "  ", "bold"), (s.title, "bold" if on else ""))
+
+    def _mark_options(self) -> None:
+        options = self.query_one(OptionList)
+        for s in self.series:
+            options.replace_option_prompt(s.key, self._prompt(s))
+
+    # ------------------------------------------------------------------ pause and cursor
+    def action_pause(self) -> None:
+        """Freeze the drawing (the store goes on filling underneath), or go live again."""
+        if self.frozen is None:
+            self.frozen = (self.clock(), {s.module: s for s in self.snapshots()})
+        else:
+            self.frozen, self.cursor = None, None
+        self.redraw()
+
+    def action_cursor(self, cells: int) -> None:
+        """Move the cursor by plot columns along the time axis; it pauses the plot first."""
+        if self.frozen is None:
+            self.action_pause()
+        step = self.span / max(20, self.query_one(PlotextPlot).size.width - 10)
+        now = self.cursor if self.cursor is not None else 0.0
+        self.cursor = min(self.span, max(0.0, now - cells * step))
+        self.redraw()
+
+    def action_leave(self) -> None:
+        if self.cursor is not None:
+            self.cursor = None
+            self.redraw()
+        else:
+            self.app.pop_screen()
+
+    def action_span(self) -> None:
+        i = WINDOWS_S.index(self.span) if self.span in WINDOWS_S else 0
+        self.span = WINDOWS_S[(i + 1) % len(WINDOWS_S)]
+        if self.cursor is not None:
+            self.cursor = min(self.cursor, self.span)
+        self.redraw()
+
+    # ------------------------------------------------------------------ drawing
+    def tick(self) -> None:
+        self.ticks += 1
+        if self.frozen is None:  # paused: nothing moves until a key does
+            self.refresh_series()
+            self.redraw()
+
+    def redraw(self) -> None:
+        now, snaps = self.frozen or (self.clock(), {s.module: s for s in self.snapshots()})
+        shown = [s for s in map(self.by_key, self.shown) if s is not None]
         widget = self.query_one(PlotextPlot)
-        now, width = self.clock(), max(20, widget.size.width)
-        load = s.factor != 1  # a Dynamixel's signed load, as a percentage
-        points = [(t - now, abs(v) * s.factor if load else v)
-                  for t, v in snap.series.get(s.name, ()) if now - t <= WINDOW_S]  # fmt: skip
-        step = max(1, len(points) // (2 * width))  # two points per column are plenty
-        points = points[::step]
-        plt = widget.plt
-        plt.clear_data()
-        plt.clear_figure()
-        plt.title(f"{s.title}  ({s.scale.label()})")
-        plt.xlabel("seconds ago")
-        plt.ylabel(s.scale.unit)
-        plt.xlim(-WINDOW_S, 0)
-        plt.ylim(s.scale.low, s.scale.high)
-        if points:
-            plt.plot([p[0] for p in points], [p[1] for p in points], marker="braille")
-        if s.scale.warning is not None:
-            plt.hline(s.scale.warning, "orange")
-            plt.text("warning", -WINDOW_S * 0.98, s.scale.warning, color="orange")
-        if s.scale.limit is not None:
-            plt.hline(s.scale.limit, "red")
-            plt.text("limit", -WINDOW_S * 0.98, s.scale.limit, color="red")
+        self.frame = draw(widget.plt, shown, snaps, now, self.span, self.cursor, self.wall,
+                          max(20, widget.size.width))  # fmt: skip
+        self.draws += 1
         widget.refresh()
+        self.query_one("#plot-legend", Static).update(legend(self.frame))
+        self.query_one("#plot-state", Static).update(self._state_text())
+
+    def _state_text(self) -> Text:
+        span = f"{self.span:g} s" if self.span < 120 else f"{self.span / 60:g} min"
+        text = Text.assemble(("Plot ", "bold"), f"last {span}  ")
+        if self.frozen is not None:
+            text.append(" PAUSED ", "bold reverse")
+            text.append("  ")
+        if self.frame is not None and self.frame.cursor is not None:
+            text.append(f"cursor {readout_time(self.frame, self.frame.cursor)}", "bold")
+        elif not self.shown:
+            text.append("enter adds the highlighted series", "dim")
+        else:
+            text.append("enter adds or removes; ← → read values", "dim")
+        return text
+
+    # ------------------------------------------------------------------ export
+    async def action_export(self, kind: str = "svg") -> None:
+        """Save the screen as it is shown (SVG, as the console's screenshots; PNG from it)."""
+        stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+        try:
+            svg = Path(self.app.save_screenshot(f"plot-{stamp}.svg", str(self.export_dir)))
+        except OSError as err:
+            self.notify(f"plot not saved in {self.export_dir}: {err.strerror or err}",
+                        severity="error")  # fmt: skip
+            return
+        if kind != "png":
+            self.notify(f"plot saved: {svg}")
+            return
+        png = svg.with_suffix(".png")
+        error = await to_png(svg, png)
+        if error:
+            self.notify(f"{error}; the SVG is saved: {svg}", severity="warning")
+        else:
+            svg.unlink(missing_ok=True)
+            self.notify(f"plot saved: {png}")
+
+
+async def to_png(svg: Path, png: Path) -> str | None:
+    """Convert with rsvg-convert (librsvg2-bin) or ImageMagick; what went wrong, or None."""
+    if tool := shutil.which("rsvg-convert"):
+        args = [tool, "-w", "1600", str(svg), "-o", str(png)]
+    elif tool := shutil.which("convert"):
+        args = [tool, str(svg), str(png)]
+    else:
+        return "PNG needs rsvg-convert (librsvg2-bin) or ImageMagick"
+    proc = await asyncio.create_subprocess_exec(
+        *args, stdout=asyncio.subprocess.DEVNULL, stderr=asyncio.subprocess.PIPE
+    )
+    _, err = await proc.communicate()
+    if proc.returncode != 0 or not png.exists():
+        return f"PNG not written: {err.decode(errors='replace').strip()[:120] or proc.returncode}"
+    return None
+
+
+def recorded_wall(started: str, t0: float) -> Wall | None:
+    """A recording's times as the wall time they were (its header's `started` is at `t0`)."""
+    try:
+        start = dt.datetime.fromisoformat(started).astimezone()
+    except ValueError:
+        return None
+
+    def wall(t: float) -> str:
+        return (start + dt.timedelta(seconds=t - t0)).strftime("%H:%M:%S.%f")[:10]
+
+    return wall
