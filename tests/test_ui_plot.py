@@ -21,13 +21,13 @@ from test_ui_support import (
 )
 from textual.command import CommandList, CommandPalette
 from textual.widgets import OptionList, Static
-from textual_plotext import PlotextPlot
 
 from creature_tui.protocol import LinkState, Pos, encode
 from creature_tui.record import Recorder, ReplaySession
 from creature_tui.session import Direction, LineIO, LinkStateChanged, Session
 from creature_tui.ui.app import CreatureApp
-from creature_tui.ui.plot import GraphScreen
+from creature_tui.ui.canvas import plain
+from creature_tui.ui.plot import GraphScreen, PlotCanvas
 from creature_tui.ui.plotdata import NO_POSITION, value_at
 
 SIZES = [(100, 30), (120, 40)]
@@ -189,8 +189,8 @@ async def test_neck_pan_target_and_position_part_when_the_dynamixel_lags(tmp_pat
         lagging = [(t, v) for t, v in snap.series["D1.pos"] if t > step and v < 2600]
         assert lagging and all(frame.now - frame.span < t for t, _ in lagging)
         assert "max error" in text_of(screen, "#plot-legend")
-        canvas = screen.query_one(PlotextPlot)
-        assert any("\u2800" < ch <= "\u28ff" for ch in str(canvas.render()))  # braille lines
+        canvas = screen.query_one(PlotCanvas)
+        assert any("\u2800" < ch <= "\u28ff" for ch in plain(canvas.rows()))  # braille lines
 
 
 def _last(session: Session, name: str) -> float:
@@ -208,13 +208,13 @@ async def test_pause_freezes_the_drawing_while_the_store_fills(tmp_path: Path) -
         assert "PAUSED" in text_of(screen, "#plot-state")
         frozen, draws, ticks = screen.frame, screen.draws, screen.ticks
         assert frozen is not None
-        canvas = screen.query_one(PlotextPlot)
-        picture = str(canvas.render())  # as the screen draws it, at the widget's size
+        canvas = screen.query_one(PlotCanvas)
+        picture = plain(canvas.rows())  # as the screen draws it, at the widget's size
         # New readings reach the store, and the plot's timer runs twice: nothing is drawn.
         await wait_until(lambda: _newest(session) > frozen.now + 0.3)
         await wait_until(lambda: screen.ticks >= ticks + 2)
         assert screen.draws == draws and screen.frame is frozen
-        assert str(canvas.render()) == picture
+        assert plain(canvas.rows()) == picture
         await pilot.press("p")
         assert screen.frame is not frozen and screen.frame.now > frozen.now
         assert "PAUSED" not in text_of(screen, "#plot-state")
@@ -253,7 +253,7 @@ async def test_a_replay_plots_the_same_with_wall_times(tmp_path: Path) -> None:
             frame = screen.frame
             assert frame is not None and frame.wall is not None
             assert frame.entries[0].error == 1024  # the half second it lagged
-            assert "time of day, as recorded" in str(screen.query_one(PlotextPlot).render())
+            assert "time of day, as recorded" in plain(screen.query_one(PlotCanvas).rows())
             while (screen.cursor or 0.0) < 6.0:  # back to the lag, 6.5 s before the end
                 await pilot.press("left")
             frame = screen.frame

@@ -8,6 +8,7 @@ import datetime as dt
 import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from rich.text import Text
 from textual import events
@@ -15,12 +16,14 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
+from textual.strip import Strip
+from textual.widget import Widget
 from textual.widgets import OptionList, Static
 from textual.widgets.option_list import Option
-from textual_plotext import PlotextPlot
 
 from creature_tui.config.model import Safety
 from creature_tui.session.telemetry import ModuleTelemetry
+from creature_tui.ui.canvas import Chart, Row, render
 from creature_tui.ui.footer import KeyFooter
 from creature_tui.ui.plotcommands import PlotCommands
 from creature_tui.ui.plotdata import PlotSeries, catalogue
@@ -29,8 +32,43 @@ from creature_tui.ui.slider import MotorSpec
 
 WINDOWS_S = (10.0, 30.0, 60.0, 300.0)  # `w` steps through them
 WINDOW_S = 30.0  # a step response shows at this span; five minutes is a `w` away
-REFRESH_S = 0.5  # plotext rebuilds the whole plot per draw (~13 ms): twice a second
+REFRESH_S = 1.0  # a draw and its repaint: ~20 ms of CPU on a loaded 2-core host, once a second
 MAX_SHOWN = 6
+
+
+class PlotCanvas(Widget):
+    """The chart, drawn at the widget's size: a row of segments a line, nothing to parse."""
+
+    DEFAULT_CSS = "PlotCanvas { height: 1fr; }"
+    chart: Chart | None = None
+    _rows: list[Row] | None = None
+    _drawn_at = (0, 0)  # the size the rows were made for
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._strips: dict[int, Strip] = {}  # a row as Textual paints it, once a drawing
+
+    def show(self, chart: Chart) -> None:
+        self.chart, self._rows = chart, None
+        self.refresh()
+
+    def rows(self) -> list[Row]:
+        """The chart's rows at the widget's size (made once a drawing and a size)."""
+        size = (self.size.width, self.size.height)
+        if self._rows is None or size != self._drawn_at:
+            self._drawn_at = size
+            self._rows = render(self.chart, *size) if self.chart is not None else []
+            self._strips = {}
+        return self._rows
+
+    def render_line(self, y: int) -> Strip:
+        rows, style = self.rows(), self.rich_style
+        strip = self._strips.get(y)
+        if strip is None:
+            width = self.size.width
+            row = rows[y] if y < len(rows) else []
+            strip = self._strips[y] = Strip(row).apply_style(style).extend_cell_length(width, style)
+        return strip
 
 
 class GraphScreen(Screen[None]):
@@ -40,7 +78,6 @@ class GraphScreen(Screen[None]):
     GraphScreen #plot-state { height: 1; padding: 0 1; }
     GraphScreen OptionList { width: 28; height: 1fr; }
     GraphScreen.-narrow OptionList { width: 24; }
-    GraphScreen #plot-canvas { height: 1fr; }
     GraphScreen #plot-legend { height: auto; max-height: 12; padding: 0 1; }
     """
     BINDINGS = [
@@ -73,13 +110,14 @@ class GraphScreen(Screen[None]):
         self.frame: Frame | None = None  # the latest drawing, as drawn
         self.draws = 0  # drawings made, and timer ticks seen (a paused plot draws none)
         self.ticks = 0
+        self._legend_lines = -1
 
     def compose(self) -> ComposeResult:
         yield Static(id="plot-state")
         with Horizontal():
             yield OptionList(id="plot-series")
             with Vertical():
-                yield PlotextPlot(id="plot-canvas")
+                yield PlotCanvas(id="plot-canvas")
                 yield Static(id="plot-legend")
         yield KeyFooter()
 
@@ -164,7 +202,7 @@ class GraphScreen(Screen[None]):
         """Move the cursor by plot columns along the time axis; it pauses the plot first."""
         if self.frozen is None:
             self.action_pause()
-        step = self.span / max(20, self.query_one(PlotextPlot).size.width - 10)
+        step = self.span / max(20, self.query_one(PlotCanvas).size.width - 10)
         now = self.cursor if self.cursor is not None else 0.0
         self.cursor = min(self.span, max(0.0, now - cells * step))
         self.redraw()
@@ -193,13 +231,17 @@ class GraphScreen(Screen[None]):
     def redraw(self) -> None:
         now, snaps = self.frozen or (self.clock(), {s.module: s for s in self.snapshots()})
         shown = [s for s in map(self.by_key, self.shown) if s is not None]
-        widget = self.query_one(PlotextPlot)
-        self.frame = draw(widget.plt, shown, snaps, now, self.span, self.cursor, self.wall,
+        widget = self.query_one(PlotCanvas)
+        self.frame = draw(shown, snaps, now, self.span, self.cursor, self.wall,
                           max(20, widget.size.width))  # fmt: skip
         self.draws += 1
-        widget.refresh()
-        self.query_one("#plot-legend", Static).update(legend(self.frame))
-        self.query_one("#plot-state", Static).update(self._state_text())
+        widget.show(self.frame.chart)
+        text = legend(self.frame)
+        lines = text.plain.count("\n")
+        # Same number of lines: no layout (it would reflow the whole screen at every draw).
+        self.query_one("#plot-legend", Static).update(text, layout=lines != self._legend_lines)
+        self._legend_lines = lines
+        self.query_one("#plot-state", Static).update(self._state_text(), layout=False)
 
     def _state_text(self) -> Text:
         span = f"{self.span:g} s" if self.span < 120 else f"{self.span / 60:g} min"

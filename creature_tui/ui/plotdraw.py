@@ -1,14 +1,14 @@
-"""One drawing of the plot view: its lines into plotext, and what its legend and cursor read."""
+"""One drawing of the plot view: its chart, and what its legend and cursor read."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 from rich.text import Text
 
 from creature_tui.session.telemetry import ModuleTelemetry
+from creature_tui.ui.canvas import RGB, Axis, Chart, Mark, Trace
 from creature_tui.ui.graph import DASH, Scale
 from creature_tui.ui.plotdata import (
     Line,
@@ -21,7 +21,6 @@ from creature_tui.ui.plotdata import (
 )
 
 Wall = Callable[[float], str]  # a recorded time -> the wall time it was, e.g. "21:04:10.5"
-RGB = tuple[int, int, int]
 # Distinct on the dark, light and high-contrast themes; none is the warning's or limit's.
 COLOURS: tuple[RGB, ...] = ((0, 175, 255), (255, 95, 215), (95, 200, 0), (175, 135, 255),
                             (215, 175, 0), (0, 200, 175))  # fmt: skip
@@ -59,49 +58,43 @@ class Frame:
     wall: Wall | None
     entries: list[Entry]
     axes: str  # "one" scale, "two" (left and right), or "scaled" (% of each series' scale)
+    chart: Chart
 
 
 def _group(s: PlotSeries) -> tuple[str, float, float]:
     return (s.scale.unit, s.scale.low, s.scale.high)
 
 
-def draw(plt: Any, shown: Sequence[PlotSeries], snaps: Mapping[str, ModuleTelemetry], now: float,
+def draw(shown: Sequence[PlotSeries], snaps: Mapping[str, ModuleTelemetry], now: float,
          span: float, cursor: float | None, wall: Wall | None, cells: int) -> Frame:  # fmt: skip
-    """Draw `shown` over the `span` seconds before `now` into plotext's `plt`; the Frame says
-    what was drawn and what the cursor (or, without one, the newest point) reads."""
-    plt.clear_data()
-    plt.clear_figure()
+    """`shown` over the `span` seconds before `now` as a Chart `cells` wide; the Frame also
+    says what the cursor (or, without one, the newest point) reads."""
     groups = list(dict.fromkeys(map(_group, shown)))
     axes = "one" if len(groups) <= 1 else "two" if len(groups) == 2 else "scaled"
     start, at = now - span, now - (cursor or 0.0)
     entries: list[Entry] = []
+    chart = _chart(shown, groups, axes, span, now, wall, cells)
     colours = iter(COLOURS * 4)
-    lines: list[tuple[list[float], list[float], RGB, str]] = []
     for s in shown:
-        side = "right" if axes == "two" and _group(s) == groups[1] else "left"
+        right = axes == "two" and _group(s) == groups[1]
         entry = Entry(s)
+        traces = []
         for line in s.lines:
             colour = next(colours)
             points = _points(snaps, line)
             entry.readings.append(_read(line, colour, points, at))
             drawn = window(points, start, now, line.held)
             drawn = decimate(steps(drawn) if line.held else drawn, start, now, cells)
-            if drawn:
-                ys = [_y(s.scale, line.value(v), axes) for _, v in drawn]
-                lines.append(([t - now for t, _ in drawn], ys, colour, side))
-        # A motor's target goes on top of its position: where they part, the lag shows.
-        for xs, ys, colour, side in lines[::-1]:
-            plt.plot(xs, ys, marker="braille", color=colour, yside=side)
-        lines.clear()
+            ys = [_y(s.scale, line.value(v), axes) for _, v in drawn]
+            traces.append(Trace([t - now for t, _ in drawn], ys, colour, right))
+        chart.traces += traces[::-1]  # a motor's target on top: where they part, the lag shows
         entry.beside = [_read(line, CURSOR, _points(snaps, line), at) for line in s.beside]
         if s.tracking:
             target, position = (_points(snaps, line) for line in s.lines)
             entry.error = max_error(target, position, start, now)
         entries.append(entry)
-    _axes(plt, shown, groups, axes, span, now, wall, cells)
-    if cursor is not None:
-        plt.vline(-cursor, CURSOR)
-    return Frame(now, span, cursor, wall, entries, axes)
+    chart.cursor = None if cursor is None else -cursor
+    return Frame(now, span, cursor, wall, entries, axes, chart)
 
 
 def _points(snaps: Mapping[str, ModuleTelemetry], line: Line) -> list[tuple[float, float]]:
@@ -123,37 +116,31 @@ def _y(scale: Scale, value: float, axes: str) -> float:
     return (value - scale.low) / span * 100 if span else 0.0
 
 
-def _axes(plt: Any, shown: Sequence[PlotSeries], groups: list[tuple[str, float, float]],
-          axes: str, span: float, now: float, wall: Wall | None, cells: int) -> None:  # fmt: skip
-    plt.xlim(-span, 0)
+def _chart(shown: Sequence[PlotSeries], groups: list[tuple[str, float, float]], axes: str,
+           span: float, now: float, wall: Wall | None, cells: int) -> Chart:  # fmt: skip
     most = max(2, cells // 11)  # ticks that fit: a wall time is 8 characters
     every: float = next((s for s in TICK_STEPS_S if span / s <= most), TICK_STEPS_S[-1])
-    ticks = [-i * every for i in range(int(span // every), -1, -1)]  # whole seconds
+    at = [-i * every for i in range(int(span // every), -1, -1)]  # whole seconds
     if wall is None:
-        plt.xticks(ticks, [f"{-t:g}" for t in ticks])
-        plt.xlabel("seconds ago")
+        x_ticks, x_name = [(t, f"{-t:g}") for t in at], "seconds ago"
     else:
-        plt.xticks(ticks, [wall(now + t)[:8] for t in ticks])
-        plt.xlabel("time of day, as recorded")
+        x_ticks, x_name = [(t, wall(now + t)[:8]) for t in at], "time of day, as recorded"
+    chart = Chart(-span, 0.0, x_ticks, x_name, None, cursor_colour=CURSOR)
     if axes == "scaled":
-        plt.ylim(0, 100)
-        plt.yticks([0, 25, 50, 75, 100])
-        plt.ylabel("% of each scale")
-        return
-    for (unit, low, high), side in zip(groups, ("left", "right"), strict=False):
-        plt.ylim(low, high, yside=side)
-        plt.ylabel(unit, yside=side)
-        ticks = [low + (high - low) * i / 4 for i in range(5)]  # plotext's own: 2730.7
-        plt.yticks(ticks, [number(t) for t in ticks], yside=side)
-    if not groups:
-        return
-    scale = next(s.scale for s in shown if _group(s) == groups[0])
-    label_x = -span * 0.97  # inside the frame: text at its very edge is drawn over by the axis
-    marks = ((scale.warning, "orange", "warning"), (scale.limit, "red", "limit"))
-    for value, colour, name in marks:
-        if value is not None:
-            plt.hline(value, colour)
-            plt.text(f"{name} {value:g}", label_x, value, color=colour, alignment="left")
+        chart.left = Axis(0, 100, [(v, f"{v}") for v in (0, 25, 50, 75, 100)], "% of each scale")
+        return chart
+    sides = [Axis(low, high, [(v, number(v)) for v in (low + (high - low) * i / 4
+                                                       for i in range(5))], unit)
+             for unit, low, high in groups]  # fmt: skip
+    chart.left = sides[0] if sides else Axis(0, 1, [], "")
+    chart.right = sides[1] if len(sides) > 1 else None
+    if groups:
+        scale = next(s.scale for s in shown if _group(s) == groups[0])
+        for value, colour, name in ((scale.warning, "dark_orange", "warning"),
+                                    (scale.limit, "red", "limit")):  # fmt: skip
+            if value is not None:
+                chart.marks.append(Mark(value, colour, f"{name} {value:g}"))
+    return chart
 
 
 def number(value: float) -> str:
