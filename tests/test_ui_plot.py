@@ -6,6 +6,7 @@ from __future__ import annotations
 import shutil
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from test_ui_support import (
@@ -14,12 +15,14 @@ from test_ui_support import (
     demo_creature,
     make_app,
     running,
+    said,
     script,
     sim_session,
     unstarted_session,
-    wait_until,
+    until,
 )
 from textual.command import CommandList, CommandPalette
+from textual.pilot import Pilot
 from textual.widgets import OptionList, Static
 
 from creature_tui.protocol import LinkState, Pos, encode
@@ -46,9 +49,9 @@ def targets(session: Session) -> None:
         session.emit(pos("A", t, **{"0": 1100, "3": 2000, "D1": 2048 if i < 5 else 3072}))
 
 
-async def open_plot(app: CreatureApp, pilot: object) -> GraphScreen:
-    await pilot.press("g")  # type: ignore[attr-defined]
-    await wait_until(lambda: isinstance(app.screen, GraphScreen) and app.screen.frame is not None)
+async def open_plot(app: CreatureApp, pilot: Pilot[Any]) -> GraphScreen:
+    await pilot.press("g")
+    await until(pilot, lambda: isinstance(app.screen, GraphScreen) and app.screen.frame is not None)
     screen = app.screen
     assert isinstance(screen, GraphScreen)
     return screen
@@ -105,16 +108,16 @@ async def test_several_series_by_key_and_palette_each_with_its_scale(tmp_path: P
         assert screen.shown == []
         assert "nothing shown" in text_of(screen, "#plot-legend")
         await pilot.press("ctrl+p")
-        await wait_until(lambda: isinstance(app.screen, CommandPalette))
+        await until(pilot, lambda: isinstance(app.screen, CommandPalette))
         await pilot.press(*"plot: show a mp_in power")
 
         def found() -> bool:
             hits = app.screen.query(CommandList)
             return bool(hits) and "A MP_IN power" in str(hits.first().get_option_at_index(0).prompt)
 
-        await wait_until(found)
+        await until(pilot, found)
         await pilot.press("enter")
-        await wait_until(lambda: screen.shown == ["A:MP_IN.W"])
+        await until(pilot, lambda: screen.shown == ["A:MP_IN.W"])
         assert screen.frame is not None and screen.frame.axes == "one"
         screen.show("A:D1.load")  # watts and load: two scales, a left and a right axis
         assert screen.frame.axes == "two"
@@ -165,22 +168,22 @@ async def test_neck_pan_target_and_position_part_when_the_dynamixel_lags(tmp_pat
     session = sim_session(demo_creature(), SIM_URL + "&dsense-period=0.05")
     app = make_app(session, tmp_path, clock=time.monotonic)
     async with running(session, app, (100, 30)) as pilot:
-        await wait_until(lambda: session.telemetry.snapshot("A").state == "READY", 10)
-        await wait_until(lambda: not app.query("MotorSlider").first().disabled)
+        await until(pilot, lambda: session.telemetry.snapshot("A").state == "READY", timeout=10)
+        await until(pilot, lambda: not app.query("MotorSlider").first().disabled)
         await pilot.press("a")
-        await wait_until(lambda: session.armed)
+        await until(pilot, lambda: session.armed)
         screen = await open_plot(app, pilot)
         screen.hide("A/0")
         screen.show("A/D1")
-        await wait_until(lambda: _last(session, "D1.target") == 2048)
+        await until(pilot, lambda: _last(session, "D1.target") == 2048)
         session.set_target("A", "D1", 3072)  # a step to its max
 
         def parted() -> bool:
             frame = screen.frame
             return frame is not None and (frame.entries[0].error or 0) > 300
 
-        await wait_until(parted)
-        await wait_until(lambda: _last(session, "D1.pos") > 3000)  # and it gets there
+        await until(pilot, parted)
+        await until(pilot, lambda: _last(session, "D1.pos") > 3000)  # and it gets there
         frame = screen.frame
         assert frame is not None
         # What is drawn: a reading after the step began, far short of the target then.
@@ -201,7 +204,7 @@ async def test_pause_freezes_the_drawing_while_the_store_fills(tmp_path: Path) -
     session = sim_session(demo_creature(), SIM_URL + "&dsense-period=0.05&bsense-period=0.1")
     app = make_app(session, tmp_path, clock=time.monotonic)
     async with running(session, app, (120, 40)) as pilot:
-        await wait_until(lambda: "D1.pos" in session.telemetry.snapshot("A").series, 10)
+        await until(pilot, lambda: "D1.pos" in session.telemetry.snapshot("A").series, timeout=10)
         screen = await open_plot(app, pilot)
         screen.show("A:MP_IN.W")
         await pilot.press("p")
@@ -211,8 +214,8 @@ async def test_pause_freezes_the_drawing_while_the_store_fills(tmp_path: Path) -
         canvas = screen.query_one(PlotCanvas)
         picture = plain(canvas.rows())  # as the screen draws it, at the widget's size
         # New readings reach the store, and the plot's timer runs twice: nothing is drawn.
-        await wait_until(lambda: _newest(session) > frozen.now + 0.3)
-        await wait_until(lambda: screen.ticks >= ticks + 2)
+        await until(pilot, lambda: _newest(session) > frozen.now + 0.3)
+        await until(pilot, lambda: screen.ticks >= ticks + 2)
         assert screen.draws == draws and screen.frame is frozen
         assert plain(canvas.rows()) == picture
         await pilot.press("p")
@@ -245,7 +248,7 @@ async def test_a_replay_plots_the_same_with_wall_times(tmp_path: Path) -> None:
     replay.start()
     try:
         async with app.run_test(headless=True, size=(120, 40)) as pilot:
-            await wait_until(lambda: replay.finished)
+            await until(pilot, lambda: replay.finished)
             screen = await open_plot(app, pilot)
             assert screen.shown == ["A/D1"]
             while screen.span != 10.0:
@@ -277,15 +280,14 @@ async def test_export_writes_what_is_shown(tmp_path: Path, monkeypatch: pytest.M
         targets(session)
         await open_plot(app, pilot)
         await pilot.press("e")
-        await wait_until(lambda: list((tmp_path / "shots").glob("plot-*.svg")))
+        await until(pilot, lambda: list((tmp_path / "shots").glob("plot-*.svg")))
         svg = next((tmp_path / "shots").glob("plot-*.svg")).read_text()
         assert "seconds&#160;ago" in svg and "Jaw" in svg
         if shutil.which("rsvg-convert") or shutil.which("convert"):
             await pilot.press("E")
-            await wait_until(lambda: list((tmp_path / "shots").glob("plot-*.png")), 20)
+            await until(pilot, lambda: list((tmp_path / "shots").glob("plot-*.png")), timeout=20)
             png = next((tmp_path / "shots").glob("plot-*.png")).read_bytes()
             assert png.startswith(b"\x89PNG")
         monkeypatch.setenv("PATH", str(tmp_path / "nothing-here"))
         await pilot.press("E")
-        await wait_until(lambda: any("PNG needs rsvg-convert" in str(n.message)
-                                     for n in app._notifications))  # fmt: skip
+        await until(pilot, lambda: any("PNG needs rsvg-convert" in n for n in said(app)))
