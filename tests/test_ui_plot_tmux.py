@@ -32,6 +32,7 @@ class Pane:
         # COLUMNS and LINES (pytest sets them) would override the size of the pane.
         command = f"cd {tmp} && env -u COLUMNS -u LINES {env} {CONSOLE} --demo --no-realtime"
         self.tmux("new-session", "-d", "-s", "c", "-x", str(width), "-y", str(height), command)
+        self.tmux("set-option", "-t", "c", "remain-on-exit", "on")  # a crash stays readable
 
     def tmux(self, *args: str) -> str:
         out = subprocess.run(["tmux", "-L", self.socket, "-f", "/dev/null", *args],
@@ -60,7 +61,7 @@ class Pane:
         self.wait(lambda t: "Search for commands" in t)
         self.keys(command.lower(), literal=True)
         self.wait(lambda t: command in t)
-        self.keys("Enter")
+        self.keys("Down", "Enter")  # the best hit highlighted, then chosen
         self.wait(lambda t: "Search for commands" not in t)
 
     def close(self) -> None:
@@ -120,11 +121,16 @@ def test_no_label_is_clipped(pane: Pane) -> None:
     pane.keys("g")
     pane.wait(lambda t: "seconds ago" in t and "A MP_IN power" in t)
     pane.palette("Plot: show A MP_IN power")
-    pane.keys(*["Down"] * MOTORS.index("Neck Pan"), "Enter")  # in the list: Neck Pan off
-    text = pane.wait(lambda t: "warning 25, limit 30 W" in t and "Neck Pan A/D1" not in t)
-    plot = "\n".join(line.split("▎", 1)[-1] for line in text.splitlines())
-    for label in ("limit 30", "warning 25", "seconds ago", "A MP_IN power 0\u201330 W"):
-        assert label in plot, label
+    pane.wait(lambda t: "A MP_IN power 0\u201330 W" in t)
+    pane.palette("Plot: hide Neck Pan")
+    labels = ("limit 30", "warning 25", "seconds ago", "A MP_IN power 0\u201330 W")
+
+    def plot_of(text: str) -> str:
+        return "\n".join(line.split("▎", 1)[-1] for line in text.splitlines())
+
+    # Once Neck Pan is off and the plot has been drawn at its new height (the legend shrank).
+    text = pane.wait(lambda t: "Neck Pan A/D1" not in t and all(x in plot_of(t) for x in labels))
+    plot = plot_of(text)
     assert not re.search(r"(?<!l)imit|├imit|arning(?! )", plot.replace("warning", "")), plot
     assert re.search(r"^ *30 .* 0 *$", plot, re.M), "the time ticks, 30 s ago to now"
     assert re.search(r"^W +seconds ago", plot, re.M), "the unit, under the value axis"

@@ -29,13 +29,24 @@ class PlotCommands(Provider):
             yield (f"Plot: export {kind.upper()}", "Save the plot as it is shown",
                    partial(screen.run_action, f"export('{kind}')"))  # fmt: skip
 
+    def _when_shown(self, run: Callable[[], object]) -> Callable[[], None]:
+        """`run`, if the plot is still the screen shown when the palette gets to it (it runs
+        after the palette closes, and the plot may be gone by then)."""
+        screen = self.screen
+
+        def command() -> None:
+            if screen.is_current:
+                run()
+
+        return command
+
     async def discover(self) -> Hits:
         for title, help_text, run in self._commands():
-            yield DiscoveryHit(title, run, help=help_text)
+            yield DiscoveryHit(title, self._when_shown(run), help=help_text)
 
     async def search(self, query: str) -> Hits:
         matcher = self.matcher(query)
         for title, help_text, run in self._commands():
             score = matcher.match(title)
             if score > 0:
-                yield Hit(score, matcher.highlight(title), run, help=help_text)
+                yield Hit(score, matcher.highlight(title), self._when_shown(run), help=help_text)
