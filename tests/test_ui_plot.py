@@ -104,7 +104,7 @@ async def test_several_series_by_key_and_palette_each_with_its_scale(tmp_path: P
         await pilot.press("enter")  # and takes it off again
         assert screen.shown == ["A/0"]
         options.highlighted = keys.index("A/0")
-        await pilot.press("delete")
+        await pilot.press("enter")
         assert screen.shown == []
         assert "nothing shown" in text_of(screen, "#plot-legend")
         await pilot.press("ctrl+p")
@@ -138,7 +138,7 @@ async def test_the_cursor_reads_every_shown_series_as_stored(tmp_path: Path) -> 
         screen.show("A/D1")
         screen.show("A:MP_IN.W")
         while screen.span != 10.0:  # 30 s, 60 s, 5 min, 10 s: fine steps
-            await pilot.press("w")
+            await pilot.press("t")
         await pilot.press("left")
         assert screen.paused and "PAUSED" in text_of(screen, "#plot-state")
         while (screen.cursor or 0.0) < 1.2:  # back into the scripted second, after the step
@@ -252,7 +252,7 @@ async def test_a_replay_plots_the_same_with_wall_times(tmp_path: Path) -> None:
             screen = await open_plot(app, pilot)
             assert screen.shown == ["A/D1"]
             while screen.span != 10.0:
-                await pilot.press("w")
+                await pilot.press("t")
             frame = screen.frame
             assert frame is not None and frame.wall is not None
             assert frame.entries[0].error == 1024  # the half second it lagged
@@ -278,16 +278,16 @@ async def test_export_writes_what_is_shown(tmp_path: Path, monkeypatch: pytest.M
     async with app.run_test(headless=True, size=(100, 30)) as pilot:
         script(session)
         targets(session)
-        await open_plot(app, pilot)
-        await pilot.press("e")
+        screen = await open_plot(app, pilot)
+        await pilot.press("ctrl+s")
         await until(pilot, lambda: list((tmp_path / "shots").glob("plot-*.svg")))
         svg = next((tmp_path / "shots").glob("plot-*.svg")).read_text()
         assert "seconds&#160;ago" in svg and "Jaw" in svg
         if shutil.which("rsvg-convert") or shutil.which("convert"):
-            await pilot.press("E")
+            await screen.run_action("export('png')")
             await until(pilot, lambda: list((tmp_path / "shots").glob("plot-*.png")), timeout=20)
             png = next((tmp_path / "shots").glob("plot-*.png")).read_bytes()
             assert png.startswith(b"\x89PNG")
         monkeypatch.setenv("PATH", str(tmp_path / "nothing-here"))
-        await pilot.press("E")
+        await screen.run_action("export('png')")
         await until(pilot, lambda: any("PNG needs rsvg-convert" in n for n in said(app)))

@@ -17,7 +17,7 @@ KEYS = [
     ("a / z", "arm / disarm motion (frames flow only while armed and READY)"),
     ("r", "re-arm after ESTOP, once the board is back from its power cycle and READY"),
     ("v", "to the motors: the first slider (tab goes there first too)"),
-    ("g", "plot: motors' target against position, any series; p pauses, ← → read, e export"),
+    ("g", "plot: motors' target against position, any series; p pauses, ← → read, ^s saves"),
     ("t", "the full STATS table"),
     ("ctrl+o", "ports: put a module on another port or URL"),
     ("c / x", "connect / disconnect the chosen module (or all)"),

@@ -30,8 +30,8 @@ from creature_tui.ui.plotdata import PlotSeries, catalogue
 from creature_tui.ui.plotdraw import Frame, Wall, draw, legend, readout_time
 from creature_tui.ui.slider import MotorSpec
 
-WINDOWS_S = (10.0, 30.0, 60.0, 300.0)  # `w` steps through them
-WINDOW_S = 30.0  # a step response shows at this span; five minutes is a `w` away
+WINDOWS_S = (10.0, 30.0, 60.0, 300.0)  # `t` steps through them
+WINDOW_S = 30.0  # a step response shows at this span; five minutes is two `t` away
 REFRESH_S = 1.0  # a draw and its repaint: ~20 ms of CPU on a loaded 2-core host, once a second
 MAX_SHOWN = 6
 
@@ -80,19 +80,16 @@ class GraphScreen(Screen[None]):
     GraphScreen.-narrow OptionList { width: 24; }
     GraphScreen #plot-legend { height: auto; max-height: 12; padding: 0 1; }
     """
+    # Only keys a creature's controls cannot take (config/_controls.py RESERVED_KEYS); on
+    # this screen `t` is the span and ctrl+s saves the plot, in place of the console's.
     BINDINGS = [
         Binding("escape", "leave", "Back", show=False),
         Binding("g", "app.pop_screen", "Back"),
         Binding("p", "pause", "Pause"),
         Binding("left", "cursor(-1)", "Cursor", key_display="← →"),
-        *(
-            Binding(key, f"cursor({cells})", "Cursor", show=False)
-            for key, cells in (("right", 1), ("shift+left", -10), ("shift+right", 10))
-        ),
-        Binding("delete,backspace", "remove", "Remove", show=False),
-        Binding("w", "span", "Span"),
-        Binding("e", "export('svg')", "SVG"),
-        Binding("E", "export('png')", "PNG", show=False),
+        Binding("right", "cursor(1)", "Cursor", show=False),
+        Binding("t", "span", "Span"),
+        Binding("ctrl+s", "export('svg')", "SVG", key_display="^s"),
     ]
     COMMANDS = {PlotCommands}
 
@@ -156,11 +153,6 @@ class GraphScreen(Screen[None]):
     def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
         if event.option.id is not None:
             self.toggle(event.option.id)
-
-    def action_remove(self) -> None:
-        option = self.query_one(OptionList).highlighted_option
-        if option is not None and option.id is not None:
-            self.hide(option.id)
 
     def _changed(self) -> None:
         self._mark_options()
@@ -254,7 +246,7 @@ class GraphScreen(Screen[None]):
         elif not self.shown:
             text.append("enter adds the highlighted series", "dim")
         else:
-            text.append("enter adds or removes; ← → read values", "dim")
+            text.append("enter adds or removes; ← → read values; palette: PNG", "dim")
         return text
 
     # ------------------------------------------------------------------ export

@@ -24,9 +24,9 @@ class PlotCommands(Provider):
                 yield f"Plot: show {s.title}", "Add it to the plot", partial(screen.show, s.key)
         pause = "Plot: resume" if screen.paused else "Plot: pause"
         yield pause, "Freeze the drawing; the data keeps coming (p)", screen.action_pause
-        yield "Plot: next span", "10 s, 30 s, 60 s, 5 min (w)", screen.action_span
-        for kind in ("svg", "png"):
-            yield (f"Plot: export {kind.upper()}", "Save the plot as it is shown",
+        yield "Plot: next span", "10 s, 30 s, 60 s, 5 min (t)", screen.action_span
+        for kind, key in (("svg", " (ctrl+s)"), ("png", "")):
+            yield (f"Plot: export {kind.upper()}", f"Save the plot as it is shown{key}",
                    partial(screen.run_action, f"export('{kind}')"))  # fmt: skip
 
     def _when_shown(self, run: Callable[[], object]) -> Callable[[], None]:
