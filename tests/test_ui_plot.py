@@ -244,7 +244,7 @@ def _recording(path: Path) -> Path:
 async def test_a_replay_plots_the_same_with_wall_times(tmp_path: Path) -> None:
     replay = ReplaySession(_recording(tmp_path / "bench.jsonl"), speed=0.0,
                            creature=demo_creature())  # fmt: skip
-    app = CreatureApp(replay, settings_dir=tmp_path / "settings")  # type: ignore[arg-type]
+    app = CreatureApp(replay=replay, settings_dir=tmp_path / "settings")
     replay.start()
     try:
         async with app.run_test(headless=True, size=(120, 40)) as pilot:

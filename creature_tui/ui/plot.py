@@ -77,7 +77,7 @@ class GraphScreen(Screen[None]):
     DEFAULT_CSS = """
     GraphScreen #plot-state { height: 1; padding: 0 1; }
     GraphScreen OptionList { width: 28; height: 1fr; }
-    GraphScreen.-narrow OptionList { width: 24; }
+    GraphScreen.-cramped OptionList { width: 24; }
     GraphScreen #plot-legend { height: auto; max-height: 12; padding: 0 1; }
     """
     # Only keys a creature's controls cannot take (config/_controls.py RESERVED_KEYS); on
@@ -90,6 +90,7 @@ class GraphScreen(Screen[None]):
         Binding("right", "cursor(1)", "Cursor", show=False),
         Binding("t", "span", "Span"),
         Binding("ctrl+s", "export('svg')", "SVG", key_display="^s"),
+        Binding("ctrl+p", "app.command_palette", "palette", show=False, priority=True),
     ]
     COMMANDS = {PlotCommands}
 
@@ -126,7 +127,7 @@ class GraphScreen(Screen[None]):
         self.set_interval(REFRESH_S, self.tick)  # dies with the screen: only while shown
 
     def on_resize(self, event: events.Resize) -> None:
-        self.set_class(event.size.width < 100, "-narrow")
+        self.set_class(event.size.width < 100, "-cramped")  # not the app's -narrow (< 160)
 
     # ------------------------------------------------------------------ what is shown
     @property
