@@ -291,3 +291,25 @@ async def test_export_writes_what_is_shown(tmp_path: Path, monkeypatch: pytest.M
         monkeypatch.setenv("PATH", str(tmp_path / "nothing-here"))
         await screen.run_action("export('png')")
         await until(pilot, lambda: any("PNG needs rsvg-convert" in n for n in said(app)))
+
+
+async def test_the_console_under_the_plot_is_not_redrawn_until_it_is_back(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Four series cost what they draw: the panels under the plot screen wait for its close."""
+    session = unstarted_session(demo_creature())
+    app = make_app(session, tmp_path)
+    async with app.run_test(headless=True, size=(100, 30)) as pilot:
+        script(session)
+        await open_plot(app, pilot)
+        main = app.screen_stack[0]
+        drawn: list[float] = []
+        from creature_tui.ui.sliders import SlidersPanel
+
+        panel = main.query_one(SlidersPanel)
+        real = panel.show
+        monkeypatch.setattr(panel, "show", lambda *a, **k: (drawn.append(1), real(*a, **k)))
+        app.refresh_now()  # a forced redraw, as a READY or a lost link brings
+        assert drawn == []
+        await pilot.press("g")  # back to the console
+        await until(pilot, lambda: app.screen is main and drawn != [], "the console redrawn")

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any, cast
 from textual.app import ComposeResult, SystemCommand
 from textual.binding import ActiveBinding, Binding
 from textual.containers import Horizontal, Vertical
-from textual.screen import Screen
+from textual.screen import ModalScreen, Screen
 from textual.widget import Widget
 from textual.widgets import Input, TextArea
 
@@ -92,6 +92,7 @@ class MonitorScreen(Screen[None]):
     def __init__(self, source: EventSource) -> None:
         super().__init__(id="console")
         self.source = source
+        self._redraw_on_resume = False
 
     @property
     def console(self) -> Console:
@@ -129,6 +130,16 @@ class MonitorScreen(Screen[None]):
         for module in self.source.modules:
             self.console.view.states[module] = self.source.telemetry.snapshot(module).state
         self.console.refresh_now()
+
+    def covered(self) -> bool:
+        """Another full screen is on top (a dialog lets this one show through, dimmed)."""
+        top = self.app.screen
+        return top is not self and not isinstance(top, ModalScreen)
+
+    def on_screen_resume(self) -> None:
+        if self._redraw_on_resume:  # back from the plot: now, not at the next rest redraw
+            self._redraw_on_resume = False
+            self.console.refresh_now()
 
     def ports(self) -> dict[str, str]:
         return {p.module: p.port for p in self.source.plans}
@@ -170,6 +181,9 @@ class MonitorScreen(Screen[None]):
         if lost != view.lost:
             view.lost = lost
             self.show_safety()
+        if self.covered():  # under the plot or the show screen: nobody sees these panels
+            self._redraw_on_resume = True
+            return
         words = {s.module: view.word(s.module, s.lost) for s in snaps}
         self.query_one(ConnectionPanel).show(
             snaps, self.ports(), words, view.connection_hint(self.source.modules)
