@@ -16,6 +16,7 @@ from creature_tui.ui.graph import Scale, by_time, cells_text
 STALE_AFTER = {"BoardSensors": 3.5, "MotorSensors": 3.5, "DynamixelSensors": 1.5}
 # The session's StaleChanged speaks wire names; last_seen uses message class names.
 _BY_WIRE_NAME = {"BSENSE": "BoardSensors", "MSENSE": "MotorSensors", "DSENSE": "DynamixelSensors"}
+WIRE_NAME = {name: wire for wire, name in _BY_WIRE_NAME.items()}  # and back
 NOMINAL_V = {"VBUS": 5.0, "5V": 5.0, "3V3": 3.3}  # a rail's graph is its nominal ± 10 %
 TEMP_FLOOR_F = 40.0  # temperature graphs run from here to the creature's limit
 TEXT_W = 18  # a cell's reading; then its graph, then its scale

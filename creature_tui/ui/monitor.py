@@ -15,7 +15,7 @@ from textual.widget import Widget
 from textual.widgets import Input, TextArea
 
 from creature_tui.session.telemetry import ModuleTelemetry
-from creature_tui.ui.board import BoardBlock, stale_kinds
+from creature_tui.ui.board import WIRE_NAME, BoardBlock, stale_kinds
 from creature_tui.ui.connection import ConnectionPanel
 from creature_tui.ui.estop import (
     ESTOP_GROUP,
@@ -201,11 +201,10 @@ class MonitorScreen(Screen[None]):
             inline.show_all(snaps, stale)
 
     def _stale_words(self, snaps: list[ModuleTelemetry], now: float) -> list[str]:
-        wire = {"BoardSensors": "BSENSE", "MotorSensors": "MSENSE", "DynamixelSensors": "DSENSE"}
         out = set()
         for snap in snaps:
             kinds = stale_kinds(snap, now, self.console.view.stale.get(snap.module, ()))
-            out |= {f"{snap.module}.{wire.get(k, k)}" for k in kinds}
+            out |= {f"{snap.module}.{WIRE_NAME.get(k, k)}" for k in kinds}
         return sorted(out)
 
     def sync_sliders(self, sliders: SlidersPanel) -> None:

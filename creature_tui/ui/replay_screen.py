@@ -20,6 +20,7 @@ from creature_tui.ui.monitor import (
 )
 from creature_tui.ui.replaybar import (
     REPLAY_PALETTE,
+    SEEK_LONG,
     SEEK_SHORT,
     ReplayBar,
     faster,
@@ -46,10 +47,10 @@ class ReplayScreen(MonitorScreen):
         *LOOK_BINDINGS,
         FOLLOW_BINDING,
         Binding("k", "replay_toggle", "Pause/play"),
-        Binding("left_square_bracket", "replay_seek(-5)", "-5 s", key_display="["),
-        Binding("right_square_bracket", "replay_seek(5)", "+5 s", key_display="]"),
-        Binding("left_curly_bracket", "replay_seek(-30)", "-30 s", show=False),
-        Binding("right_curly_bracket", "replay_seek(30)", "+30 s", show=False),
+        Binding("left_square_bracket", f"replay_seek({-SEEK_SHORT:g})", "-5 s", key_display="["),
+        Binding("right_square_bracket", f"replay_seek({SEEK_SHORT:g})", "+5 s", key_display="]"),
+        Binding("left_curly_bracket", f"replay_seek({-SEEK_LONG:g})", "-30 s", show=False),
+        Binding("right_curly_bracket", f"replay_seek({SEEK_LONG:g})", "+30 s", show=False),
         Binding("0", "replay_start", "To start", show=False),
         Binding("minus", "replay_slower", "Slower", key_display="-"),
         Binding("plus,equals_sign", "replay_faster", "Faster", key_display="+"),
