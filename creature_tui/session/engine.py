@@ -317,7 +317,8 @@ class Engine:
         # Only the handshake concerns the engine; the session decodes everything.
         link = m.link
         halted = link.state is LinkState.ESTOPPED
-        asking = not halted and any(text in m.partial + data for text in _ASKING)
+        pending = m.partial + data if not halted else b""
+        asking = not halted and any(text in pending for text in _ASKING)
         for line in m.lines(data, _WITH_LOG if halted or asking else _HANDSHAKE):
             if asking and line.startswith(b"LOG") and not any(t in line for t in _ASKING):
                 continue
