@@ -86,7 +86,9 @@ def rounds(creature_path: Path, anim_path: Path, count: int, mode: str) -> dict[
         try:
             for _ in range(count):
                 # Armed by the watcher on READY: the animation starts, loops, then ESTOP.
-                watcher.ready.wait(10.0)
+                if not watcher.ready.wait(10.0):
+                    stuck += 1  # never READY: no round to time
+                    continue
                 played = time.monotonic_ns()
                 session.play(animation, loop=True)
                 called = estop_round(session, watcher, sim, random.uniform(1.0, 1.5))
