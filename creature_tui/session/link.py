@@ -138,7 +138,7 @@ class ModuleLink:
             isinstance(msg, Log)
             and self.state is LinkState.READY
             and self.version is not None
-            and msg.message in ASKING_AGAIN
+            and any(text in msg.message for text in ASKING_AGAIN)  # as the engine keeps it
         ):
             return self._on_init(self.version, now, f"'{msg.message}'")  # its INIT is 1 s on
         if isinstance(msg, Log | Pong) and msg.board_ms is not None:
